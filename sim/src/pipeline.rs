@@ -744,16 +744,70 @@ struct AcquisitionJson<'a> {
     positions: &'a str,
 }
 
+/// Everything a run produced, before any file is written: what [`write_outputs`] writes,
+/// what the visual log shows and what a Monte-Carlo study reduces.
+#[derive(Debug, Clone)]
+pub struct RunProducts {
+    /// The seed the rig used.
+    pub seed: u64,
+    /// The plan.
+    pub plan: Plan,
+    /// The robot side of the plan, when the scene has a `[robot]`.
+    pub robot: Option<RobotPlan>,
+    /// What the rig recorded (and the truth, where it knows it).
+    pub acq: Acquisition,
+    /// The main image.
+    pub formed: FormedImage,
+    /// The extra slices image (`[imaging] slices`), if any.
+    pub slices: Option<Image>,
+    /// The objects the metrics looked at.
+    pub objects: Vec<MetricObject>,
+    /// Image metrics.
+    pub metrics: Metrics,
+    /// Pose and tracking errors.
+    pub pose: PoseReport,
+}
+
+/// Options of [`execute`].
+#[derive(Debug, Clone, Copy)]
+pub struct ExecuteOptions {
+    /// Seed (default: the scene's).
+    pub seed: Option<u64>,
+    /// The rig.
+    pub rig: RigKind,
+    /// Show progress bars on a terminal.
+    pub progress: bool,
+}
+
 /// Run a scene end to end and write its outputs.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
-    let (plan, robot) = plan_scene_with_robot(scene)?;
-    let model = echo_model(scene, &plan)?;
-    let (grid, extra_slices) = image_grids(scene, &plan)?;
+    let products = execute(
+        scene,
+        &ExecuteOptions {
+            seed: opts.seed,
+            rig: opts.rig,
+            progress: opts.progress,
+        },
+    )?;
     let out_dir = opts
         .out_dir
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scene.spec.name));
-    let staging = Staging::new(&out_dir)?;
+    let out_dir = write_outputs(scene, &products, &out_dir)?;
+    Ok(RunSummary {
+        out_dir,
+        rig: products.acq.rig.clone(),
+        plan: products.plan,
+        metrics: products.metrics,
+        pose: products.pose,
+    })
+}
+
+/// Plan, acquire, image and evaluate a scene; writes nothing.
+pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunError> {
+    let (plan, robot) = plan_scene_with_robot(scene)?;
+    let model = echo_model(scene, &plan)?;
+    let (grid, extra_slices) = image_grids(scene, &plan)?;
     let seed = opts.seed.unwrap_or_else(|| scene.seed());
     let sp = &scene.spec;
     let head = HeadGeometry {
@@ -765,7 +819,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
         (RigKind::Auto, None) => RigKind::Ideal,
         (k, _) => k,
     };
-    let mut rig: Box<dyn Rig> = match (kind, robot) {
+    let mut rig: Box<dyn Rig> = match (kind, &robot) {
         (RigKind::Twin, Some(robot)) => {
             let spec = crate::twin::TwinSpec::for_scene(&robot.robot, scene)?;
             Box::new(crate::twin::TwinRig {
@@ -773,7 +827,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 head,
                 cross_polarised,
                 seed,
-                robot,
+                robot: robot.clone(),
                 spec,
             })
         }
@@ -804,7 +858,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
         bar.set_position(d as u64)
     })?;
     bar.finish();
-    let slices_image = match &extra_slices {
+    let slices = match &extra_slices {
         Some(g) => {
             let bar = bars.bar("slices", g.len() as u64);
             let im = form_image(&acq, window, oversample, g, slab.as_ref(), &|d| {
@@ -818,10 +872,45 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
 
     let objects = metric_objects(scene, &plan);
     let metrics = image_metrics(&formed, &objects, &metrics_config(&plan))?;
-    let image = formed.image;
+    let pose = pose_report(&acq, &plan);
+    Ok(RunProducts {
+        seed,
+        plan,
+        robot,
+        acq,
+        formed,
+        slices,
+        objects,
+        metrics,
+        pose,
+    })
+}
+
+/// Write a run's files into `out_dir` (staged, then moved into place at once); returns
+/// the folder.
+pub fn write_outputs(
+    scene: &Scene,
+    products: &RunProducts,
+    out_dir: &Path,
+) -> Result<PathBuf, RunError> {
+    let RunProducts {
+        seed,
+        plan,
+        acq,
+        formed,
+        slices,
+        objects,
+        metrics,
+        pose,
+        ..
+    } = products;
+    let seed = *seed;
+    let sp = &scene.spec;
+    let staging = Staging::new(out_dir)?;
+    let image = &formed.image;
 
     // Files.
-    staging.write_text("plan.json", &pretty(&plan))?;
+    staging.write_text("plan.json", &pretty(plan))?;
     let pulses = acq.pulses.len();
     let samples = acq.waveform.samples;
     let echoes: Vec<radar_model::Complex32> = acq
@@ -879,8 +968,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
         })
         .collect();
     let title = format!("{} ({} dB)", sp.name, PNG_DYNAMIC_RANGE_DB);
-    write_image_files(&staging, "image", &image, &markers, &title)?;
-    if let Some(si) = &slices_image {
+    write_image_files(&staging, "image", image, &markers, &title)?;
+    if let Some(si) = slices {
         write_image_files(
             &staging,
             "slices",
@@ -889,21 +978,13 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
             &format!("{} slices", sp.name),
         )?;
     }
-    let pose = pose_report(&acq, &plan);
-    let mut mj = serde_json::to_value(&metrics).unwrap_or(serde_json::Value::Null);
-    if let (Some(obj), Ok(p)) = (mj.as_object_mut(), serde_json::to_value(&pose)) {
+    let mut mj = serde_json::to_value(metrics).unwrap_or(serde_json::Value::Null);
+    if let (Some(obj), Ok(p)) = (mj.as_object_mut(), serde_json::to_value(pose)) {
         obj.insert("rig".into(), serde_json::Value::String(acq.rig.clone()));
         obj.insert("pose".into(), p);
     }
     staging.write_text("metrics.json", &pretty(&mj))?;
-    let out_dir = staging.commit()?;
-    Ok(RunSummary {
-        out_dir,
-        plan,
-        metrics,
-        rig: acq.rig.clone(),
-        pose,
-    })
+    Ok(staging.commit()?)
 }
 
 /// RMS and largest absolute error per world axis (m), and the RMS of the 3-D error.
