@@ -96,8 +96,9 @@
 //!   thickness d the slab `Γ (1 - e^{-2jβd}) / (1 - Γ² e^{-2jβd})`, `β = 2π f n / c`.
 //! * **Occlusion** (shadowing): a point-like contribution whose straight Tx or Rx ray
 //!   passes through an opaque object — a metal or absorber box, a metal sphere, a metal
-//!   link ([`crate::RadarScene::line_of_sight`]) — is dropped, so what stands behind
-//!   another object is hidden. Diffraction into the shadow is not modelled. A plastic
+//!   link — is dropped, so what stands behind another object is hidden. The rays are
+//!   traced with parry3d against the scene's shapes in a bounding-volume hierarchy,
+//!   built once per pulse ([`crate::Occluders`]). Diffraction into the shadow is not modelled. A plastic
 //!   shell's wall facing the radar acts as a (non-reflecting) wall for what lies inside
 //!   (below); its side walls do not delay.
 //! * **Walls** ([`crate::Wall`], slabs normal to world x): the front face reflects as a
@@ -116,6 +117,7 @@ use crate::antenna::{Antenna, HornPattern};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
+use crate::raycast::Occluders;
 use crate::scene::{BoxMaterial, RadarScene, Scatterer};
 use crate::{Complex32, Complex64, RadarError, SPEED_OF_LIGHT_MPS, Vec3, Waveform};
 use rand_core::Rng;
@@ -526,14 +528,17 @@ impl EchoModel {
             .fold(0.0, f64::max)
     }
 
-    fn opaque_hit(&self, a: &Vec3, b: &Vec3) -> bool {
-        !self.scene.line_of_sight(a, b)
-    }
-
     /// Amplitude factor of a point-like contribution at p (m) with sqrt(σ) = `sqrt_rcs`
     /// at the centre frequency; `None` if hidden.
-    fn point_like(&self, tx: &Antenna, rx: &Antenna, p: &Vec3, sqrt_rcs: f64) -> Option<f64> {
-        if self.opaque_hit(&tx.p_WA, p) || self.opaque_hit(p, &rx.p_WA) {
+    fn point_like(
+        &self,
+        occ: &Occluders,
+        tx: &Antenna,
+        rx: &Antenna,
+        p: &Vec3,
+        sqrt_rcs: f64,
+    ) -> Option<f64> {
+        if !occ.line_of_sight(&tx.p_WA, p) || !occ.line_of_sight(p, &rx.p_WA) {
             return None;
         }
         let (dt, rt) = tx.look(p);
@@ -547,7 +552,8 @@ impl EchoModel {
     }
 
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
-        let mut out = self.object_contributions(tx, rx);
+        let occ = Occluders::new(&self.scene);
+        let mut out = self.object_contributions(&occ, tx, rx);
         self.wall_faces(tx, rx, &mut out);
         self.through_walls(tx, rx, &mut out);
         out
@@ -610,7 +616,12 @@ impl EchoModel {
         }
     }
 
-    fn object_contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
+    fn object_contributions(
+        &self,
+        occ: &Occluders,
+        tx: &Antenna,
+        rx: &Antenna,
+    ) -> Vec<Contribution> {
         let mut out = Vec::new();
         let lambda_c = self.waveform.center_wavelength_m();
         let lambda_min =
@@ -622,7 +633,7 @@ impl EchoModel {
         for o in &self.scene.objects {
             match o {
                 Scatterer::Point { p_W, rcs_m2, .. } => {
-                    if let Some(a) = self.point_like(tx, rx, p_W, rcs_m2.sqrt()) {
+                    if let Some(a) = self.point_like(occ, tx, rx, p_W, rcs_m2.sqrt()) {
                         out.push(Contribution {
                             path_m: path(p_W),
                             amp_c: a * co,
@@ -635,7 +646,7 @@ impl EchoModel {
                 }
                 Scatterer::Sphere {
                     center_W, radius_m, ..
-                } => self.sphere(tx, rx, center_W, *radius_m, &mut out),
+                } => self.sphere(occ, tx, rx, center_W, *radius_m, &mut out),
                 Scatterer::Link {
                     from_W,
                     to_W,
@@ -662,7 +673,7 @@ impl EchoModel {
                         let v = u.cross(&nrm);
                         let pol = er.dot(&u) * et.dot(&u) + rho * er.dot(&v) * et.dot(&v);
                         let sqrt_rcs = (k_c * radius_m * cos_theta).sqrt() * ds;
-                        if let Some(a) = self.point_like(tx, rx, &p, sqrt_rcs) {
+                        if let Some(a) = self.point_like(occ, tx, rx, &p, sqrt_rcs) {
                             out.push(Contribution {
                                 path_m: path(&p),
                                 amp_c: a * pol,
@@ -727,7 +738,15 @@ impl EchoModel {
     /// The contributions of a metal sphere (centre `c`, radius `a`, m): specular and
     /// creeping rays where ka ≥ [`SPHERE_RAY_MIN_KA`] somewhere in the band, the Mie point
     /// where ka is below it (see the module docs). None when an antenna is inside it.
-    fn sphere(&self, tx: &Antenna, rx: &Antenna, c: &Vec3, a: f64, out: &mut Vec<Contribution>) {
+    fn sphere(
+        &self,
+        occ: &Occluders,
+        tx: &Antenna,
+        rx: &Antenna,
+        c: &Vec3,
+        a: f64,
+        out: &mut Vec<Contribution>,
+    ) {
         let (T, R) = (tx.p_WA, rx.p_WA);
         let (e_t, e_r) = (tx.e_W(), rx.e_W());
         let (rt, rr) = ((T - c).norm(), (R - c).norm());
@@ -747,7 +766,7 @@ impl EchoModel {
                 let s = dt + dr;
                 let sqrt_rcs = (4.0 * PI).sqrt() * dt * dr
                     / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
-                if let Some(amp) = self.point_like(tx, rx, &p, sqrt_rcs) {
+                if let Some(amp) = self.point_like(occ, tx, rx, &p, sqrt_rcs) {
                     let pol = mirror_polarisation(&e_t, &e_r, &((p - c) / a));
                     out.push(Contribution {
                         path_m: dt + dr,
@@ -760,7 +779,7 @@ impl EchoModel {
                 }
             }
         }
-        let Some(amp) = self.point_like(tx, rx, c, PI.sqrt() * a) else {
+        let Some(amp) = self.point_like(occ, tx, rx, c, PI.sqrt() * a) else {
             return;
         };
         // Polarisation of the rays through the centre: the mirror in the bisector plane,

@@ -24,6 +24,7 @@ pub mod media;
 pub mod metrics;
 pub mod mie;
 mod noise;
+mod raycast;
 mod rma;
 mod scene;
 mod waveform;
@@ -41,6 +42,7 @@ pub use echo::{
 pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};
 pub use noise::{complex_gaussian, standard_normal};
+pub use raycast::Occluders;
 pub use rma::{ComplexImage, PlanarAperture, RmaOptions, range_migration};
 pub use scene::{BoxMaterial, RadarScene, Reference, Scatterer, Wall};
 pub use waveform::{RangeCompressor, RangeProfile, Waveform, Window};

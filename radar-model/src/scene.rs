@@ -17,7 +17,8 @@ pub enum BoxMaterial {
     },
     /// Low-loss dielectric (plastic): faces reflect with the Fresnel coefficient of a
     /// half-space, or of a slab of `wall_thickness_m` when given (a hollow shell).
-    /// v1: rays pass through unattenuated and undelayed.
+    /// Rays pass through; a shell's front wall delays and attenuates them (see the echo
+    /// model's shells).
     Dielectric {
         /// Relative permittivity ε_r (≥ 1).
         permittivity: f64,
@@ -223,31 +224,17 @@ impl RadarScene {
     /// True if the straight segment from `a` to `b` (m) passes through no opaque object:
     /// metal or absorber boxes, metal spheres and metal links (rays are shadowed by what
     /// stands in front). Touching a surface does not block, and a sphere or link that
-    /// contains an end point is the scatterer itself, not an obstacle.
+    /// contains an end point is the scatterer itself, not an obstacle. Traced with parry3d
+    /// ([`crate::Occluders`]); build those once when asking many rays of one scene.
     pub fn line_of_sight(&self, a: &Vec3, b: &Vec3) -> bool {
-        !self.objects.iter().any(|o| match o {
-            Scatterer::Box {
-                center_W,
-                size_m,
-                material,
-                ..
-            } if material.is_opaque() => segment_hits_box(a, b, center_W, size_m),
-            Scatterer::Sphere {
-                center_W, radius_m, ..
-            } => segment_hits_capsule(a, b, center_W, center_W, *radius_m),
-            Scatterer::Link {
-                from_W,
-                to_W,
-                radius_m,
-                ..
-            } => segment_hits_capsule(a, b, from_W, to_W, *radius_m),
-            _ => false,
-        })
+        crate::Occluders::new(self).line_of_sight(a, b)
     }
 }
 
 /// Closest distance between the segments p0–p1 and q0–q1 (m) (Ericson, *Real-Time
-/// Collision Detection*, §5.1.9).
+/// Collision Detection*, §5.1.9). The analytic shadow tests below are the independent
+/// reference the parry3d tracer ([`crate::Occluders`]) is checked against.
+#[cfg(test)]
 fn segment_segment_distance(p0: &Vec3, p1: &Vec3, q0: &Vec3, q1: &Vec3) -> f64 {
     let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
     let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
@@ -284,6 +271,7 @@ fn segment_segment_distance(p0: &Vec3, p1: &Vec3, q0: &Vec3, q1: &Vec3) -> f64 {
 /// True if the segment a–b passes through the interior of the capsule of radius `r` around
 /// q0–q1 (a sphere when q0 = q1), by more than 1 µm; false when either end lies inside or
 /// on it (the capsule is then the scatterer itself).
+#[cfg(test)]
 pub(crate) fn segment_hits_capsule(a: &Vec3, b: &Vec3, q0: &Vec3, q1: &Vec3, r: f64) -> bool {
     let tol = 1e-6;
     if segment_segment_distance(a, a, q0, q1) <= r + tol
@@ -296,6 +284,7 @@ pub(crate) fn segment_hits_capsule(a: &Vec3, b: &Vec3, q0: &Vec3, q1: &Vec3, r: 
 
 /// Parameter t in (0, 1) where the segment `a → b` enters the box, if it passes through its
 /// interior (slab method). Touching a face, or ending on it, does not count.
+#[cfg(test)]
 pub(crate) fn segment_hits_box(a: &Vec3, b: &Vec3, center: &Vec3, size: &Vec3) -> bool {
     let d = b - a;
     let len = d.norm();
@@ -331,6 +320,121 @@ pub(crate) fn segment_hits_box(a: &Vec3, b: &Vec3, center: &Vec3, size: &Vec3) -
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand_chacha::ChaCha20Rng;
+    use rand_core::{Rng, SeedableRng};
+
+    /// The parry3d tracer (`crate::Occluders`) against the analytic segment tests above
+    /// (Ericson's segment distance for spheres and links, the slab method for boxes) on
+    /// random segments through a cluttered scene. Segments within 10 µm of a tolerance
+    /// boundary (grazing, ending on a surface) are left out: there the two may round
+    /// differently, and the rule itself is only defined to 1 µm.
+    #[test]
+    fn parry_tracer_agrees_with_the_analytic_shadow_tests() {
+        let mut rng = ChaCha20Rng::seed_from_u64(17);
+        let mut u = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let mut objects = Vec::new();
+        for i in 0..6 {
+            let c = Vec3::new(0.3 + 0.5 * u(), u() - 0.5, u() - 0.5);
+            objects.push(Scatterer::Sphere {
+                name: format!("s{i}"),
+                center_W: c,
+                radius_m: 0.01 + 0.05 * u(),
+            });
+            let a = Vec3::new(0.3 + 0.5 * u(), u() - 0.5, u() - 0.5);
+            let d = Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 0.3;
+            objects.push(Scatterer::Link {
+                name: format!("l{i}"),
+                from_W: a,
+                to_W: a + d,
+                radius_m: 0.005 + 0.02 * u(),
+            });
+            objects.push(Scatterer::Box {
+                name: format!("b{i}"),
+                center_W: Vec3::new(0.3 + 0.5 * u(), u() - 0.5, u() - 0.5),
+                size_m: Vec3::new(0.02 + 0.2 * u(), 0.02 + 0.2 * u(), 0.02 + 0.2 * u()),
+                material: if i % 2 == 0 {
+                    BoxMaterial::Metal
+                } else {
+                    BoxMaterial::Absorber {
+                        reflectivity_db: -25.0,
+                    }
+                },
+            });
+        }
+        let scene = RadarScene {
+            objects,
+            walls: vec![],
+        };
+        let occ = crate::Occluders::new(&scene);
+        assert_eq!(occ.len(), 18);
+        let near_boundary = |a: &Vec3, b: &Vec3| {
+            scene.objects.iter().any(|o| match o {
+                Scatterer::Sphere {
+                    center_W, radius_m, ..
+                } => [
+                    segment_segment_distance(a, b, center_W, center_W),
+                    segment_segment_distance(a, a, center_W, center_W),
+                    segment_segment_distance(b, b, center_W, center_W),
+                ]
+                .iter()
+                .any(|d| (d - radius_m).abs() < 1e-5),
+                Scatterer::Link {
+                    from_W,
+                    to_W,
+                    radius_m,
+                    ..
+                } => [
+                    segment_segment_distance(a, b, from_W, to_W),
+                    segment_segment_distance(a, a, from_W, to_W),
+                    segment_segment_distance(b, b, from_W, to_W),
+                ]
+                .iter()
+                .any(|d| (d - radius_m).abs() < 1e-5),
+                Scatterer::Box {
+                    center_W, size_m, ..
+                } => {
+                    let grown = size_m.add_scalar(2e-5);
+                    let shrunk = size_m.add_scalar(-2e-5);
+                    segment_hits_box(a, b, center_W, &grown)
+                        != segment_hits_box(a, b, center_W, &shrunk)
+                }
+                _ => false,
+            })
+        };
+        let (mut checked, mut blocked) = (0, 0);
+        for _ in 0..20_000 {
+            let a = Vec3::new(0.0, u() - 0.5, u() - 0.5);
+            let b = Vec3::new(0.3 + 0.6 * u(), u() - 0.5, u() - 0.5);
+            if near_boundary(&a, &b) {
+                continue;
+            }
+            let analytic = !scene.objects.iter().any(|o| match o {
+                Scatterer::Box {
+                    center_W,
+                    size_m,
+                    material,
+                    ..
+                } if material.is_opaque() => segment_hits_box(&a, &b, center_W, size_m),
+                Scatterer::Sphere {
+                    center_W, radius_m, ..
+                } => segment_hits_capsule(&a, &b, center_W, center_W, *radius_m),
+                Scatterer::Link {
+                    from_W,
+                    to_W,
+                    radius_m,
+                    ..
+                } => segment_hits_capsule(&a, &b, from_W, to_W, *radius_m),
+                _ => false,
+            });
+            assert_eq!(occ.line_of_sight(&a, &b), analytic, "{a:?} -> {b:?}");
+            // The hierarchy prunes nothing it should not.
+            assert_eq!(occ.blockers(&a, &b).is_empty(), analytic, "{a:?} -> {b:?}");
+            checked += 1;
+            blocked += usize::from(!analytic);
+        }
+        // Both outcomes are well represented.
+        assert!(checked > 19_000 && blocked > 2_000 && checked - blocked > 2_000);
+    }
 
     #[test]
     fn segment_box_cases() {
