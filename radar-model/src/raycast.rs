@@ -159,7 +159,7 @@ impl Occluders {
     /// object (the shadow rule of the module docs).
     pub fn line_of_sight(&self, a_W: &Vec3, b_W: &Vec3) -> bool {
         let len = (b_W - a_W).norm();
-        if self.occluders.is_empty() || !(len > EPS_M) {
+        if self.occluders.is_empty() || len.is_nan() || len <= EPS_M {
             return true;
         }
         let (a, b) = (v(a_W), v(b_W));
