@@ -43,7 +43,10 @@ pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};
 pub use noise::{complex_gaussian, standard_normal};
 pub use raycast::Occluders;
-pub use rma::{ComplexImage, PlanarAperture, RmaOptions, range_migration};
+pub use rma::{
+    ComplexImage, PlanarAperture, RmaOptions, motion_compensate, range_migration,
+    range_migration_rows, resample_onto,
+};
 pub use scene::{BoxMaterial, RadarScene, Reference, Scatterer, Wall};
 pub use waveform::{RangeCompressor, RangeProfile, Waveform, Window};
 

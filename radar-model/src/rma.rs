@@ -273,9 +273,47 @@ pub fn range_migration(
     pulses: &[BackprojectionPulse<'_>],
     opts: &RmaOptions,
 ) -> Result<ComplexImage, RadarError> {
+    let offsets = vec![0.0; aperture.nz];
+    range_migration_rows(waveform, aperture, &offsets, pulses, opts)
+}
+
+/// [`range_migration`] for a lattice whose rows are shifted along y: row `i` holds its
+/// pulses at `y0 + δ_i + j Δy` (`δ_i = row_offsets_m[i]`, |δ_i| ≤ Δy), as a meander scan
+/// leaves them when the return sweeps' pulses do not fall on the outward sweeps'. The
+/// shift is undone exactly for a band-limited aperture signal, in the aperture spectrum:
+/// by the shift theorem the row's y-transform is multiplied by `exp(-j k_y δ_i)`, which
+/// is the transform the row would have had on the common lattice `y0 + j Δy` (the signal
+/// must be sampled above Nyquist along y, as the sampling rule of the plan ensures;
+/// the finite row still diffracts at its ends as any aperture edge does).
+pub fn range_migration_rows(
+    waveform: &Waveform,
+    aperture: &PlanarAperture,
+    row_offsets_m: &[f64],
+    pulses: &[BackprojectionPulse<'_>],
+    opts: &RmaOptions,
+) -> Result<ComplexImage, RadarError> {
     let wf = waveform;
     let ap = aperture;
     check_options(wf, ap, opts)?;
+    if row_offsets_m.len() != ap.nz {
+        return Err(RadarError::Grid {
+            reason: format!(
+                "{} row offsets for an aperture of {} rows",
+                row_offsets_m.len(),
+                ap.nz
+            ),
+        });
+    }
+    if let Some(d) = row_offsets_m
+        .iter()
+        .find(|d| !(d.is_finite() && d.abs() <= ap.dy_m))
+    {
+        return Err(bad(
+            "row_offsets_m",
+            *d,
+            "must be finite and at most one column step",
+        ));
+    }
     let n = wf.samples;
     let (ny, nz) = (ap.ny, ap.nz);
     // Which pulse sits on which lattice point.
@@ -289,9 +327,15 @@ pub fn range_migration(
             });
         }
         let m = 0.5 * (p.p_WTx + p.p_WRx);
-        let fj = (m.y - ap.y0_m) / ap.dy_m;
         let fi = (m.z - ap.z0_m) / ap.dz_m;
-        let (j, i) = (fj.round(), fi.round());
+        let i = fi.round();
+        let row_offset = if i >= 0.0 && i < nz as f64 {
+            row_offsets_m[i as usize]
+        } else {
+            0.0
+        };
+        let fj = (m.y - ap.y0_m - row_offset) / ap.dy_m;
+        let j = fj.round();
         let tol = 0.01;
         let off_plane = (m.x - ap.x_m).abs() > tol * ap.dy_m.min(ap.dz_m);
         if !(fj.is_finite() && fi.is_finite())
@@ -381,7 +425,7 @@ pub fn range_migration(
     let lattice = |i: usize, j: usize| {
         Vec3::new(
             ap.x_m,
-            ap.y0_m + j as f64 * ap.dy_m,
+            ap.y0_m + row_offsets_m[i] + j as f64 * ap.dy_m,
             ap.z0_m + i as f64 * ap.dz_m,
         )
     };
@@ -439,8 +483,23 @@ pub fn range_migration(
         (x_ref, x_full)
     };
 
-    // 3. 2-D FFT over the aperture.
+    // 3. 2-D FFT over the aperture; rows shifted along y are moved onto the common lattice
+    // in between (shift theorem).
     fft_axis(&mut a, [pz, py, n], 1, &planner.plan_fft_forward(py));
+    let kyf = TAU / (py as f64 * ap.dy_m);
+    a.par_chunks_mut(py * n)
+        .zip(row_offsets_m.par_iter())
+        .for_each(|(plane, d)| {
+            if *d == 0.0 {
+                return;
+            }
+            for (qy, line) in plane.chunks_mut(n).enumerate() {
+                let rot = Complex64::from_polar(1.0, -kyf * signed(qy, py) as f64 * d);
+                for v in line.iter_mut() {
+                    *v *= rot;
+                }
+            }
+        });
     fft_axis(&mut a, [pz, py, n], 0, &planner.plan_fft_forward(pz));
 
     // 4-5. Matched filter and Stolt interpolation onto k_x,m = m Δk_x, then the inverse
@@ -455,7 +514,6 @@ pub fn range_migration(
     let p_hi = ((opts.x_max_m - x_mf) / dx).ceil() as i64;
     let nx = (p_hi - p_lo + 1) as usize;
     let ifft_x = planner.plan_fft_inverse(mx);
-    let kyf = TAU / (py as f64 * ap.dy_m);
     let kzf = TAU / (pz as f64 * ap.dz_m);
     let range = x_mf - ap.x_m;
     // The weight of step 3; Δk_x / (2Δk) turns the sum over m into BP's sum over n.
@@ -584,6 +642,129 @@ pub fn range_migration(
         vec![],
     )?;
     Ok(ComplexImage { grid, values })
+}
+
+/// Move a pulse recorded with its phase centres at `pulse.p_WTx`, `pulse.p_WRx` onto
+/// nearby positions `p_WTx_to`, `p_WRx_to` (m): first-order motion compensation to the
+/// reference point `p_ref` (m),
+///
+/// `s'(k_n) = s(k_n) exp(+j k_n (L(p_ref) - L'(p_ref)))`, `k_n = 2π f_n / c` (rad/m),
+///
+/// with `L` the two-way path from the recorded centres (through `slab` when given: the
+/// exact refracted optical path of [`crate::Slab::optical_path_m`]) and `L'` the
+/// free-space two-way path from the new ones. It is exact for a point at `p_ref`; for a
+/// point p elsewhere the residual path error is
+/// `(L(p) - L'(p)) - (L(p_ref) - L'(p_ref)) ≈ δ · (û_p - û_ref)` per leg for a move δ
+/// (û the unit look directions), e.g. ≤ 0.2 mm for a 0.3 mm move and targets within 40°
+/// of each other; through a slab of thickness d and index n, the slab's excess
+/// `d (sqrt(n² - sin²θ) - cos θ)` per leg is removed as at `p_ref`, leaving
+/// `≈ d (1 - 1/n) |sin²θ_p - sin²θ_ref| / 2` per leg (3 µm for a 3 mm lid of ε_r = 2.8).
+pub fn motion_compensate(
+    waveform: &Waveform,
+    pulse: &BackprojectionPulse<'_>,
+    p_WTx_to: &Vec3,
+    p_WRx_to: &Vec3,
+    p_ref: &Vec3,
+    slab: Option<&crate::Slab>,
+) -> Vec<Complex32> {
+    let leg = |a: &Vec3| match slab {
+        Some(sl) => sl.optical_path_m(a, p_ref),
+        None => (p_ref - a).norm(),
+    };
+    let delta = leg(&pulse.p_WTx) + leg(&pulse.p_WRx)
+        - (p_ref - p_WTx_to).norm()
+        - (p_ref - p_WRx_to).norm();
+    pulse
+        .echo
+        .iter()
+        .enumerate()
+        .map(|(n, s)| {
+            let k = TAU * waveform.frequency_hz(n) / SPEED_OF_LIGHT_MPS;
+            let z = Complex64::new(f64::from(s.re), f64::from(s.im))
+                * Complex64::from_polar(1.0, k * delta);
+            Complex32::new(z.re as f32, z.im as f32)
+        })
+        .collect()
+}
+
+/// Sample a complex image at the voxels of `grid`, by separable 8-tap Lanczos (a = 4)
+/// interpolation with the range carrier removed: along x, samples are weighed with
+/// `exp(-j κ (x_s - x_v))`, κ = `carrier_rad_per_m` (2 k_c for a two-way image whose
+/// phase turns as `exp(+j 2 k_c x)`), so that what is interpolated is the slowly varying
+/// envelope. Accurate to ~1e-3 where the image is sampled at ≥ 4× its (demodulated)
+/// bandwidth in every direction. Every voxel needs 4 samples on each side in every
+/// direction of the image's lattice; a voxel outside is an error.
+pub fn resample_onto(
+    image: &ComplexImage,
+    grid: &Grid,
+    carrier_rad_per_m: f64,
+) -> Result<Vec<Complex32>, RadarError> {
+    let g = &image.grid;
+    let [az, ay, ax] = match g.axes.as_slice() {
+        [z, y, x]
+            if z.world == WorldAxis::Z && y.world == WorldAxis::Y && x.world == WorldAxis::X =>
+        {
+            [*z, *y, *x]
+        }
+        _ => {
+            return Err(RadarError::Grid {
+                reason: "resample_onto needs an image with axes [z, y, x]".into(),
+            });
+        }
+    };
+    let taps = |axis: &GridAxis, c: f64| -> Option<(usize, [f64; 8])> {
+        let f = (c - axis.origin_m) / axis.spacing_m;
+        let i0 = f.floor() as i64 - 3;
+        if !(f.is_finite() && i0 >= 0 && (i0 + 7) < axis.len as i64) {
+            return None;
+        }
+        let mut w = [0.0; 8];
+        let mut sum = 0.0;
+        for (t, wt) in w.iter_mut().enumerate() {
+            *wt = lanczos4(f - (i0 + t as i64) as f64);
+            sum += *wt;
+        }
+        for wt in &mut w {
+            *wt /= sum;
+        }
+        Some((i0 as usize, w))
+    };
+    let (ny, nx) = (ay.len, ax.len);
+    (0..grid.len())
+        .into_par_iter()
+        .map(|k| {
+            let p = grid.position(k);
+            let (Some((z0, wz)), Some((y0, wy)), Some((x0, wx))) =
+                (taps(&az, p.z), taps(&ay, p.y), taps(&ax, p.x))
+            else {
+                return Err(RadarError::Grid {
+                    reason: format!(
+                        "voxel ({:.4}, {:.4}, {:.4}) m lies outside the interpolation support of the image",
+                        p.x, p.y, p.z
+                    ),
+                });
+            };
+            let rot: Vec<Complex64> = (0..8)
+                .map(|t| {
+                    let xs = ax.coord(x0 + t);
+                    Complex64::from_polar(wx[t], -carrier_rad_per_m * (xs - p.x))
+                })
+                .collect();
+            let mut acc = Complex64::new(0.0, 0.0);
+            for (tz, wzt) in wz.iter().enumerate() {
+                for (ty, wyt) in wy.iter().enumerate() {
+                    let o = ((z0 + tz) * ny + (y0 + ty)) * nx + x0;
+                    let line = &image.values[o..o + 8];
+                    let mut l = Complex64::new(0.0, 0.0);
+                    for (v, r) in line.iter().zip(&rot) {
+                        l += Complex64::new(f64::from(v.re), f64::from(v.im)) * r;
+                    }
+                    acc += l * (wzt * wyt);
+                }
+            }
+            Ok(Complex32::new(acc.re as f32, acc.im as f32))
+        })
+        .collect()
 }
 
 #[cfg(test)]

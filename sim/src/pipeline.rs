@@ -4,7 +4,7 @@ use crate::npy;
 use crate::output::{OutputError, Staging};
 use crate::raster::{self, Heatmap, RasterError};
 use crate::rig::{Acquisition, IdealRig, Rig, RigError};
-use crate::scene::{Scene, SceneError};
+use crate::scene::{Algorithm, Scene, SceneError};
 use planner::{HeadGeometry, Plan, PlanError, SarSpec, StripmapRequest, Vec3, plan_stripmap};
 use radar_model::metrics::{self, MetricObject, Metrics, MetricsConfig};
 use radar_model::{
@@ -12,6 +12,7 @@ use radar_model::{
     RadarScene, RangeCompressor, SPEED_OF_LIGHT_MPS, Scatterer, Waveform, WorldAxis, backproject,
 };
 use serde::Serialize;
+use std::f64::consts::TAU;
 use std::path::{Path, PathBuf};
 
 /// Why a run failed.
@@ -571,6 +572,181 @@ pub fn form_image(
     })
 }
 
+/// Range-migration imaging of a stripmap acquisition onto `grid`
+/// (`[imaging] algorithm = "rma"`).
+///
+/// 1. **Lattice.** Range migration needs one pulse per point of a regular lattice in a
+///    plane `x = x_a`. The plan's constant-speed pulses (the trapezoids' cruise, which
+///    spans the aperture) are uniform along y in each slice with step `Δy = v / PRF`,
+///    and the slices are `Δz` apart; the return sweeps' pulses need not fall on the
+///    outward sweeps', so slice `i` sits at `y0 + δ_i + j Δy` with `0 ≤ δ_i < Δy`, undone
+///    in the aperture spectrum ([`radar_model::range_migration_rows`]). The lattice keeps
+///    the columns every slice covers; ramp pulses are not used.
+/// 2. **Motion compensation.** Each pulse is moved from its *measured* phase centres to
+///    its planned lattice point (the measured Tx–Rx baseline kept) by the first-order
+///    correction at the target centre ([`radar_model::motion_compensate`]; through the
+///    scene's first wall, that wall's delay is removed as seen at the target centre).
+/// 3. **Omega-k** on a box covering the grid with 4 interpolation samples to spare,
+///    range step `λ_min / 8`, cross-range step `Δy / 3`, `Δz / 3`.
+/// 4. **Interpolation** onto the grid's voxels ([`radar_model::resample_onto`], carrier
+///    `2 k_c` removed), so both algorithms give images on the same voxels, comparable by
+///    the same metrics.
+pub fn form_image_rma(
+    acq: &Acquisition,
+    plan: &Plan,
+    window: radar_model::Window,
+    grid: &Grid,
+    slab: Option<&radar_model::Slab>,
+) -> Result<FormedImage, RunError> {
+    let grid_err = |reason: String| RunError::Radar(RadarError::Grid { reason });
+    if acq.pulses.len() != plan.pulse_list.len() {
+        return Err(grid_err(format!(
+            "range migration needs one recorded pulse per planned pulse: {} recorded, {} planned",
+            acq.pulses.len(),
+            plan.pulse_list.len()
+        )));
+    }
+    let dy = plan.pulse_spacing_m[0];
+    let dz = plan.pulse_spacing_m[1];
+    let cruise = |k: usize| {
+        plan.pulse_list
+            .get(k)
+            .is_some_and(|p| p.v_WH.norm() >= plan.speed_mps * (1.0 - 1e-9))
+    };
+    // Per slice: the cruise pulses sorted along +y.
+    let mut rows: Vec<Vec<usize>> = Vec::with_capacity(plan.segments.len());
+    for seg in &plan.segments {
+        let mut r: Vec<usize> = (seg.first_pulse..seg.first_pulse + seg.pulses)
+            .filter(|&k| cruise(k))
+            .collect();
+        r.sort_by(|&a, &b| {
+            plan.pulse_list[a]
+                .p_WH
+                .y
+                .total_cmp(&plan.pulse_list[b].p_WH.y)
+        });
+        if r.len() < 2 {
+            return Err(grid_err(format!(
+                "slice {}: fewer than 2 constant-speed pulses; range migration needs a regular lattice",
+                seg.index
+            )));
+        }
+        rows.push(r);
+    }
+    let y_of = |k: usize| plan.pulse_list[k].p_WH.y;
+    let tol = 1e-6 * dy;
+    let y0 = rows
+        .iter()
+        .map(|r| y_of(r[0]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let y_end = rows
+        .iter()
+        .map(|r| y_of(r[r.len() - 1]))
+        .fold(f64::INFINITY, f64::min);
+    let mut first = Vec::with_capacity(rows.len());
+    let mut offsets = Vec::with_capacity(rows.len());
+    let mut ny = usize::MAX;
+    for r in &rows {
+        let f = r
+            .iter()
+            .position(|&k| y_of(k) >= y0 - tol)
+            .unwrap_or(r.len());
+        let Some(&k0) = r.get(f) else {
+            return Err(grid_err("the slices share no stretch of aperture".into()));
+        };
+        let d = (y_of(k0) - y0).max(0.0);
+        let n = ((y_end - y0 - d) / dy + 1e-6).floor() as i64 + 1;
+        ny = ny.min(usize::try_from(n).unwrap_or(0)).min(r.len() - f);
+        first.push(f);
+        offsets.push(d);
+    }
+    if ny < 2 {
+        return Err(grid_err(
+            "the slices share fewer than 2 lattice columns".into(),
+        ));
+    }
+    let x_a = plan.pulse_list[rows[0][0]].p_WH.x;
+    let z0 = plan.pulse_list[rows[0][0]].p_WH.z;
+    let nz = rows.len();
+    let p_ref = Vec3::from(plan.target_center_m);
+    // Move each lattice pulse onto its planned point.
+    let mut echoes: Vec<Vec<radar_model::Complex32>> = Vec::with_capacity(nz * ny);
+    let mut centres: Vec<(Vec3, Vec3)> = Vec::with_capacity(nz * ny);
+    for (i, r) in rows.iter().enumerate() {
+        for j in 0..ny {
+            let k = r[first[i] + j];
+            let rec = &acq.pulses[k];
+            let p_lat = Vec3::new(x_a, y0 + offsets[i] + j as f64 * dy, z0 + i as f64 * dz);
+            if (plan.pulse_list[k].p_WH - p_lat).norm() > 1e-6 * dy.min(dz.max(dy)) {
+                return Err(grid_err(format!(
+                    "pulse {k}: its planned position is not on the lattice (non-uniform cruise?)"
+                )));
+            }
+            let mid = rec.p_WMid();
+            let (tx, rx) = (p_lat + (rec.p_WTx - mid), p_lat + (rec.p_WRx - mid));
+            let pulse = BackprojectionPulse {
+                p_WTx: rec.p_WTx,
+                p_WRx: rec.p_WRx,
+                echo: &rec.echo,
+            };
+            echoes.push(radar_model::motion_compensate(
+                &acq.waveform,
+                &pulse,
+                &tx,
+                &rx,
+                &p_ref,
+                slab,
+            ));
+            centres.push((tx, rx));
+        }
+    }
+    let pulses: Vec<BackprojectionPulse<'_>> = centres
+        .iter()
+        .zip(&echoes)
+        .map(|((tx, rx), e)| BackprojectionPulse {
+            p_WTx: *tx,
+            p_WRx: *rx,
+            echo: e,
+        })
+        .collect();
+    let aperture = radar_model::PlanarAperture {
+        x_m: x_a,
+        y0_m: y0,
+        z0_m: z0,
+        dy_m: dy,
+        dz_m: if nz > 1 { dz } else { dy },
+        ny,
+        nz,
+    };
+    let lambda_min = plan.wavelength_min_m;
+    let dx = lambda_min / 8.0;
+    let (mut x_lo, mut x_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in [0, grid.len().saturating_sub(1)] {
+        let p = grid.position(k);
+        x_lo = x_lo.min(p.x);
+        x_hi = x_hi.max(p.x);
+    }
+    let spare = 6.0 * dx;
+    let opts = radar_model::RmaOptions {
+        window,
+        x_min_m: x_lo - spare,
+        x_max_m: x_hi + spare,
+        x_spacing_m: dx,
+        cross_upsample: 3,
+    };
+    let rma =
+        radar_model::range_migration_rows(&acq.waveform, &aperture, &offsets, &pulses, &opts)?;
+    let kc = TAU / acq.waveform.center_wavelength_m();
+    let complex = radar_model::resample_onto(&rma, grid, 2.0 * kc)?;
+    Ok(FormedImage {
+        image: Image {
+            grid: grid.clone(),
+            values: complex.iter().map(|z| z.norm()).collect(),
+        },
+        complex,
+    })
+}
+
 /// Image metrics of a formed image, from its complex values.
 pub fn image_metrics(
     formed: &FormedImage,
@@ -852,21 +1028,23 @@ pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunE
 
     let window = sp.imaging.window;
     let oversample = sp.imaging.oversample.unwrap_or(8);
-    let bar = bars.bar("image", grid.len() as u64);
     let slab = imaging_slab(scene);
-    let formed = form_image(&acq, window, oversample, &grid, slab.as_ref(), &|d| {
-        bar.set_position(d as u64)
-    })?;
-    bar.finish();
+    let image_on = |g: &Grid, label: &'static str| -> Result<FormedImage, RunError> {
+        let bar = bars.bar(label, g.len() as u64);
+        let im = match sp.imaging.algorithm {
+            Algorithm::Backprojection => {
+                form_image(&acq, window, oversample, g, slab.as_ref(), &|d| {
+                    bar.set_position(d as u64)
+                })?
+            }
+            Algorithm::Rma => form_image_rma(&acq, &plan, window, g, slab.as_ref())?,
+        };
+        bar.finish();
+        Ok(im)
+    };
+    let formed = image_on(&grid, "image")?;
     let slices = match &extra_slices {
-        Some(g) => {
-            let bar = bars.bar("slices", g.len() as u64);
-            let im = form_image(&acq, window, oversample, g, slab.as_ref(), &|d| {
-                bar.set_position(d as u64)
-            })?;
-            bar.finish();
-            Some(im.image)
-        }
+        Some(g) => Some(image_on(g, "slices")?.image),
         None => None,
     };
 

@@ -318,8 +318,14 @@ pub struct BoxObject {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Algorithm {
-    /// Time-domain backprojection.
+    /// Time-domain backprojection: exact delays from every measured pulse position to
+    /// every voxel, refracted through the scene's first wall.
     Backprojection,
+    /// Range migration (omega-k): the stripmap's constant-speed pulses moved onto a regular
+    /// lattice (first-order motion compensation to the target centre, rows shifted in the
+    /// aperture spectrum), imaged in the frequency domain, then interpolated onto the
+    /// voxels (see `sim::form_image_rma`).
+    Rma,
 }
 
 /// `[imaging.volume]`.

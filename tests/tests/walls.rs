@@ -1,6 +1,7 @@
 //! Pins through-the-wall imaging end to end: a point behind a 5 cm concrete-like wall
 //! (ε_r = 4) images at its true place with wall-aware backprojection (the wall's optical
-//! path (n − 1) d = 5 cm would otherwise push it back), and scene files refuse bad walls.
+//! path (n − 1) d = 5 cm would otherwise push it back), by range migration as well, and
+//! scene files refuse bad walls.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -35,7 +36,22 @@ size_m = [0.06, 0.06, 0.06]"#,
 
 #[test]
 fn a_point_behind_a_wall_images_at_its_place() {
-    let (m, plan, _) = common::image_scene(&wall_scene(""));
+    point_behind_the_wall("backprojection");
+}
+
+/// Range migration removes the wall's delay as seen at the target centre (sim's
+/// form_image_rma): exact for the point there.
+#[test]
+fn range_migration_images_a_point_behind_a_wall_at_its_place() {
+    point_behind_the_wall("rma");
+}
+
+fn point_behind_the_wall(algorithm: &str) {
+    let scene = wall_scene("").replace(
+        "algorithm = \"backprojection\"",
+        &format!("algorithm = \"{algorithm}\""),
+    );
+    let (m, plan, _) = common::image_scene(&scene);
     let o = &m.objects[0];
     let err = o.position_error_m.unwrap();
     let quarter = 0.25 * plan.cross_range_resolution_m[0];

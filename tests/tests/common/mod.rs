@@ -1,7 +1,6 @@
 //! Shared helpers of the end-to-end tests: small scene files and the twin binary.
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use sim::Rig;
 use std::path::{Path, PathBuf};
 
 /// The repository root.
@@ -66,29 +65,14 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 /// Plan, acquire with the ideal rig, image and evaluate a scene given as TOML.
 pub fn image_scene(toml: &str) -> (radar_model::metrics::Metrics, planner::Plan, sim::Scene) {
     let scene = sim::Scene::parse(std::path::Path::new("test.toml"), toml).unwrap();
-    let plan = sim::plan_scene(&scene).unwrap();
-    let model = sim::echo_model(&scene, &plan).unwrap();
-    let mut rig = sim::IdealRig {
-        radar: model,
-        head: planner::HeadGeometry {
-            tx_rx_offset_m: scene.spec.radar.tx_rx_offset_m,
+    let p = sim::execute(
+        &scene,
+        &sim::ExecuteOptions {
+            seed: None,
+            rig: sim::RigKind::Ideal,
+            progress: false,
         },
-        cross_polarised: false,
-        seed: 7,
-    };
-    let acq = rig.acquire(&plan, &|_, _| {}).unwrap();
-    let (grid, _) = sim::image_grids(&scene, &plan).unwrap();
-    let slab = sim::imaging_slab(&scene);
-    let formed = sim::form_image(
-        &acq,
-        scene.spec.imaging.window,
-        8,
-        &grid,
-        slab.as_ref(),
-        &|_| {},
     )
     .unwrap();
-    let objects = sim::metric_objects(&scene, &plan);
-    let m = sim::image_metrics(&formed, &objects, &sim::metrics_config(&plan)).unwrap();
-    (m, plan, scene)
+    (p.metrics, p.plan, scene)
 }
