@@ -86,11 +86,11 @@ fn acquisition(
     let mut u = move || ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0;
     let b = Vec3::new(0.0, 0.04, 0.0);
     let mut out = Vec::new();
-    for i in 0..ap.nz {
+    for (i, d) in off.iter().enumerate().take(ap.nz) {
         for j in 0..ap.ny {
             let m = Vec3::new(
                 ap.x_m,
-                ap.y0_m + off[i] + j as f64 * ap.dy_m,
+                ap.y0_m + d + j as f64 * ap.dy_m,
                 ap.z0_m + i as f64 * ap.dz_m,
             );
             let e = Vec3::new(u(), u(), u()) * jitter_m;
