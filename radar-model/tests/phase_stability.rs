@@ -1,6 +1,6 @@
 //! Pins the forward model's phase stability across the aperture: as the antenna pair moves
 //! in 0.25 mm steps, the echo phase of every kind of contribution (point, sphere specular
-//! + creeping wave, link, box face, a point seen through a refracting wall, through a
+//! and creeping wave, link, box face, a point seen through a refracting wall, through a
 //! plastic shell's front wall) follows the smooth geometric curve, with no pulse-to-pulse
 //! jitter (the known failure of ray tracers that breaks focusing).
 #![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
