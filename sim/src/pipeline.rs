@@ -530,13 +530,26 @@ pub struct FormedImage {
     pub complex: Vec<radar_model::Complex32>,
 }
 
-/// The slab the imager must see through: the scene's wall, if any.
+/// The slab the imager sees through: of the scene's walls (and plastic shells' front
+/// walls), the one that delays most, largest `(sqrt(ε_r) - 1) d` (the broadside one-way
+/// excess path, m); the first such wall on a tie. The others are not compensated: a
+/// thin shell behind a compensated wall shifts the image by its own `(n - 1) d` in range
+/// (2 mm for the suitcase's 3 mm lid) and defocuses by the angular variation of its excess
+/// `d (sqrt(n² - sin²θ) - cos θ)` (0.4 mm over 30° for the lid), well under a range cell.
 pub fn imaging_slab(scene: &Scene) -> Option<radar_model::Slab> {
-    scene.walls().first().map(|w| radar_model::Slab {
-        x_front_m: w.x_front_m,
-        thickness_m: w.thickness_m,
-        relative_permittivity: w.material.permittivity,
-    })
+    let excess = |w: &radar_model::Wall| (w.material.permittivity.sqrt() - 1.0) * w.thickness_m;
+    scene
+        .walls()
+        .iter()
+        .fold(None::<&radar_model::Wall>, |best, w| match best {
+            Some(b) if excess(b) >= excess(w) => Some(b),
+            _ => Some(w),
+        })
+        .map(|w| radar_model::Slab {
+            x_front_m: w.x_front_m,
+            thickness_m: w.thickness_m,
+            relative_permittivity: w.material.permittivity,
+        })
 }
 
 /// Form an image from an acquisition on `grid`; with a `slab`, delays of voxels behind it

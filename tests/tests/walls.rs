@@ -93,3 +93,31 @@ fn a_plastic_shell_is_seen_through_its_front_wall() {
     let slab = sim::imaging_slab(&s).unwrap();
     assert!((slab.relative_permittivity - 2.8).abs() < 1e-12);
 }
+
+/// With a wall and a plastic shell in the scene, the imager compensates the one that
+/// delays most ((n − 1) d: 5 cm for the wall, 2 mm for a 3 mm ε_r = 2.8 shell), whatever
+/// their order in the file.
+#[test]
+fn the_imager_compensates_the_wall_that_delays_most() {
+    use std::path::Path;
+    let shell = r#"[[objects]]
+kind = "box"
+name = "shell"
+center_m = [0.85, 0.0, 0.40]
+size_m = [0.1, 0.3, 0.3]
+material = "plastic"
+permittivity = 2.8
+wall_thickness_m = 0.003
+
+"#;
+    let text = wall_scene("").replacen("[[objects]]", &format!("{shell}[[objects]]"), 1);
+    let scene = sim::Scene::parse(Path::new("w.toml"), &text).unwrap();
+    assert_eq!(
+        scene.walls().len(),
+        2,
+        "the wall and the shell's front wall"
+    );
+    let slab = sim::imaging_slab(&scene).unwrap();
+    assert_eq!(slab.thickness_m, 0.05);
+    assert_eq!(slab.relative_permittivity, 4.0);
+}
