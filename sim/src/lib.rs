@@ -25,15 +25,16 @@ pub mod twin;
 pub use output::{MARKER, OutputError, Staging};
 pub use pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, RunOptions, RunProducts, RunSummary,
-    echo_model, execute, form_image, image_grids, image_metrics, imaging_slab, metric_objects,
-    metrics_config, plan_scene, plan_scene_with_robot, pretty, robot_plan, run, stripmap_request,
-    voxel_m, write_image_png, write_outputs,
+    echo_model, execute, form_image, image_grids, image_metrics, imaging_slab,
+    inject_phase_center_error, metric_objects, metrics_config, plan_scene, plan_scene_with_robot,
+    pretty, robot_plan, run, stripmap_request, voxel_m, write_image_png, write_outputs,
 };
 pub use radar_cmd::{RcsError, SphereRcs, sphere_rcs};
 pub use rig::{Acquisition, IdealRig, PulseRecord, PulseTruth, Rig, RigError, antennas};
 pub use rng::named_rng;
 pub use scene::{
-    AcquisitionSection, Algorithm, BoxObject, ImagingSection, ImuSection, LinkObject, Material,
-    Mode, ObjectKind, ObjectSection, ObjectTable, PointObject, Polarisation, RadarSection, Scene,
-    SceneError, SceneFile, SensorsSection, SphereObject, TargetSection, TwinSection, VolumeSection,
+    AcquisitionSection, Algorithm, BoxObject, ErrorsSection, ImagingSection, ImuSection,
+    LinkObject, Material, Mode, ObjectKind, ObjectSection, ObjectTable, PointObject, Polarisation,
+    RadarSection, Scene, SceneError, SceneFile, SensorsSection, SphereObject, TargetSection,
+    TwinSection, VolumeSection,
 };

@@ -847,8 +847,14 @@ pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunE
 
     let bars = crate::progress::Bars::new(opts.progress);
     let bar = bars.bar("acquire", plan.pulse_list.len() as u64);
-    let acq = rig.acquire(&plan, &|done, _| bar.set_position(done as u64))?;
+    let mut acq = rig.acquire(&plan, &|done, _| bar.set_position(done as u64))?;
     bar.finish();
+    let sigma = sp
+        .errors
+        .as_ref()
+        .and_then(|e| e.phase_center_sigma_m)
+        .unwrap_or(0.0);
+    inject_phase_center_error(&mut acq, sigma, seed);
 
     let window = sp.imaging.window;
     let oversample = sp.imaging.oversample.unwrap_or(8);
@@ -884,6 +890,35 @@ pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunE
         metrics,
         pose,
     })
+}
+
+/// Add the scene's phase-centre error (`[errors] phase_center_sigma_m`, σ in m) to the
+/// *measured* positions of an acquisition: pulse k's two measured phase centres move
+/// together by e_k, whose three world components are i.i.d. N(0, σ²) from
+/// `named_rng(seed, "phase-centre-error", k)`. The truth and the echoes are untouched, so
+/// the imager focuses with a position error of exactly e_k. σ = 0 changes nothing.
+///
+/// For a scatterer seen along the unit line of sight u (Tx and Rx directions nearly
+/// equal), the two-way path error is ≈ 2 u·e_k, with u·e_k ~ N(0, σ²) for any u; at
+/// wavenumber k = 2π/λ the phase error is 4π u·e_k / λ of standard deviation
+/// σ_φ = 4πσ/λ. The coherent sum over many pulses keeps the mean phasor
+/// E[exp(jφ)] = exp(−σ_φ²/2) of its amplitude, i.e. a peak power loss of
+/// exp(−(4πσ/λ)²) (valid for σ well below the range resolution, and while the loss stays
+/// above the incoherent floor of ~1/N_pulses).
+pub fn inject_phase_center_error(acq: &mut Acquisition, sigma_m: f64, seed: u64) {
+    if sigma_m <= 0.0 {
+        return;
+    }
+    for (k, p) in acq.pulses.iter_mut().enumerate() {
+        let mut rng = crate::rng::named_rng(seed, "phase-centre-error", k as u64);
+        let e = Vec3::new(
+            radar_model::standard_normal(&mut rng),
+            radar_model::standard_normal(&mut rng),
+            radar_model::standard_normal(&mut rng),
+        ) * sigma_m;
+        p.p_WTx += e;
+        p.p_WRx += e;
+    }
 }
 
 /// Write a run's files into `out_dir` (staged, then moved into place at once); returns

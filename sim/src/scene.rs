@@ -427,6 +427,26 @@ pub struct TwinSection {
     pub trigger_jitter_s: Option<f64>,
     /// Settling time before the first pulse (s; default 0.5).
     pub settle_s: Option<f64>,
+    /// Calibration error of the arm's link lengths: the simulated (true) arm has every
+    /// joint origin of the URDF moved along its own offset direction by δ_j ~ N(0, σ²),
+    /// drawn per joint from the run's `named_rng(seed, "link-calibration", j)`, while the
+    /// planner and the estimator keep the nominal URDF (m, σ; default 0).
+    pub link_length_error_sigma_m: Option<f64>,
+    /// Payload at the radar head: a point mass added at the head link's origin in the
+    /// simulated arm (kg; default 0). It loads the steppers; the controller does not know
+    /// it.
+    pub payload_kg: Option<f64>,
+}
+
+/// `[errors]`: errors injected into what the rig reports, for any rig.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErrorsSection {
+    /// Phase-centre error: pulse k's *measured* head position (hence both measured phase
+    /// centres, shifted together) gets a vector e_k with i.i.d. N(0, σ²) components along
+    /// each world axis, from `named_rng(seed, "phase-centre-error", k)`; the true
+    /// positions and the echoes are untouched (m, σ per axis; default 0).
+    pub phase_center_sigma_m: Option<f64>,
 }
 
 /// `[robot]`: the arm that carries the radar head, and where it stands.
@@ -489,6 +509,8 @@ pub struct SceneFile {
     pub robot: Option<RobotSection>,
     /// Physics-twin settings.
     pub twin: Option<TwinSection>,
+    /// Errors injected into the rig's measured positions.
+    pub errors: Option<ErrorsSection>,
     /// Collision-only geometry.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSection>,
@@ -976,11 +998,20 @@ impl Scene {
             nonneg_opt("twin.physics_hz", t.physics_hz, true)?;
             nonneg_opt("twin.trigger_jitter_s", t.trigger_jitter_s, false)?;
             nonneg_opt("twin.settle_s", t.settle_s, false)?;
+            nonneg_opt(
+                "twin.link_length_error_sigma_m",
+                t.link_length_error_sigma_m,
+                false,
+            )?;
+            nonneg_opt("twin.payload_kg", t.payload_kg, false)?;
             if t.physics_hz
                 .is_some_and(|h| !(100.0..=100_000.0).contains(&h))
             {
                 return Err(self.error("twin.physics_hz", "must be 100..=100000 Hz"));
             }
+        }
+        if let Some(e) = &s.errors {
+            nonneg_opt("errors.phase_center_sigma_m", e.phase_center_sigma_m, false)?;
         }
         if let Some(r) = &s.robot {
             fin("robot.base_m", &r.base_m)?;

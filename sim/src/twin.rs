@@ -54,6 +54,10 @@ pub struct TwinSpec {
     pub joint_friction_fraction: f64,
     /// The estimator.
     pub estimator: EstimatorSpec,
+    /// Calibration error of the link lengths (m, σ): see [`true_robot`].
+    pub link_length_error_sigma_m: f64,
+    /// Point mass at the head link's origin in the simulated arm only (kg).
+    pub payload_kg: f64,
 }
 
 /// R17 drive figures (facts.md: steps per 90° on one unit; 1.8° motors at 8 microsteps,
@@ -98,6 +102,10 @@ impl TwinSpec {
             spec.physics_hz = t.physics_hz.unwrap_or(spec.physics_hz);
             spec.trigger_jitter_s = t.trigger_jitter_s.unwrap_or(spec.trigger_jitter_s);
             spec.settle_s = t.settle_s.unwrap_or(spec.settle_s);
+            spec.link_length_error_sigma_m = t
+                .link_length_error_sigma_m
+                .unwrap_or(spec.link_length_error_sigma_m);
+            spec.payload_kg = t.payload_kg.unwrap_or(spec.payload_kg);
         }
         Ok(spec)
     }
@@ -148,6 +156,8 @@ impl TwinSpec {
             // Assumed: 2 % of the effort limit, a typical gearbox loss at standstill.
             joint_friction_fraction: 0.02,
             estimator,
+            link_length_error_sigma_m: 0.0,
+            payload_kg: 0.0,
         }
     }
 }
@@ -300,6 +310,53 @@ pub fn arm_model(
     ))
 }
 
+/// The arm as it really is, when it differs from the nominal `robot` that the planner and
+/// the estimator use:
+///
+/// * **Link lengths**: every joint origin `p_PJ` (the offset of joint j in its parent
+///   link, m) with a non-zero length becomes `p_PJ + δ_j p_PJ / |p_PJ|`, δ_j ~ N(0, σ²)
+///   with σ = `link_length_error_sigma_m`, drawn from `named_rng(seed, "link-calibration",
+///   j)` (j the URDF joint index). The rotations stay nominal. This is a length
+///   calibration error of each link (a pure translation error of a joint origin along its
+///   own offset); an error of a few tenths of a millimetre per joint is typical of an
+///   uncalibrated arm.
+/// * **Payload**: a point mass m = `payload_kg` at the head link's origin, lumped into the
+///   head link: mass `m_h + m`, centre of mass `(m_h c_h + m · 0) / (m_h + m)`, inertia
+///   about the new centre by the parallel-axis theorem (the point mass has none of its
+///   own).
+///
+/// With both zero it returns `robot` unchanged.
+pub fn true_robot(robot: &Robot, spec: &TwinSpec, seed: u64) -> Robot {
+    let mut r = robot.clone();
+    let sigma = spec.link_length_error_sigma_m;
+    if sigma > 0.0 {
+        for (j, joint) in r.joints.iter_mut().enumerate() {
+            let mut rng = named_rng(seed, "link-calibration", j as u64);
+            let t = joint.X_PJ.translation.vector;
+            let len = t.norm();
+            if len > 0.0 {
+                let d = sigma * standard_normal(&mut rng);
+                joint.X_PJ.translation.vector = t * ((len + d) / len);
+            }
+        }
+    }
+    let m = spec.payload_kg;
+    if m > 0.0
+        && let Some(h) = r.head
+        && let Some(link) = r.links.get_mut(h)
+    {
+        let total = link.mass_kg + m;
+        let c_new = link.p_LCm * (link.mass_kg / total);
+        let shift = |mass: f64, d: Vector3<f64>| {
+            mass * (Matrix3::identity() * d.norm_squared() - d * d.transpose())
+        };
+        link.I_LCm_L = link.I_LCm_L + shift(link.mass_kg, link.p_LCm - c_new) + shift(m, -c_new);
+        link.p_LCm = c_new;
+        link.mass_kg = total;
+    }
+    r
+}
+
 /// The physics twin.
 #[derive(Debug, Clone)]
 pub struct TwinRig {
@@ -353,7 +410,17 @@ impl Rig for TwinRig {
         let rp = &self.robot;
         let robot = &rp.robot;
         let physics = |e: String| RigError::Physics { reason: e };
+        // The simulated arm is the true one; the estimator's kinematics and the head offset
+        // from the IMU (X_IH) stay nominal.
+        let real = true_robot(robot, spec, self.seed);
         let (model, frames) = arm_model(
+            &real,
+            &rp.config.X_WB,
+            &spec.steppers,
+            spec.joint_friction_fraction,
+        )
+        .map_err(|e| physics(e.to_string()))?;
+        let (_, nominal_frames) = arm_model(
             robot,
             &rp.config.X_WB,
             &spec.steppers,
@@ -369,7 +436,7 @@ impl Rig for TwinRig {
             .position(|l| l.name == spec.imu_link)
             .ok_or_else(|| physics(format!("no IMU link {:?}", spec.imu_link)))?;
         let (fh, fi) = (frames[head_link], frames[imu_idx]);
-        let X_IH = fi.X_ML.inverse() * fh.X_ML;
+        let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
         let dt = 1.0 / spec.physics_hz;
         let q_start = interp_q(&rp.trajectory, 0.0);
         let mut arm = ArmSim::new(
