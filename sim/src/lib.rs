@@ -9,9 +9,11 @@
 pub mod arm;
 pub mod bench;
 pub mod estimation;
+pub mod mc;
 pub mod npy;
 mod output;
 mod pipeline;
+pub mod plot;
 mod progress;
 pub mod radar_cmd;
 pub mod raster;

@@ -49,6 +49,44 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
+    /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Mc {
+        /// Scene file (TOML).
+        #[arg(required = true)]
+        scene: Option<PathBuf>,
+        /// Runs in the whole study (default: the size of the --vary grid).
+        #[arg(long)]
+        runs: Option<usize>,
+        /// KEY=V1,V2,.. (grid) or KEY=LO..HI (uniform draw per run); KEY is the setting's
+        /// dotted path in the scene file (see --list-keys). Repeatable.
+        #[arg(long, allow_hyphen_values = true)]
+        vary: Vec<String>,
+        /// Study seed S: run i's generators derive from (S, i) (default: the scene's seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder (default: out/mc-NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Which rig executes each run.
+        #[arg(long, value_enum, default_value = "auto")]
+        rig: RigKind,
+        /// Run only shard I of N (the runs with index mod N = I), e.g. 3/8.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Continue the study in --out, skipping runs that have a row.
+        #[arg(long)]
+        resume: bool,
+        /// Print every setting a study can vary (`KEY DEFAULT UNIT`) and stop.
+        #[arg(long)]
+        list_keys: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        #[command(subcommand)]
+        merge: Option<McCommand>,
+    },
     /// Sensor models on their own.
     Sensors {
         #[command(subcommand)]
@@ -68,6 +106,19 @@ enum Command {
     Robot {
         #[command(subcommand)]
         what: RobotCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum McCommand {
+    /// Join the shards of a study (folders written with --shard) into one folder.
+    Merge {
+        /// Shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged study's folder (must not hold a study).
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -222,7 +273,9 @@ fn main() -> ExitCode {
                 || matches!(e.downcast_ref::<RunError>(), Some(RunError::Scene(_)))
                 || e.downcast_ref::<RcsError>()
                     .is_some_and(RcsError::is_bad_input)
-                || e.downcast_ref::<robot_cmd::RobotCmdError>().is_some();
+                || e.downcast_ref::<robot_cmd::RobotCmdError>().is_some()
+                || e.downcast_ref::<sim::mc::McError>()
+                    .is_some_and(sim::mc::McError::is_bad_input);
             eprintln!("error: {e:#}");
             ExitCode::from(if bad_input { EXIT_BAD_INPUT } else { 1 })
         }
@@ -326,6 +379,67 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     p.max_m.map(|v| v * 1e3)
                 );
             }
+            Ok(())
+        }
+        Command::Mc {
+            scene,
+            runs,
+            vary,
+            seed,
+            out,
+            rig,
+            shard,
+            resume,
+            list_keys,
+            quiet,
+            merge,
+        } => {
+            if let Some(McCommand::Merge { dirs, out }) = merge {
+                let r = sim::mc::merge(&dirs, &out)?;
+                outln!(
+                    "merged {} folders into {}: {} rows ({} failed), {} runs missing",
+                    dirs.len(),
+                    r.out.display(),
+                    r.rows,
+                    r.failed,
+                    r.missing
+                );
+                return Ok(());
+            }
+            let Some(scene) = scene else {
+                return Err(BadArgs("twin mc needs a scene file".into()).into());
+            };
+            if list_keys {
+                Scene::load(&scene)?;
+                for k in sim::mc::keys::vary_keys() {
+                    outln!("{} {:?} {}", k.key, k.default, k.unit);
+                }
+                return Ok(());
+            }
+            let shard = shard.as_deref().map(sim::mc::parse_shard).transpose()?;
+            let out = match out {
+                Some(o) => o,
+                None => PathBuf::from("out").join(format!("mc-{}", Scene::load(&scene)?.spec.name)),
+            };
+            let r = sim::mc::run_study(&sim::mc::StudyOptions {
+                scene,
+                runs,
+                vary,
+                seed,
+                rig,
+                shard,
+                out,
+                resume,
+                progress: !quiet && std::io::stderr().is_terminal(),
+            })?;
+            outln!(
+                "wrote {}: {} rows ({} run now, {} failed), {} runs of this shard missing",
+                r.out.display(),
+                r.rows,
+                r.ran,
+                r.failed,
+                r.missing
+            );
             Ok(())
         }
         Command::Sensors {

@@ -23,11 +23,11 @@ pub const TARGET_PLOT_PX: u32 = 600;
 pub const MAX_CANVAS_PX: u32 = 16_384;
 
 /// Integer scale factor of the 5 x 7 bitmap font.
-const TEXT_SCALE: i64 = 2;
+pub(crate) const TEXT_SCALE: i64 = 2;
 /// Glyph cell width in font pixels.
 const GLYPH_W: i64 = 5;
 /// Glyph cell height in font pixels, including two rows of descenders.
-const GLYPH_H: i64 = 9;
+pub(crate) const GLYPH_H: i64 = 9;
 /// Height of capitals and digits in font pixels.
 const CAP_H: i64 = 7;
 /// Horizontal advance per character in font pixels (glyph plus one column of spacing).
@@ -181,19 +181,19 @@ pub fn save_png(panels: &[Heatmap<'_>], path: &Path) -> Result<(), RasterError> 
 
 /// Axis-aligned pixel rectangle; `x`/`y` inclusive, `right`/`bottom` exclusive.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Rect {
-    x: i64,
-    y: i64,
-    w: i64,
-    h: i64,
+pub(crate) struct Rect {
+    pub(crate) x: i64,
+    pub(crate) y: i64,
+    pub(crate) w: i64,
+    pub(crate) h: i64,
 }
 
 impl Rect {
-    fn right(self) -> i64 {
+    pub(crate) fn right(self) -> i64 {
         self.x.saturating_add(self.w)
     }
 
-    fn bottom(self) -> i64 {
+    pub(crate) fn bottom(self) -> i64 {
         self.y.saturating_add(self.h)
     }
 
@@ -201,7 +201,7 @@ impl Rect {
         x >= self.x && x < self.right() && y >= self.y && y < self.bottom()
     }
 
-    fn of_image(img: &RgbImage) -> Self {
+    pub(crate) fn of_image(img: &RgbImage) -> Self {
         Self {
             x: 0,
             y: 0,
@@ -325,9 +325,9 @@ fn validate(panel: &Heatmap<'_>, index: usize) -> Result<(AxisMap, AxisMap), Ras
 
 /// One axis tick: world value and its printed label.
 #[derive(Debug, Clone, PartialEq)]
-struct Tick {
-    value: f64,
-    label: String,
+pub(crate) struct Tick {
+    pub(crate) value: f64,
+    pub(crate) label: String,
 }
 
 /// Placement of one panel on the canvas.
@@ -363,7 +363,7 @@ struct Layout {
 }
 
 /// Width (px) of `text` at `scale`.
-fn text_width(text: &str, scale: i64) -> i64 {
+pub(crate) fn text_width(text: &str, scale: i64) -> i64 {
     let n = i64::try_from(text.chars().count()).unwrap_or(i64::MAX);
     if n == 0 {
         0
@@ -496,7 +496,7 @@ fn layout(panels: &[Heatmap<'_>]) -> Result<Layout, RasterError> {
 
 /// "Nice" ticks within `[lo, hi]`: 1, 2 or 5 x 10^k apart (2.5 x 10^k if none of those
 /// gives 4 to 7 ticks), as close to 5 or 6 ticks as possible.
-fn nice_ticks(lo: f64, hi: f64) -> Vec<Tick> {
+pub(crate) fn nice_ticks(lo: f64, hi: f64) -> Vec<Tick> {
     let span = hi - lo;
     if !(lo.is_finite() && hi.is_finite() && span.is_finite() && span > 0.0) {
         return Vec::new();
@@ -572,7 +572,7 @@ fn tick_label(value: f64, exp: i32, sci: bool) -> String {
 // ---------------------------------------------------------------------------------------------
 
 /// Set one pixel if it lies inside `clip` and the image.
-fn put(img: &mut RgbImage, clip: Rect, x: i64, y: i64, color: Rgb<u8>) {
+pub(crate) fn put(img: &mut RgbImage, clip: Rect, x: i64, y: i64, color: Rgb<u8>) {
     if !clip.contains(x, y) {
         return;
     }
@@ -584,7 +584,7 @@ fn put(img: &mut RgbImage, clip: Rect, x: i64, y: i64, color: Rgb<u8>) {
 }
 
 /// Fill a rectangle, clipped to the image.
-fn fill_rect(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
+pub(crate) fn fill_rect(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
     let clip = Rect::of_image(img);
     let (x0, x1) = (r.x.max(0), r.right().min(clip.w));
     let (y0, y1) = (r.y.max(0), r.bottom().min(clip.h));
@@ -596,7 +596,7 @@ fn fill_rect(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
 }
 
 /// Draw a 1-px frame just outside `r`.
-fn frame(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
+pub(crate) fn frame(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
     fill_rect(
         img,
         Rect {
@@ -641,7 +641,7 @@ fn frame(img: &mut RgbImage, r: Rect, color: Rgb<u8>) {
 
 /// Text direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Dir {
+pub(crate) enum Dir {
     /// Left to right.
     Right,
     /// Bottom to top (rotated 90 degrees counter-clockwise).
@@ -650,14 +650,14 @@ enum Dir {
 
 /// How to draw a string.
 #[derive(Debug, Clone, Copy)]
-struct TextStyle {
-    scale: i64,
-    dir: Dir,
-    color: Rgb<u8>,
+pub(crate) struct TextStyle {
+    pub(crate) scale: i64,
+    pub(crate) dir: Dir,
+    pub(crate) color: Rgb<u8>,
 }
 
 impl TextStyle {
-    const fn new(color: Rgb<u8>) -> Self {
+    pub(crate) const fn new(color: Rgb<u8>) -> Self {
         Self {
             scale: TEXT_SCALE,
             dir: Dir::Right,
@@ -670,7 +670,14 @@ impl TextStyle {
 ///
 /// The box is `text_width` wide and `GLYPH_H * scale` tall for [`Dir::Right`], transposed
 /// for [`Dir::Up`].
-fn draw_text(img: &mut RgbImage, clip: Rect, x: i64, y: i64, text: &str, style: TextStyle) {
+pub(crate) fn draw_text(
+    img: &mut RgbImage,
+    clip: Rect,
+    x: i64,
+    y: i64,
+    text: &str,
+    style: TextStyle,
+) {
     let scale = style.scale.max(1);
     let len = text_width(text, scale);
     for (i, ch) in text.chars().enumerate() {

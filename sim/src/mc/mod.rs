@@ -1,0 +1,919 @@
+//! Monte-Carlo studies: many runs of one scene with sensor and model settings varied, one
+//! row of figures per run.
+//!
+//! # A study
+//! `twin mc SCENE --runs N --vary KEY=V1,V2,.. --vary KEY=LO..HI --seed S --out DIR`.
+//! Run i (0-based) of a study with seed S:
+//!
+//! * **Settings**: the `--vary` keys given as lists form a grid (their Cartesian product,
+//!   the last key changing fastest, G points); run i takes grid point `i mod G`. A key given
+//!   as `LO..HI` is drawn uniformly in [LO, HI) for each run from
+//!   `named_rng(S, "mc-draw", i)`, one draw per such key in the order given.
+//! * **Seed**: the run's scene seed is `named_rng(S, "mc-run", i).next_u64() >> 1` (63 bits,
+//!   so it fits a signed 64-bit column); every generator of the run (radar noise, IMU,
+//!   encoders, trigger jitter, link calibration, phase-centre error) derives from it.
+//! * **Scene**: the scene text with the run's settings set ([`keys::override_scene`]), run
+//!   through [`crate::execute`] with the chosen rig; nothing is written per run.
+//!
+//! A run's row therefore depends on (scene, S, i, the `--vary` list) only: not on the
+//! thread count, the shard, or which runs came before. The one exception is `wall_s`, the
+//! run's wall time, which is measured; comparisons of studies leave it out.
+//!
+//! # The row
+//! `run, seed`, one column per varied key (its value, in the key's unit), `status` ("ok" or
+//! "error"), `error` (the reason, for a failed run), then the figures:
+//!
+//! | column | meaning |
+//! |---|---|
+//! | `pose_error_rms_m`, `pose_error_max_m` | estimated − true phase-centre mid-point: RMS of its length over the pulses, and its largest length (m) |
+//! | `tracking_error_rms_m`, `tracking_error_max_m` | true − planned mid-point, the same (m) |
+//! | `peak_gain_db_mean`, `peak_gain_db_min` | per object `20 log10 |I(x*)/I_ref(x*_ref)|` against the ideal-rig, noise-free image of the unvaried scene (computed once per study): the mean over objects and the worst (dB; negative is a loss) |
+//! | `pslr_db_max`, `islr_db_max` | the worst (highest) PSLR and ISLR over objects and image axes (dB) |
+//! | `width_3db_x_m`, `_y_m`, `_z_m` | 3 dB width along world x, y, z, mean over objects (m; empty for an axis the image lacks) |
+//! | `position_error_rms_m`, `position_error_max_m` | distance from each object's peak to its reference, RMS and largest over objects (m) |
+//! | `resolved_pairs`, `pairs` | neighbouring pairs resolved, and listed |
+//! | `entropy_nats`, `contrast` | image entropy (nats) and contrast |
+//! | `wall_s` | the run's wall time (s; not deterministic) |
+//!
+//! Metrics are as [`radar_model::metrics`] defines them. A run that fails (a bad value,
+//! a twin that went non-finite, even a panic) is a row with `status = error` and its
+//! reason: the study goes on.
+//!
+//! # Files in DIR
+//! `study.json` (what the study is: scene path and a hash of its text, seed, runs, the
+//! `--vary` list, rig, shard), `results.csv` (a row appended and flushed as each run
+//! finishes; sorted by run when the study ends), `results.parquet` (rewritten, sorted by
+//! run, after each finished run), and at the end `summary.json` and `plot_<metric>.png`
+//! ([`summary`]).
+//!
+//! `--resume` reads `results.csv` (cutting off a half-written last line) and runs only the
+//! runs that have no row; `--shard I/N` runs the runs with `i mod N = I`; `twin mc merge`
+//! joins shards into one table identical to an unsharded study's.
+
+pub mod keys;
+pub mod summary;
+pub mod table;
+
+use crate::pipeline::{
+    ExecuteOptions, FormedImage, RigKind, RunError, echo_model, execute, form_image, image_grids,
+    imaging_slab, metrics_config, plan_scene,
+};
+use crate::rig::{IdealRig, Rig};
+use crate::rng::named_rng;
+use crate::scene::{Scene, SceneError};
+use keys::KeyError;
+use planner::HeadGeometry;
+use radar_model::metrics::{self, MetricsInput};
+use rand_core::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use table::{Cell, Kind, Schema, TableError};
+
+/// Why a study could not run (a failed *run* is a row, not an error).
+#[derive(Debug, thiserror::Error)]
+pub enum McError {
+    /// The scene file is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A `--vary` argument is malformed or names an unknown key.
+    #[error("--vary {arg}: {reason}")]
+    Vary {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Another bad argument (`--runs`, `--shard`).
+    #[error("{0}")]
+    Args(String),
+    /// The unvaried scene cannot be imaged by the ideal rig (the gain reference).
+    #[error("reference image of the scene: {0}")]
+    Reference(#[from] RunError),
+    /// The output folder holds something else.
+    #[error("{path}: {reason}")]
+    Folder {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// Reading or writing a table failed.
+    #[error(transparent)]
+    Table(#[from] TableError),
+    /// Writing the summary or a plot failed.
+    #[error("{path}: {reason}")]
+    Output {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl McError {
+    /// True if the error is bad input (exit code 2).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            McError::Scene(_)
+                | McError::Vary { .. }
+                | McError::Args(_)
+                | McError::Folder { .. }
+                | McError::Reference(RunError::Scene(_))
+        )
+    }
+}
+
+/// How one key varies.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Vary {
+    /// A list of values: one grid axis.
+    Grid {
+        /// The key.
+        key: String,
+        /// The values (key's unit).
+        values: Vec<f64>,
+    },
+    /// A uniform draw in [lo, hi) per run.
+    Range {
+        /// The key.
+        key: String,
+        /// Lower bound (key's unit).
+        lo: f64,
+        /// Upper bound (key's unit).
+        hi: f64,
+    },
+}
+
+impl Vary {
+    /// The key.
+    pub fn key(&self) -> &str {
+        match self {
+            Vary::Grid { key, .. } | Vary::Range { key, .. } => key,
+        }
+    }
+
+    /// Parse `KEY=V1,V2,..` or `KEY=LO..HI`.
+    pub fn parse(arg: &str) -> Result<Self, McError> {
+        let bad = |reason: String| McError::Vary {
+            arg: arg.to_string(),
+            reason,
+        };
+        let (key, vals) = arg
+            .split_once('=')
+            .ok_or_else(|| bad("expected KEY=V1,V2,.. or KEY=LO..HI".into()))?;
+        let key = key.trim().to_string();
+        if keys::find_key(&key).is_none() {
+            return Err(bad(format!(
+                "{key:?} is not a setting a study can vary (see `twin mc SCENE --list-keys`)"
+            )));
+        }
+        let num = |s: &str| -> Result<f64, McError> {
+            let v: f64 = s
+                .trim()
+                .parse()
+                .map_err(|e| bad(format!("{:?}: {e}", s.trim())))?;
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(bad(format!("{v} is not a finite number")))
+            }
+        };
+        if let Some((lo, hi)) = vals.split_once("..") {
+            let (lo, hi) = (num(lo)?, num(hi)?);
+            if hi <= lo {
+                return Err(bad(format!("the range {lo}..{hi} is empty")));
+            }
+            Ok(Vary::Range { key, lo, hi })
+        } else {
+            let values = vals.split(',').map(num).collect::<Result<Vec<_>, _>>()?;
+            Ok(Vary::Grid { key, values })
+        }
+    }
+}
+
+/// What a study is: everything a row depends on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyFile {
+    /// Format version of this file.
+    pub version: u32,
+    /// The scene file as given.
+    pub scene: String,
+    /// FNV-1a 64 hash of the scene text (hex), so a resumed or merged study is the same.
+    pub scene_fnv1a: String,
+    /// Study seed S.
+    pub seed: u64,
+    /// Runs in the whole study (all shards).
+    pub runs: usize,
+    /// The `--vary` arguments, in order.
+    pub vary: Vec<String>,
+    /// The rig ("auto", "twin", "ideal").
+    pub rig: String,
+    /// This folder's shard [I, N] ([0, 1] unsharded).
+    pub shard: [usize; 2],
+}
+
+impl StudyFile {
+    fn same_study(&self, o: &StudyFile) -> bool {
+        StudyFile {
+            shard: [0, 1],
+            ..self.clone()
+        } == StudyFile {
+            shard: [0, 1],
+            ..o.clone()
+        }
+    }
+}
+
+fn fnv1a_hex(text: &str) -> String {
+    let h = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{h:016x}")
+}
+
+fn rig_name(r: RigKind) -> &'static str {
+    match r {
+        RigKind::Auto => "auto",
+        RigKind::Twin => "twin",
+        RigKind::Ideal => "ideal",
+    }
+}
+
+/// Options of [`run_study`].
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// Runs in the whole study; default: the grid size (1 without a grid).
+    pub runs: Option<usize>,
+    /// `--vary` arguments.
+    pub vary: Vec<String>,
+    /// Study seed S (default: the scene's seed).
+    pub seed: Option<u64>,
+    /// The rig.
+    pub rig: RigKind,
+    /// Run only shard I of N.
+    pub shard: Option<(usize, usize)>,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Continue a study in `out`.
+    pub resume: bool,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// What a finished study (or shard) reports.
+#[derive(Debug, Clone)]
+pub struct StudyReport {
+    /// The folder.
+    pub out: PathBuf,
+    /// Rows in the table now.
+    pub rows: usize,
+    /// Runs done by this call.
+    pub ran: usize,
+    /// Of all rows, how many failed.
+    pub failed: usize,
+    /// Runs of this folder's shard (of the whole study, for a merge) that have no row.
+    pub missing: usize,
+}
+
+/// A study ready to run.
+#[derive(Debug)]
+pub struct Study {
+    /// The scene file.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// The scene as loaded.
+    pub scene: Scene,
+    /// The varied keys.
+    pub vary: Vec<Vary>,
+    /// Study seed.
+    pub seed: u64,
+    /// Runs in the whole study.
+    pub runs: usize,
+    /// The rig.
+    pub rig: RigKind,
+}
+
+impl Study {
+    /// Load the scene and check the arguments.
+    pub fn new(
+        path: &Path,
+        vary: &[String],
+        runs: Option<usize>,
+        seed: Option<u64>,
+        rig: RigKind,
+    ) -> Result<Self, McError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path.to_path_buf(),
+            line_col: None,
+            key: None,
+            reason: format!("cannot read the scene file: {e}"),
+        })?;
+        let scene = Scene::parse(path, &text)?;
+        let vary: Vec<Vary> = vary
+            .iter()
+            .map(|a| Vary::parse(a))
+            .collect::<Result<_, _>>()?;
+        for (i, v) in vary.iter().enumerate() {
+            if vary[..i].iter().any(|w| w.key() == v.key()) {
+                return Err(McError::Vary {
+                    arg: v.key().to_string(),
+                    reason: "the key is varied twice".into(),
+                });
+            }
+        }
+        // Every value must make a valid scene on its own: bad input stops the study here
+        // (exit code 2) instead of failing run after run.
+        for v in &vary {
+            let values = match v {
+                Vary::Grid { values, .. } => values.clone(),
+                Vary::Range { lo, hi, .. } => vec![*lo, *hi],
+            };
+            for x in values {
+                keys::override_scene(path, &text, &[(v.key().to_string(), x)]).map_err(|e| {
+                    McError::Vary {
+                        arg: vary_arg(v),
+                        reason: e.to_string(),
+                    }
+                })?;
+            }
+        }
+        let grid: usize = vary
+            .iter()
+            .map(|v| match v {
+                Vary::Grid { values, .. } => values.len(),
+                Vary::Range { .. } => 1,
+            })
+            .product();
+        let runs = runs.unwrap_or(grid);
+        if runs == 0 {
+            return Err(McError::Args("--runs must be at least 1".into()));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            seed: seed.unwrap_or_else(|| scene.seed()),
+            text,
+            scene,
+            vary,
+            runs,
+            rig,
+        })
+    }
+
+    /// The study file of shard `shard` of this study.
+    pub fn file(&self, shard: [usize; 2]) -> StudyFile {
+        StudyFile {
+            version: 1,
+            scene: self.path.display().to_string(),
+            scene_fnv1a: fnv1a_hex(&self.text),
+            seed: self.seed,
+            runs: self.runs,
+            vary: self.vary.iter().map(vary_arg).collect(),
+            rig: rig_name(self.rig).into(),
+            shard,
+        }
+    }
+
+    /// The settings of run i: (key, value) in `--vary` order.
+    pub fn settings(&self, i: usize) -> Vec<(String, f64)> {
+        let mut rng = named_rng(self.seed, "mc-draw", i as u64);
+        // Grid index: the last grid key changes fastest.
+        let sizes: Vec<usize> = self
+            .vary
+            .iter()
+            .map(|v| match v {
+                Vary::Grid { values, .. } => values.len(),
+                Vary::Range { .. } => 1,
+            })
+            .collect();
+        let g: usize = sizes.iter().product();
+        let mut rest = i % g.max(1);
+        let mut idx = vec![0usize; sizes.len()];
+        for k in (0..sizes.len()).rev() {
+            idx[k] = rest % sizes[k];
+            rest /= sizes[k];
+        }
+        self.vary
+            .iter()
+            .zip(&idx)
+            .map(|(v, &j)| match v {
+                Vary::Grid { key, values } => (key.clone(), values[j]),
+                Vary::Range { key, lo, hi } => {
+                    // 53 random bits → [0, 1).
+                    let u = (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+                    (key.clone(), lo + (hi - lo) * u)
+                }
+            })
+            .collect()
+    }
+
+    /// The scene seed of run i.
+    pub fn run_seed(&self, i: usize) -> u64 {
+        named_rng(self.seed, "mc-run", i as u64).next_u64() >> 1
+    }
+
+    /// The table's columns.
+    pub fn schema(&self) -> Schema {
+        schema(
+            &self
+                .vary
+                .iter()
+                .map(|v| v.key().to_string())
+                .collect::<Vec<_>>(),
+        )
+    }
+
+    /// The gain reference: the unvaried scene through the ideal rig, without noise.
+    pub fn reference(&self) -> Result<FormedImage, RunError> {
+        reference_image(&self.scene)
+    }
+
+    /// Run i: its row (never an error: a failure is a row with its reason).
+    pub fn run(&self, i: usize, reference: &FormedImage) -> Vec<Cell> {
+        let t0 = std::time::Instant::now();
+        let settings = self.settings(i);
+        let seed = self.run_seed(i);
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.figures(&settings, seed, reference)
+        }));
+        let figures = match result {
+            Ok(r) => r,
+            Err(p) => Err(format!(
+                "the run panicked: {}",
+                p.downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| p.downcast_ref::<String>().cloned())
+                    .unwrap_or_default()
+            )),
+        };
+        let mut row = vec![Cell::Int(Some(i as i64)), Cell::Int(Some(seed as i64))];
+        row.extend(settings.iter().map(|(_, v)| Cell::Float(Some(*v))));
+        match figures {
+            Ok(f) => {
+                row.push(Cell::Text("ok".into()));
+                row.push(Cell::Text(String::new()));
+                row.extend(f);
+            }
+            Err(e) => {
+                row.push(Cell::Text("error".into()));
+                row.push(Cell::Text(e));
+                row.extend(FIGURES.iter().map(|(_, k)| match k {
+                    Kind::Int => Cell::Int(None),
+                    _ => Cell::Float(None),
+                }));
+            }
+        }
+        row.push(Cell::Float(Some(t0.elapsed().as_secs_f64())));
+        row
+    }
+
+    fn figures(
+        &self,
+        settings: &[(String, f64)],
+        seed: u64,
+        reference: &FormedImage,
+    ) -> Result<Vec<Cell>, String> {
+        let scene = keys::override_scene(&self.path, &self.text, settings)
+            .map_err(|e: KeyError| e.to_string())?;
+        let p = execute(
+            &scene,
+            &ExecuteOptions {
+                seed: Some(seed),
+                rig: self.rig,
+                progress: false,
+            },
+        )
+        .map_err(|e| e.to_string())?;
+        let m = metrics::evaluate_with(
+            &MetricsInput::complex(&p.formed.image, &p.formed.complex),
+            Some(&MetricsInput::complex(&reference.image, &reference.complex)),
+            &p.objects,
+            &metrics_config(&p.plan),
+        )
+        .map_err(|e| format!("image metrics failed: {e}"))?;
+        let f = |v: Option<f64>| Cell::Float(v.filter(|x| x.is_finite()));
+        let (pose_max, track_max) = match &p.acq.truth {
+            Some(t) => (
+                p.acq
+                    .pulses
+                    .iter()
+                    .zip(t)
+                    .map(|(m, t)| (m.p_WMid() - t.p_WMid()).norm())
+                    .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v)))),
+                t.iter()
+                    .zip(&p.plan.pulse_list)
+                    .map(|(t, q)| (t.p_WMid() - q.p_WH).norm())
+                    .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v)))),
+            ),
+            None => (None, None),
+        };
+        let objs = &m.objects;
+        let gains: Vec<f64> = objs.iter().filter_map(|o| o.peak_gain_db).collect();
+        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        let max = |v: &[f64]| v.iter().copied().reduce(f64::max);
+        let min = |v: &[f64]| v.iter().copied().reduce(f64::min);
+        let cut_vals = |g: fn(&radar_model::metrics::CutMetrics) -> Option<f64>| -> Vec<f64> {
+            objs.iter()
+                .flat_map(|o| o.cuts.values().filter_map(g))
+                .collect()
+        };
+        let width = |axis: &str| -> Option<f64> {
+            let v: Vec<f64> = objs
+                .iter()
+                .filter_map(|o| o.cuts.get(axis).and_then(|c| c.width_3db_m))
+                .collect();
+            mean(&v)
+        };
+        let pos: Vec<f64> = objs.iter().filter_map(|o| o.position_error_m).collect();
+        let rms = |v: &[f64]| {
+            (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
+        };
+        let cells = vec![
+            f(p.pose.pose_error.as_ref().map(|e| e.rms_3d_m)),
+            f(pose_max),
+            f(p.pose.tracking_error.as_ref().map(|e| e.rms_3d_m)),
+            f(track_max),
+            f(mean(&gains)),
+            f(min(&gains)),
+            f(max(&cut_vals(|c| c.pslr_db))),
+            f(max(&cut_vals(|c| c.islr_db))),
+            f(width("x")),
+            f(width("y")),
+            f(width("z")),
+            f(rms(&pos)),
+            f(max(&pos)),
+            Cell::Int(Some(m.pairs.iter().filter(|q| q.resolved).count() as i64)),
+            Cell::Int(Some(m.pairs.len() as i64)),
+            f(Some(m.entropy)),
+            f(Some(m.contrast)),
+        ];
+        Ok(cells)
+    }
+}
+
+/// The figure columns of a row, after `run, seed`, the settings, `status, error`.
+pub const FIGURES: [(&str, Kind); 17] = [
+    ("pose_error_rms_m", Kind::Float),
+    ("pose_error_max_m", Kind::Float),
+    ("tracking_error_rms_m", Kind::Float),
+    ("tracking_error_max_m", Kind::Float),
+    ("peak_gain_db_mean", Kind::Float),
+    ("peak_gain_db_min", Kind::Float),
+    ("pslr_db_max", Kind::Float),
+    ("islr_db_max", Kind::Float),
+    ("width_3db_x_m", Kind::Float),
+    ("width_3db_y_m", Kind::Float),
+    ("width_3db_z_m", Kind::Float),
+    ("position_error_rms_m", Kind::Float),
+    ("position_error_max_m", Kind::Float),
+    ("resolved_pairs", Kind::Int),
+    ("pairs", Kind::Int),
+    ("entropy_nats", Kind::Float),
+    ("contrast", Kind::Float),
+];
+
+/// The columns of a study varying `keys`.
+pub fn schema(keys: &[String]) -> Schema {
+    let mut columns: Vec<(String, Kind)> =
+        vec![("run".into(), Kind::Int), ("seed".into(), Kind::Int)];
+    columns.extend(keys.iter().map(|k| (k.clone(), Kind::Float)));
+    columns.push(("status".into(), Kind::Text));
+    columns.push(("error".into(), Kind::Text));
+    columns.extend(FIGURES.iter().map(|(n, k)| ((*n).to_string(), *k)));
+    columns.push(("wall_s".into(), Kind::Float));
+    Schema { columns }
+}
+
+fn vary_arg(v: &Vary) -> String {
+    match v {
+        Vary::Grid { key, values } => format!(
+            "{key}={}",
+            values
+                .iter()
+                .map(|x| format!("{x:?}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        ),
+        Vary::Range { key, lo, hi } => format!("{key}={lo:?}..{hi:?}"),
+    }
+}
+
+/// The ideal-rig, noise-free image of a scene: the reference of the peak gains.
+pub fn reference_image(scene: &Scene) -> Result<FormedImage, RunError> {
+    let plan = plan_scene(scene)?;
+    let mut model = echo_model(scene, &plan)?;
+    model.noise = None;
+    let sp = &scene.spec;
+    let mut rig = IdealRig {
+        radar: model,
+        head: HeadGeometry {
+            tx_rx_offset_m: sp.radar.tx_rx_offset_m,
+        },
+        cross_polarised: sp.radar.polarisation.is_cross(),
+        seed: 0,
+    };
+    let acq = rig.acquire(&plan, &|_, _| {})?;
+    let (grid, _) = image_grids(scene, &plan)?;
+    let slab = imaging_slab(scene);
+    Ok(form_image(
+        &acq,
+        sp.imaging.window,
+        sp.imaging.oversample.unwrap_or(8),
+        &grid,
+        slab.as_ref(),
+        &|_| {},
+    )?)
+}
+
+/// Parse `I/N`.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), McError> {
+    let bad = || McError::Args(format!("--shard takes I/N with 0 <= I < N, got {s:?}"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+fn run_index(row: &[Cell]) -> Option<usize> {
+    match row.first() {
+        Some(Cell::Int(Some(i))) if *i >= 0 => Some(*i as usize),
+        _ => None,
+    }
+}
+
+fn read_study_file(dir: &Path) -> Result<Option<StudyFile>, McError> {
+    let p = dir.join("study.json");
+    match std::fs::read_to_string(&p) {
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .map_err(|e| McError::Folder {
+                path: p,
+                reason: format!("not a study file: {e}"),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(McError::Folder {
+            path: p,
+            reason: e.to_string(),
+        }),
+    }
+}
+
+/// Where finished rows go as they come.
+struct Sink {
+    csv: std::fs::File,
+    rows: Vec<Vec<Cell>>,
+    first_error: Option<McError>,
+}
+
+/// Run a study (or one shard of it) into `opts.out`.
+pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
+    let study = Study::new(&opts.scene, &opts.vary, opts.runs, opts.seed, opts.rig)?;
+    let (si, sn) = opts.shard.unwrap_or((0, 1));
+    let file = study.file([si, sn]);
+    let dir = &opts.out;
+    let schema = study.schema();
+    let csv_path = dir.join("results.csv");
+    let folder = |reason: String| McError::Folder {
+        path: dir.clone(),
+        reason,
+    };
+    let mut rows: Vec<Vec<Cell>> = Vec::new();
+    match read_study_file(dir)? {
+        Some(existing) if opts.resume => {
+            if existing != file {
+                return Err(folder(format!(
+                    "holds a different study (study.json: {}); resume with the same scene, --seed, --runs, --vary, --rig and --shard",
+                    crate::pretty(&existing)
+                )));
+            }
+            if let Some((r, len)) = table::read_csv(&csv_path, &schema)? {
+                rows = r;
+                // Cut off a half-written last row.
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&csv_path)
+                    .map_err(|source| TableError::Io {
+                        path: csv_path.clone(),
+                        source,
+                    })?;
+                f.set_len(len).map_err(|source| TableError::Io {
+                    path: csv_path.clone(),
+                    source,
+                })?;
+            }
+        }
+        Some(_) => {
+            return Err(folder(
+                "already holds a study: add --resume to continue it, or choose another --out"
+                    .into(),
+            ));
+        }
+        None => {
+            if dir.exists()
+                && std::fs::read_dir(dir)
+                    .map(|mut d| d.next().is_some())
+                    .unwrap_or(true)
+            {
+                return Err(folder(
+                    "exists and is not a study folder (no study.json); refusing to write into it"
+                        .into(),
+                ));
+            }
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|e| folder(e.to_string()))?;
+    let sf = dir.join("study.json");
+    std::fs::write(&sf, crate::pretty(&file)).map_err(|e| McError::Output {
+        path: sf,
+        reason: e.to_string(),
+    })?;
+    if rows.is_empty() {
+        table::write_csv(&csv_path, &schema, &[])?;
+    }
+    let done: std::collections::BTreeSet<usize> =
+        rows.iter().filter_map(|r| run_index(r)).collect();
+    let pending: Vec<usize> = (0..study.runs)
+        .filter(|i| i % sn == si && !done.contains(i))
+        .collect();
+    let reference = study.reference()?;
+    let csv = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&csv_path)
+        .map_err(|source| TableError::Io {
+            path: csv_path.clone(),
+            source,
+        })?;
+    let sink = Mutex::new(Sink {
+        csv,
+        rows,
+        first_error: None,
+    });
+    let parquet_path = dir.join("results.parquet");
+    let bars = crate::progress::Bars::new(opts.progress);
+    let bar = bars.bar("runs", pending.len() as u64);
+    pending.par_iter().with_max_len(1).for_each(|&i| {
+        let row = study.run(i, &reference);
+        if let Ok(mut s) = sink.lock() {
+            let line = format!("{}\n", schema.line(&row));
+            let r = s
+                .csv
+                .write_all(line.as_bytes())
+                .and_then(|()| s.csv.flush())
+                .map_err(|source| {
+                    McError::Table(TableError::Io {
+                        path: csv_path.clone(),
+                        source,
+                    })
+                });
+            s.rows.push(row);
+            s.rows.sort_by_key(|r| run_index(r));
+            let r = r.and_then(|()| {
+                table::write_parquet(&parquet_path, &schema, &s.rows).map_err(McError::from)
+            });
+            if let Err(e) = r
+                && s.first_error.is_none()
+            {
+                s.first_error = Some(e);
+            }
+        }
+        bar.inc(1);
+    });
+    bar.finish();
+    let sink = sink
+        .into_inner()
+        .map_err(|_| McError::Args("a run thread panicked while writing".into()))?;
+    if let Some(e) = sink.first_error {
+        return Err(e);
+    }
+    let mut rows = sink.rows;
+    rows.sort_by_key(|r| run_index(r));
+    finish(dir, &schema, &rows, &study.vary)?;
+    let in_shard = (0..study.runs).filter(|i| i % sn == si).count();
+    Ok(StudyReport {
+        out: dir.clone(),
+        rows: rows.len(),
+        ran: pending.len(),
+        failed: count_failed(&schema, &rows),
+        missing: in_shard.saturating_sub(rows.len()),
+    })
+}
+
+fn count_failed(schema: &Schema, rows: &[Vec<Cell>]) -> usize {
+    let s = schema.index("status").unwrap_or(0);
+    rows.iter()
+        .filter(|r| !matches!(r.get(s), Some(Cell::Text(t)) if t == "ok"))
+        .count()
+}
+
+/// Write the sorted table, the summary and the plots.
+fn finish(dir: &Path, schema: &Schema, rows: &[Vec<Cell>], vary: &[Vary]) -> Result<(), McError> {
+    table::write_csv(&dir.join("results.csv"), schema, rows)?;
+    table::write_parquet(&dir.join("results.parquet"), schema, rows)?;
+    summary::write(dir, schema, rows, vary)
+}
+
+/// Join the tables of the shards in `dirs` into `out` (which must not hold a study):
+/// one table sorted by run, the summary and the plots. Every folder must hold the same
+/// study; a run found in two folders must have the same row there (`wall_s` aside).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<StudyReport, McError> {
+    let mut study: Option<StudyFile> = None;
+    let mut rows: std::collections::BTreeMap<usize, Vec<Cell>> = Default::default();
+    let mut schema_vary: Option<(Schema, Vec<Vary>)> = None;
+    for d in dirs {
+        let f = read_study_file(d)?.ok_or_else(|| McError::Folder {
+            path: d.clone(),
+            reason: "no study.json: not a study folder".into(),
+        })?;
+        if let Some(s) = &study
+            && !s.same_study(&f)
+        {
+            return Err(McError::Folder {
+                path: d.clone(),
+                reason: format!(
+                    "holds another study than {} (scene, seed, runs, --vary or rig differ)",
+                    dirs[0].display()
+                ),
+            });
+        }
+        if schema_vary.is_none() {
+            let vary: Vec<Vary> = f
+                .vary
+                .iter()
+                .map(|a| Vary::parse(a))
+                .collect::<Result<_, _>>()?;
+            let keys: Vec<String> = vary.iter().map(|v| v.key().to_string()).collect();
+            schema_vary = Some((schema(&keys), vary));
+        }
+        let Some((sch, _)) = &schema_vary else {
+            continue;
+        };
+        let csv = d.join("results.csv");
+        let (r, _) = table::read_csv(&csv, sch)?.unwrap_or_default();
+        let wall = sch.index("wall_s");
+        for row in r {
+            let Some(i) = run_index(&row) else { continue };
+            if let Some(old) = rows.get(&i) {
+                let strip = |x: &[Cell]| -> Vec<Cell> {
+                    x.iter()
+                        .enumerate()
+                        .filter(|(k, _)| Some(*k) != wall)
+                        .map(|(_, c)| c.clone())
+                        .collect()
+                };
+                if strip(old) != strip(&row) {
+                    return Err(McError::Folder {
+                        path: csv.clone(),
+                        reason: format!("run {i} differs from its row in another folder"),
+                    });
+                }
+                continue;
+            }
+            rows.insert(i, row);
+        }
+        study.get_or_insert(f);
+    }
+    let (Some(f), Some((sch, vary))) = (study, schema_vary) else {
+        return Err(McError::Args(
+            "twin mc merge needs at least one folder".into(),
+        ));
+    };
+    if read_study_file(out)?.is_some() {
+        return Err(McError::Folder {
+            path: out.to_path_buf(),
+            reason: "already holds a study; merge into a new folder".into(),
+        });
+    }
+    std::fs::create_dir_all(out).map_err(|e| McError::Folder {
+        path: out.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    let merged = StudyFile {
+        shard: [0, 1],
+        ..f.clone()
+    };
+    let sf = out.join("study.json");
+    std::fs::write(&sf, crate::pretty(&merged)).map_err(|e| McError::Output {
+        path: sf,
+        reason: e.to_string(),
+    })?;
+    let rows: Vec<Vec<Cell>> = rows.into_values().collect();
+    finish(out, &sch, &rows, &vary)?;
+    Ok(StudyReport {
+        out: out.to_path_buf(),
+        rows: rows.len(),
+        ran: 0,
+        failed: count_failed(&sch, &rows),
+        missing: f.runs.saturating_sub(rows.len()),
+    })
+}
