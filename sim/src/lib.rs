@@ -27,7 +27,7 @@ pub mod twin;
 pub use output::{MARKER, OutputError, Staging};
 pub use pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, RunOptions, RunProducts, RunSummary,
-    echo_model, execute, form_image, image_grids, image_metrics, imaging_slab,
+    echo_model, execute, execute_planned, form_image, image_grids, image_metrics, imaging_slab,
     inject_phase_center_error, metric_objects, metrics_config, plan_scene, plan_scene_with_robot,
     pretty, robot_plan, run, stripmap_request, voxel_m, write_image_png, write_outputs,
 };

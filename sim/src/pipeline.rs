@@ -806,6 +806,19 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
 /// Plan, acquire, image and evaluate a scene; writes nothing.
 pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunError> {
     let (plan, robot) = plan_scene_with_robot(scene)?;
+    execute_planned(scene, plan, robot, opts)
+}
+
+/// [`execute`] with the plan and the robot's check of it already made by
+/// [`plan_scene_with_robot`], for the scene or for one that differs from it only in
+/// settings the plan does not read (`[sensors]`, `[twin]`, `[errors]`): a Monte-Carlo
+/// study plans once and runs many.
+pub fn execute_planned(
+    scene: &Scene,
+    plan: Plan,
+    robot: Option<RobotPlan>,
+    opts: &ExecuteOptions,
+) -> Result<RunProducts, RunError> {
     let model = echo_model(scene, &plan)?;
     let (grid, extra_slices) = image_grids(scene, &plan)?;
     let seed = opts.seed.unwrap_or_else(|| scene.seed());

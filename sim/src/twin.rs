@@ -582,3 +582,77 @@ impl Rig for TwinRig {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn r17() -> (Robot, TwinSpec) {
+        let r = Robot::from_urdf_str(crate::scene::BUILTIN_R17_URDF).unwrap();
+        let s = TwinSpec::r17_defaults(&r, ImuSpec::adis16448());
+        (r, s)
+    }
+
+    #[test]
+    fn without_errors_the_true_arm_is_the_nominal_one() {
+        let (r, s) = r17();
+        assert_eq!(true_robot(&r, &s, 3), r);
+    }
+
+    #[test]
+    fn link_length_errors_move_joint_origins_along_their_offsets() {
+        let (r, mut s) = r17();
+        s.link_length_error_sigma_m = 1e-3;
+        let t = true_robot(&r, &s, 3);
+        assert_eq!(t, true_robot(&r, &s, 3), "same seed, same arm");
+        assert_ne!(t, true_robot(&r, &s, 4), "another seed, another arm");
+        let mut deltas = Vec::new();
+        for (a, b) in r.joints.iter().zip(&t.joints) {
+            assert_eq!(a.X_PJ.rotation, b.X_PJ.rotation, "{}", a.name);
+            let (pa, pb) = (a.X_PJ.translation.vector, b.X_PJ.translation.vector);
+            if pa.norm() == 0.0 {
+                assert_eq!(pb, pa);
+                continue;
+            }
+            // Parallel to the nominal offset (eps-scaled), length changed by δ.
+            assert!(
+                pa.cross(&pb).norm() <= 1e-12 * pa.norm() * pb.norm(),
+                "{}",
+                a.name
+            );
+            deltas.push(pb.norm() - pa.norm());
+        }
+        assert!(deltas.len() >= 5);
+        // δ ~ N(0, (1 mm)²): every one within 5 σ, and not all zero.
+        assert!(deltas.iter().all(|d| d.abs() < 5e-3), "{deltas:?}");
+        assert!(deltas.iter().any(|d| d.abs() > 1e-6), "{deltas:?}");
+    }
+
+    #[test]
+    fn a_payload_lumps_into_the_head_by_the_parallel_axis_theorem() {
+        let (r, mut s) = r17();
+        s.payload_kg = 0.7;
+        let t = true_robot(&r, &s, 0);
+        let h = r.head.unwrap();
+        let (a, b) = (&r.links[h], &t.links[h]);
+        let m = a.mass_kg + 0.7;
+        assert!((b.mass_kg - m).abs() <= 1e-12 * m);
+        let c = a.p_LCm * a.mass_kg / m;
+        assert!((b.p_LCm - c).norm() <= 1e-12);
+        // Inertia about the head origin O, two ways: the original body about O (the
+        // payload at O adds nothing there) vs the lumped body shifted from its centre.
+        let about_o = |i: &Matrix3<f64>, mass: f64, com: &Vector3<f64>| {
+            i + mass * (Matrix3::identity() * com.norm_squared() - com * com.transpose())
+        };
+        let want = about_o(&a.I_LCm_L, a.mass_kg, &a.p_LCm);
+        let got = about_o(&b.I_LCm_L, b.mass_kg, &b.p_LCm);
+        assert!((want - got).norm() <= 1e-12 * want.norm().max(1e-9));
+        // Other links are untouched.
+        for (l, (x, y)) in r.links.iter().zip(&t.links).enumerate() {
+            if l != h {
+                assert_eq!(x, y);
+            }
+        }
+    }
+}

@@ -273,6 +273,29 @@ mod tests {
         assert_eq!(base.objects, s.objects);
     }
 
+    /// Studies plan once ([`crate::mc::Study::prepare`]): no key may reach what the
+    /// planner, the robot check or the imager read.
+    #[test]
+    fn no_key_changes_what_the_plan_reads() {
+        let p = Path::new("suitcase.toml");
+        let base = Scene::parse(p, SCENE).unwrap();
+        let all: Vec<(String, f64)> = vary_keys()
+            .iter()
+            .map(|k| (k.key.to_string(), k.default * 1.5 + 1e-3))
+            .collect();
+        let s = override_scene(p, SCENE, &all).unwrap();
+        let (a, b) = (&base.spec, &s.spec);
+        assert_eq!(a.radar, b.radar);
+        assert_eq!(a.acquisition, b.acquisition);
+        assert_eq!(a.target, b.target);
+        assert_eq!(a.objects, b.objects);
+        assert_eq!(a.imaging, b.imaging);
+        assert_eq!(a.robot, b.robot);
+        assert_eq!(a.obstacles, b.obstacles);
+        assert_ne!(a.twin, b.twin);
+        assert_ne!(a.sensors, b.sensors);
+    }
+
     #[test]
     fn a_bad_value_names_key_and_value() {
         let e = override_scene(

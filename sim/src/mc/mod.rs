@@ -55,8 +55,8 @@ pub mod summary;
 pub mod table;
 
 use crate::pipeline::{
-    ExecuteOptions, FormedImage, RigKind, RunError, echo_model, execute, form_image, image_grids,
-    imaging_slab, metrics_config, plan_scene,
+    ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, echo_model, execute_planned,
+    form_image, image_grids, imaging_slab, metrics_config, plan_scene, plan_scene_with_robot,
 };
 use crate::rig::{IdealRig, Rig};
 use crate::rng::named_rng;
@@ -89,7 +89,8 @@ pub enum McError {
     /// Another bad argument (`--runs`, `--shard`).
     #[error("{0}")]
     Args(String),
-    /// The unvaried scene cannot be imaged by the ideal rig (the gain reference).
+    /// The unvaried scene cannot be planned, or imaged by the ideal rig (the gain
+    /// reference).
     #[error("reference image of the scene: {0}")]
     Reference(#[from] RunError),
     /// The output folder holds something else.
@@ -429,18 +430,25 @@ impl Study {
         )
     }
 
-    /// The gain reference: the unvaried scene through the ideal rig, without noise.
-    pub fn reference(&self) -> Result<FormedImage, RunError> {
-        reference_image(&self.scene)
+    /// What every run shares, made once: the plan, the robot's check of it (no varied
+    /// key changes either) and the gain reference (the unvaried scene through the ideal
+    /// rig, without noise).
+    pub fn prepare(&self) -> Result<Prepared, McError> {
+        let (plan, robot) = plan_scene_with_robot(&self.scene)?;
+        Ok(Prepared {
+            reference: reference_image(&self.scene)?,
+            plan,
+            robot,
+        })
     }
 
     /// Run i: its row (never an error: a failure is a row with its reason).
-    pub fn run(&self, i: usize, reference: &FormedImage) -> Vec<Cell> {
+    pub fn run(&self, i: usize, prepared: &Prepared) -> Vec<Cell> {
         let t0 = std::time::Instant::now();
         let settings = self.settings(i);
         let seed = self.run_seed(i);
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            self.figures(&settings, seed, reference)
+            self.figures(&settings, seed, prepared)
         }));
         let figures = match result {
             Ok(r) => r,
@@ -477,12 +485,15 @@ impl Study {
         &self,
         settings: &[(String, f64)],
         seed: u64,
-        reference: &FormedImage,
+        prepared: &Prepared,
     ) -> Result<Vec<Cell>, String> {
         let scene = keys::override_scene(&self.path, &self.text, settings)
             .map_err(|e: KeyError| e.to_string())?;
-        let p = execute(
+        let reference = &prepared.reference;
+        let p = execute_planned(
             &scene,
+            prepared.plan.clone(),
+            prepared.robot.clone(),
             &ExecuteOptions {
                 seed: Some(seed),
                 rig: self.rig,
@@ -555,6 +566,17 @@ impl Study {
         ];
         Ok(cells)
     }
+}
+
+/// What the runs of a study share ([`Study::prepare`]).
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// The gain reference image.
+    pub reference: FormedImage,
+    /// The plan.
+    pub plan: planner::Plan,
+    /// The robot's check of the plan.
+    pub robot: Option<RobotPlan>,
 }
 
 /// The figure columns of a row, after `run, seed`, the settings, `status, error`.
@@ -746,7 +768,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
     let pending: Vec<usize> = (0..study.runs)
         .filter(|i| i % sn == si && !done.contains(i))
         .collect();
-    let reference = study.reference()?;
+    let prepared = study.prepare()?;
     let csv = std::fs::OpenOptions::new()
         .append(true)
         .open(&csv_path)
@@ -763,7 +785,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
     let bars = crate::progress::Bars::new(opts.progress);
     let bar = bars.bar("runs", pending.len() as u64);
     pending.par_iter().with_max_len(1).for_each(|&i| {
-        let row = study.run(i, &reference);
+        let row = study.run(i, &prepared);
         if let Ok(mut s) = sink.lock() {
             let line = format!("{}\n", schema.line(&row));
             let r = s
@@ -916,4 +938,76 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<StudyReport, McError> {
         failed: count_failed(&sch, &rows),
         missing: f.runs.saturating_sub(rows.len()),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    #[test]
+    fn vary_arguments_parse_as_grids_and_ranges() {
+        assert_eq!(
+            Vary::parse("twin.payload_kg=0,0.5,1").unwrap(),
+            Vary::Grid {
+                key: "twin.payload_kg".into(),
+                values: vec![0.0, 0.5, 1.0]
+            }
+        );
+        assert_eq!(
+            Vary::parse("twin.trigger_jitter_s=0..1e-4").unwrap(),
+            Vary::Range {
+                key: "twin.trigger_jitter_s".into(),
+                lo: 0.0,
+                hi: 1e-4
+            }
+        );
+        for bad in [
+            "twin.payload_kg",
+            "nope=1",
+            "twin.payload_kg=1..1",
+            "twin.payload_kg=a",
+            "twin.payload_kg=nan",
+        ] {
+            assert!(Vary::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn shards_parse_and_refuse_nonsense() {
+        assert_eq!(parse_shard("2/5").unwrap(), (2, 5));
+        for bad in ["5/5", "1/0", "1", "a/b"] {
+            assert!(parse_shard(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn settings_walk_the_grid_last_key_fastest_and_draw_ranges_in_bounds() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.toml");
+        std::fs::write(&p, include_str!("../../../scenes/suitcase.toml")).unwrap();
+        let vary: Vec<String> = [
+            "twin.payload_kg=0,1",
+            "sensors.encoders.noise_counts=0,1,2",
+            "twin.trigger_jitter_s=1e-5..2e-5",
+        ]
+        .map(String::from)
+        .to_vec();
+        let s = Study::new(&p, &vary, None, Some(9), RigKind::Ideal).unwrap();
+        assert_eq!(s.runs, 6, "default --runs: the grid size");
+        let v: Vec<Vec<(String, f64)>> = (0..7).map(|i| s.settings(i)).collect();
+        let pair = |i: usize| (v[i][0].1, v[i][1].1);
+        assert_eq!(
+            (0..6).map(pair).collect::<Vec<_>>(),
+            vec![(0., 0.), (0., 1.), (0., 2.), (1., 0.), (1., 1.), (1., 2.)]
+        );
+        assert_eq!(pair(6), pair(0), "run G starts the grid again");
+        for r in &v {
+            assert!((1e-5..2e-5).contains(&r[2].1));
+        }
+        assert_ne!(v[0][2].1, v[6][2].1, "each run its own draw");
+        assert_eq!(s.settings(3), s.settings(3));
+        assert_ne!(s.run_seed(0), s.run_seed(1));
+        assert!(s.run_seed(0) < 1 << 63);
+    }
 }

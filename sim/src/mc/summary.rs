@@ -233,6 +233,19 @@ pub fn curves(schema: &Schema, rows: &[Vec<Cell>], vary: &[Vary]) -> Vec<Curve> 
     out
 }
 
+/// Legend text of a curve: the key, its unit and the range of its values.
+fn legend(c: &Curve) -> String {
+    let unit = super::keys::find_key(&c.setting).map_or("", |k| k.unit);
+    let lo = c.points.iter().map(|p| p.setting[0]).reduce(f64::min);
+    let hi = c.points.iter().map(|p| p.setting[1]).reduce(f64::max);
+    match (lo, hi) {
+        (Some(lo), Some(hi)) if !unit.is_empty() => {
+            format!("{} = {lo:.3e} to {hi:.3e} {unit}", c.setting)
+        }
+        _ => c.setting.clone(),
+    }
+}
+
 /// Write `summary.json` and the plots of a table into `dir`.
 pub fn write(
     dir: &Path,
@@ -269,7 +282,7 @@ pub fn write(
             .iter()
             .filter(|c| c.metric == metric && !c.points.is_empty())
             .map(|c| Series {
-                label: c.setting.clone(),
+                label: legend(c),
                 x: c.points.iter().map(|p| p.pose_error_rms_m * 1e3).collect(),
                 median: c.points.iter().map(|p| p.metric[1] * scale).collect(),
                 p10: c.points.iter().map(|p| p.metric[0] * scale).collect(),
@@ -280,10 +293,7 @@ pub fn write(
             continue;
         }
         let file = format!("plot_{metric}.png");
-        let title = format!(
-            "{label} vs pose error, {} runs: one curve per varied setting",
-            ok_rows.len()
-        );
+        let title = format!("{metric} vs pose error RMS ({} runs)", ok_rows.len());
         let path = dir.join(&file);
         save_png(
             &LinePlot {
