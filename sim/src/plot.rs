@@ -2,11 +2,11 @@
 //! markers, the p10–p90 band shaded in the series' colour), "nice" axis ticks with labels,
 //! axis titles, a title and a legend. Text uses the bitmap font of [`crate::raster`].
 //!
-//! Geometry: a fixed 960 x 600 px canvas; the data range is padded by 5 % on each side (a
+//! Geometry: a 960 x 600 px plot (wider if a legend line needs it), the legend rows below; the data range is padded by 5 % on each side (a
 //! degenerate range is widened to ±1 unit, or ±10 % of the value); larger y is up. The band
 //! between two consecutive points is the quadrilateral between their (p10, p90) intervals,
 //! linear in x, filled column by column; points with equal x draw their interval as a
-//! vertical bar.
+//! vertical bar. Each point may carry a short label in the series' colour (1x font).
 
 use crate::raster::{
     Dir, GLYPH_H, Rect, TEXT_SCALE, TextStyle, draw_text, fill_rect, frame, nice_ticks, put,
@@ -28,6 +28,8 @@ pub struct Series {
     pub p10: Vec<f64>,
     /// 90th percentile of y.
     pub p90: Vec<f64>,
+    /// Text beside each point (e.g. the setting it stands for); empty for none.
+    pub point_labels: Vec<String>,
 }
 
 /// A plot.
@@ -63,8 +65,10 @@ pub enum PlotError {
     },
 }
 
-const W: i64 = 960;
-const H: i64 = 600;
+/// Smallest canvas width (px); wider when a legend line needs it.
+const MIN_W: i64 = 960;
+/// Height of the plot part of the canvas (px); the legend adds its rows below.
+const PLOT_H: i64 = 600;
 const LEFT: i64 = 120;
 const RIGHT: i64 = 30;
 const TOP: i64 = 50;
@@ -107,7 +111,12 @@ fn padded(lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
-/// Draw the plot.
+fn rect(x: i64, y: i64, w: i64, h: i64) -> Rect {
+    Rect { x, y, w, h }
+}
+
+/// Draw the plot: axes and curves on top, the legend (one row per series, then the key
+/// to line and band) below the x-axis title.
 pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
     for s in plot.series {
         let n = s.x.len();
@@ -145,43 +154,42 @@ pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
         let (a, b) = mm(&ys);
         padded(a, b)
     };
-    let mut img = RgbImage::from_pixel(W as u32, H as u32, WHITE);
-    let area = Rect {
-        x: LEFT,
-        y: TOP,
-        w: W - LEFT - RIGHT,
-        h: H - TOP - BOTTOM,
-    };
+    let text_h = GLYPH_H * TEXT_SCALE;
+    let row_h = text_h + 6;
+    let legend: Vec<String> = plot
+        .series
+        .iter()
+        .map(|s| s.label.clone())
+        .chain(std::iter::once(
+            "line: median, band: 10th to 90th percentile".to_string(),
+        ))
+        .collect();
+    let legend_w = legend
+        .iter()
+        .map(|r| text_width(r, TEXT_SCALE))
+        .max()
+        .unwrap_or(0)
+        + 44;
+    let width = MIN_W
+        .max(legend_w + LEFT + RIGHT)
+        .max(text_width(plot.title, TEXT_SCALE) + 20);
+    let height = PLOT_H + legend.len() as i64 * row_h + 20;
+    let mut img = RgbImage::from_pixel(
+        u32::try_from(width).unwrap_or(u32::MAX),
+        u32::try_from(height).unwrap_or(u32::MAX),
+        WHITE,
+    );
+    let area = rect(LEFT, TOP, width - LEFT - RIGHT, PLOT_H - TOP - BOTTOM);
     let px = |x: f64| area.x + ((x - x0) / (x1 - x0) * (area.w - 1) as f64).round() as i64;
     let py =
         |y: f64| area.bottom() - 1 - ((y - y0) / (y1 - y0) * (area.h - 1) as f64).round() as i64;
     let all = Rect::of_image(&img);
-    let text_h = GLYPH_H * TEXT_SCALE;
-    // Grid lines and ticks.
-    let xt = nice_ticks(x0, x1);
-    let yt = nice_ticks(y0, y1);
-    for t in &xt {
+    let black = TextStyle::new(BLACK);
+    // Grid lines, ticks and tick labels.
+    for t in &nice_ticks(x0, x1) {
         let x = px(t.value);
-        fill_rect(
-            &mut img,
-            Rect {
-                x,
-                y: area.y,
-                w: 1,
-                h: area.h,
-            },
-            GRID,
-        );
-        fill_rect(
-            &mut img,
-            Rect {
-                x,
-                y: area.bottom(),
-                w: 1,
-                h: 6,
-            },
-            BLACK,
-        );
+        fill_rect(&mut img, rect(x, area.y, 1, area.h), GRID);
+        fill_rect(&mut img, rect(x, area.bottom(), 1, 6), BLACK);
         let tw = text_width(&t.label, TEXT_SCALE);
         draw_text(
             &mut img,
@@ -189,32 +197,14 @@ pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
             x - tw / 2,
             area.bottom() + 10,
             &t.label,
-            TextStyle::new(BLACK),
+            black,
         );
     }
     let mut widest = 0;
-    for t in &yt {
+    for t in &nice_ticks(y0, y1) {
         let y = py(t.value);
-        fill_rect(
-            &mut img,
-            Rect {
-                x: area.x,
-                y,
-                w: area.w,
-                h: 1,
-            },
-            GRID,
-        );
-        fill_rect(
-            &mut img,
-            Rect {
-                x: area.x - 6,
-                y,
-                w: 6,
-                h: 1,
-            },
-            BLACK,
-        );
+        fill_rect(&mut img, rect(area.x, y, area.w, 1), GRID);
+        fill_rect(&mut img, rect(area.x - 6, y, 6, 1), BLACK);
         let tw = text_width(&t.label, TEXT_SCALE);
         widest = widest.max(tw);
         draw_text(
@@ -223,32 +213,23 @@ pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
             area.x - 10 - tw,
             y - text_h / 2 + 2,
             &t.label,
-            TextStyle::new(BLACK),
+            black,
         );
     }
-    // Bands first, then lines and markers on top.
+    // Bands first, then lines, markers and point labels on top.
     for (i, s) in plot.series.iter().enumerate() {
         let c = light(colour(i));
-        for k in 0..s.x.len() {
-            let ok = |j: usize| s.x[j].is_finite() && s.p10[j].is_finite() && s.p90[j].is_finite();
-            if !ok(k) {
-                continue;
-            }
+        let ok = |j: usize| s.x[j].is_finite() && s.p10[j].is_finite() && s.p90[j].is_finite();
+        for k in (0..s.x.len()).filter(|&k| ok(k)) {
             let (xa, la, ha) = (px(s.x[k]), py(s.p10[k]), py(s.p90[k]));
             fill_rect(
                 &mut img,
-                Rect {
-                    x: xa - 1,
-                    y: ha.min(la),
-                    w: 3,
-                    h: (la - ha).abs() + 1,
-                },
+                rect(xa - 1, ha.min(la), 3, (la - ha).abs() + 1),
                 c,
             );
             if k + 1 < s.x.len() && ok(k + 1) {
                 let (xb, lb, hb) = (px(s.x[k + 1]), py(s.p10[k + 1]), py(s.p90[k + 1]));
-                let (from, to) = (xa.min(xb), xa.max(xb));
-                for x in from..=to {
+                for x in xa.min(xb)..=xa.max(xb) {
                     let t = if xb == xa {
                         0.0
                     } else {
@@ -256,8 +237,7 @@ pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
                     };
                     let lo = la as f64 + t * (lb - la) as f64;
                     let hi = ha as f64 + t * (hb - ha) as f64;
-                    let (a, b) = (lo.min(hi).round() as i64, lo.max(hi).round() as i64);
-                    for y in a..=b {
+                    for y in lo.min(hi).round() as i64..=lo.max(hi).round() as i64 {
                         put(&mut img, area, x, y, c);
                     }
                 }
@@ -266,123 +246,51 @@ pub fn render(plot: &LinePlot<'_>) -> Result<RgbImage, PlotError> {
     }
     for (i, s) in plot.series.iter().enumerate() {
         let c = colour(i);
-        let pts: Vec<(i64, i64)> =
-            s.x.iter()
-                .zip(&s.median)
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .map(|(x, y)| (px(*x), py(*y)))
-                .collect();
+        let pts: Vec<(i64, i64, Option<&String>)> = (0..s.x.len())
+            .filter(|&k| s.x[k].is_finite() && s.median[k].is_finite())
+            .map(|k| (px(s.x[k]), py(s.median[k]), s.point_labels.get(k)))
+            .collect();
         for w in pts.windows(2) {
-            line(&mut img, area, w[0], w[1], c);
+            line(&mut img, area, (w[0].0, w[0].1), (w[1].0, w[1].1), c);
         }
-        for &(x, y) in &pts {
-            fill_rect(
-                &mut img,
-                Rect {
-                    x: x - 3,
-                    y: y - 3,
-                    w: 7,
-                    h: 7,
-                },
-                c,
-            );
+        for &(x, y, label) in &pts {
+            fill_rect(&mut img, rect(x - 3, y - 3, 7, 7), c);
+            if let Some(t) = label {
+                draw_text(&mut img, area, x + 6, y - 14, t, TextStyle::new(c));
+            }
         }
     }
     frame(&mut img, area, BLACK);
     // Titles.
     let tw = text_width(plot.title, TEXT_SCALE);
-    draw_text(
-        &mut img,
-        all,
-        (W - tw) / 2,
-        15,
-        plot.title,
-        TextStyle::new(BLACK),
-    );
+    draw_text(&mut img, all, (width - tw) / 2, 15, plot.title, black);
     let xw = text_width(plot.x_label, TEXT_SCALE);
-    draw_text(
-        &mut img,
-        all,
-        area.x + (area.w - xw) / 2,
-        area.bottom() + 40,
-        plot.x_label,
-        TextStyle::new(BLACK),
-    );
+    let xl = area.x + (area.w - xw) / 2;
+    draw_text(&mut img, all, xl, area.bottom() + 40, plot.x_label, black);
     let yw = text_width(plot.y_label, TEXT_SCALE);
     let ystyle = TextStyle {
         dir: Dir::Up,
-        ..TextStyle::new(BLACK)
+        ..black
     };
+    let yx = (area.x - 20 - widest - text_h).max(2);
     draw_text(
         &mut img,
         all,
-        (area.x - 20 - widest - text_h).max(2),
+        yx,
         area.y + (area.h - yw) / 2,
         plot.y_label,
         ystyle,
     );
-    // Legend (top right, inside the plot): a swatch of band and line per series.
-    let rows: Vec<String> = plot
-        .series
-        .iter()
-        .map(|s| s.label.clone())
-        .chain(std::iter::once("line: median, band: p10-p90".to_string()))
-        .collect();
-    let lw = rows
-        .iter()
-        .map(|r| text_width(r, TEXT_SCALE))
-        .max()
-        .unwrap_or(0)
-        + 44;
-    let lh = rows.len() as i64 * (text_h + 6) + 8;
-    let lx = area.right() - lw - 8;
-    let ly = area.y + 8;
-    fill_rect(
-        &mut img,
-        Rect {
-            x: lx,
-            y: ly,
-            w: lw,
-            h: lh,
-        },
-        WHITE,
-    );
-    frame(
-        &mut img,
-        Rect {
-            x: lx,
-            y: ly,
-            w: lw,
-            h: lh,
-        },
-        BLACK,
-    );
-    for (i, r) in rows.iter().enumerate() {
-        let y = ly + 6 + i as i64 * (text_h + 6);
+    // Legend below: a swatch of band and line per series.
+    let ly = PLOT_H + 4;
+    for (i, r) in legend.iter().enumerate() {
+        let y = ly + i as i64 * row_h;
         if i < plot.series.len() {
             let c = colour(i);
-            fill_rect(
-                &mut img,
-                Rect {
-                    x: lx + 6,
-                    y,
-                    w: 28,
-                    h: text_h - 2,
-                },
-                light(c),
-            );
-            fill_rect(
-                &mut img,
-                Rect {
-                    x: lx + 6,
-                    y: y + text_h / 2 - 2,
-                    w: 28,
-                    h: 3,
-                },
-                c,
-            );
+            fill_rect(&mut img, rect(LEFT, y, 28, text_h - 2), light(c));
+            fill_rect(&mut img, rect(LEFT, y + text_h / 2 - 2, 28, 3), c);
         }
-        draw_text(&mut img, all, lx + 40, y, r, TextStyle::new(BLACK));
+        draw_text(&mut img, all, LEFT + 36, y, r, black);
     }
     Ok(img)
 }
@@ -423,6 +331,7 @@ mod tests {
             median: vec![0.0, -1.0, -4.0],
             p10: vec![-0.5, -2.0, -6.0],
             p90: vec![0.5, 0.0, -2.0],
+            point_labels: vec!["1".into(), "2".into(), "3".into()],
         }
     }
 
@@ -459,6 +368,7 @@ mod tests {
             median: vec![1.0],
             p10: vec![1.0],
             p90: vec![1.0],
+            point_labels: Vec::new(),
         };
         let e = render(&LinePlot {
             title: "t",

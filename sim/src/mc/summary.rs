@@ -10,7 +10,8 @@
 //!   both the pose error and the image metric. Without a varied setting, all runs form one
 //!   group.
 //! * **Plots** `plot_<metric>.png`: each image metric against the pose error RMS (mm),
-//!   one curve per varied setting, median line and p10–p90 band ([`crate::plot`]).
+//!   one curve per varied setting, median line and p10–p90 band, each point labelled
+//!   with the setting value (or range) of its group ([`crate::plot`]).
 
 use super::Vary;
 use super::table::{Cell, Schema};
@@ -176,6 +177,9 @@ fn groups(setting: &[Option<f64>], vary: Option<&Vary>) -> Vec<Vec<usize>> {
     }
 }
 
+/// A varied setting: its name, its value per successful run, how it varies.
+type Setting<'a> = (String, Vec<Option<f64>>, Option<&'a Vary>);
+
 /// The curves of every plotted metric and varied setting.
 pub fn curves(schema: &Schema, rows: &[Vec<Cell>], vary: &[Vary]) -> Vec<Curve> {
     let status = schema.index("status");
@@ -184,7 +188,7 @@ pub fn curves(schema: &Schema, rows: &[Vec<Cell>], vary: &[Vary]) -> Vec<Curve> 
         .filter(|r| status.and_then(|s| r.get(s)) == Some(&Cell::Text("ok".into())))
         .collect();
     let pose = column(schema, &ok, "pose_error_rms_m");
-    let settings: Vec<(String, Vec<Option<f64>>, Option<&Vary>)> = if vary.is_empty() {
+    let settings: Vec<Setting<'_>> = if vary.is_empty() {
         vec![("all runs".into(), vec![Some(0.0); ok.len()], None)]
     } else {
         vary.iter()
@@ -233,6 +237,16 @@ pub fn curves(schema: &Schema, rows: &[Vec<Cell>], vary: &[Vary]) -> Vec<Curve> 
     out
 }
 
+/// The setting a point stands for: its value, or the range of its group.
+fn point_label(p: &CurvePoint) -> String {
+    if p.setting[0] == p.setting[1] {
+        format!("{:.2e}", p.setting[0])
+    } else {
+        // A group of a range: its middle.
+        format!("~{:.1e}", 0.5 * (p.setting[0] + p.setting[1]))
+    }
+}
+
 /// Legend text of a curve: the key, its unit and the range of its values.
 fn legend(c: &Curve) -> String {
     let unit = super::keys::find_key(&c.setting).map_or("", |k| k.unit);
@@ -240,6 +254,8 @@ fn legend(c: &Curve) -> String {
     let hi = c.points.iter().map(|p| p.setting[1]).reduce(f64::max);
     match (lo, hi) {
         (Some(lo), Some(hi)) if !unit.is_empty() => {
+            // The bitmap font has no '^'.
+            let unit = unit.replace('^', "");
             format!("{} = {lo:.3e} to {hi:.3e} {unit}", c.setting)
         }
         _ => c.setting.clone(),
@@ -287,13 +303,17 @@ pub fn write(
                 median: c.points.iter().map(|p| p.metric[1] * scale).collect(),
                 p10: c.points.iter().map(|p| p.metric[0] * scale).collect(),
                 p90: c.points.iter().map(|p| p.metric[2] * scale).collect(),
+                point_labels: c.points.iter().map(point_label).collect(),
             })
             .collect();
         if series.is_empty() {
             continue;
         }
         let file = format!("plot_{metric}.png");
-        let title = format!("{metric} vs pose error RMS ({} runs)", ok_rows.len());
+        let title = format!(
+            "{metric} vs pose error RMS, {} runs (points: setting value)",
+            ok_rows.len()
+        );
         let path = dir.join(&file);
         save_png(
             &LinePlot {

@@ -169,10 +169,13 @@ fn split_csv(line: &str) -> Result<Vec<String>, String> {
     Ok(out)
 }
 
+/// The rows of a CSV table and the byte length of its complete lines.
+pub type CsvTable = (Vec<Vec<Cell>>, u64);
+
 /// Read a table written with `schema`. Returns the complete rows and the byte length of
 /// the file up to the end of the last complete line: a study killed while writing leaves a
 /// partial last line, which the caller cuts off. `Ok(None)` if the file does not exist.
-pub fn read_csv(path: &Path, schema: &Schema) -> Result<Option<(Vec<Vec<Cell>>, u64)>, TableError> {
+pub fn read_csv(path: &Path, schema: &Schema) -> Result<Option<CsvTable>, TableError> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
