@@ -440,3 +440,53 @@ fn list_keys_and_bad_input() {
     let o = mc(&[s, "--shard", "2/2"], "1");
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A study killed (SIGKILL) while it runs, then resumed, has the rows of one that ran
+/// through.
+#[test]
+fn a_killed_study_resumes_to_the_same_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = robot_scene(dir.path());
+    let args = |out: &Path| -> Vec<String> {
+        [
+            "mc",
+            scene.to_str().unwrap(),
+            "--runs",
+            "10",
+            "--vary",
+            "twin.trigger_jitter_s=0..1e-4",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let full = dir.path().join("full");
+    ok(&twin().args(args(&full)).output().unwrap());
+    let killed = dir.path().join("killed");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("twin"))
+        .args(args(&killed))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = killed.join("results.csv");
+    let t0 = std::time::Instant::now();
+    loop {
+        let n = std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count());
+        if n >= 3 || t0.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // Complete rows (a killed writer may leave half a line).
+    let before = std::fs::read_to_string(&csv).unwrap().matches('\n').count() - 1;
+    assert!((2..10).contains(&before), "killed after {before} rows");
+    let mut a = args(&killed);
+    a.push("--resume".into());
+    ok(&twin().args(a).output().unwrap());
+    assert_eq!(rows(&killed).1, rows(&full).1);
+}

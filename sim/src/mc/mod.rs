@@ -47,8 +47,17 @@
 //! ([`summary`]).
 //!
 //! `--resume` reads `results.csv` (cutting off a half-written last line) and runs only the
-//! runs that have no row; `--shard I/N` runs the runs with `i mod N = I`; `twin mc merge`
+//! runs that have no row (a failed run has its row and is not retried: delete the row to
+//! retry it); it refuses a folder of another study or shard (scene text, seed, runs,
+//! `--vary`, rig, shard); on a new folder it starts the study (so a requeued cluster task
+//! can always pass it). `--shard I/N` runs the runs with `i mod N = I`; `twin mc merge`
 //! joins shards into one table identical to an unsharded study's.
+//!
+//! # Cost
+//! A study plans once and images the gain reference once ([`Study::prepare`]); each run
+//! then costs one acquisition (the twin's physics and the echo synthesis), one image and
+//! its metrics, in one rayon task (the inner parallel loops share the pool). Nothing is
+//! written per run but its row.
 
 pub mod keys;
 pub mod summary;
@@ -218,14 +227,20 @@ pub struct StudyFile {
 }
 
 impl StudyFile {
+    /// The same study, whatever the shard and however the scene file was named (the
+    /// text's hash decides).
     fn same_study(&self, o: &StudyFile) -> bool {
-        StudyFile {
+        let norm = |f: &StudyFile| StudyFile {
             shard: [0, 1],
-            ..self.clone()
-        } == StudyFile {
-            shard: [0, 1],
-            ..o.clone()
-        }
+            scene: String::new(),
+            ..f.clone()
+        };
+        norm(self) == norm(o)
+    }
+
+    /// The same study and shard (what `--resume` requires).
+    fn same_shard(&self, o: &StudyFile) -> bool {
+        self.same_study(o) && self.shard == o.shard
     }
 }
 
@@ -713,7 +728,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
     let mut rows: Vec<Vec<Cell>> = Vec::new();
     match read_study_file(dir)? {
         Some(existing) if opts.resume => {
-            if existing != file {
+            if !existing.same_shard(&file) {
                 return Err(folder(format!(
                     "holds a different study (study.json: {}); resume with the same scene, --seed, --runs, --vary, --rig and --shard",
                     crate::pretty(&existing)

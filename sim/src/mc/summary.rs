@@ -243,7 +243,7 @@ fn point_label(p: &CurvePoint) -> String {
         format!("{:.2e}", p.setting[0])
     } else {
         // A group of a range: its middle.
-        format!("~{:.1e}", 0.5 * (p.setting[0] + p.setting[1]))
+        format!("{:.1e}", 0.5 * (p.setting[0] + p.setting[1]))
     }
 }
 
