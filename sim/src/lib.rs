@@ -27,10 +27,10 @@ pub mod twin;
 pub use output::{MARKER, OutputError, Staging};
 pub use pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, RunOptions, RunProducts, RunSummary,
-    echo_model, execute, execute_planned, form_image, form_image_rma, image_grids, image_metrics,
-    imaging_slab, inject_phase_center_error, metric_objects, metrics_config, plan_scene,
-    plan_scene_with_robot, pretty, robot_plan, run, stripmap_request, voxel_m, write_image_png,
-    write_outputs,
+    echo_model, execute, execute_planned, form_image, form_image_rma, form_scene_image,
+    image_grids, image_metrics, imaging_slab, inject_phase_center_error, metric_objects,
+    metrics_config, plan_scene, plan_scene_with_robot, pretty, robot_plan, run, stripmap_request,
+    voxel_m, write_image_png, write_outputs,
 };
 pub use radar_cmd::{RcsError, SphereRcs, sphere_rcs};
 pub use rig::{Acquisition, IdealRig, PulseRecord, PulseTruth, Rig, RigError, antennas};

@@ -760,6 +760,31 @@ pub fn form_image_rma(
     })
 }
 
+/// Image an acquisition of `scene` on `grid` the way the scene asks (`[imaging]`
+/// algorithm, window, oversample; through the wall of [`imaging_slab`]). `progress`
+/// counts voxels done (backprojection only).
+pub fn form_scene_image(
+    scene: &Scene,
+    acq: &Acquisition,
+    plan: &Plan,
+    grid: &Grid,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<FormedImage, RunError> {
+    let im = &scene.spec.imaging;
+    let slab = imaging_slab(scene);
+    match im.algorithm {
+        Algorithm::Backprojection => Ok(form_image(
+            acq,
+            im.window,
+            im.oversample.unwrap_or(8),
+            grid,
+            slab.as_ref(),
+            progress,
+        )?),
+        Algorithm::Rma => form_image_rma(acq, plan, im.window, grid, slab.as_ref()),
+    }
+}
+
 /// Image metrics of a formed image, from its complex values.
 pub fn image_metrics(
     formed: &FormedImage,
@@ -1058,19 +1083,9 @@ pub fn execute_planned(
         .unwrap_or(0.0);
     inject_phase_center_error(&mut acq, sigma, seed);
 
-    let window = sp.imaging.window;
-    let oversample = sp.imaging.oversample.unwrap_or(8);
-    let slab = imaging_slab(scene);
     let image_on = |g: &Grid, label: &'static str| -> Result<FormedImage, RunError> {
         let bar = bars.bar(label, g.len() as u64);
-        let im = match sp.imaging.algorithm {
-            Algorithm::Backprojection => {
-                form_image(&acq, window, oversample, g, slab.as_ref(), &|d| {
-                    bar.set_position(d as u64)
-                })?
-            }
-            Algorithm::Rma => form_image_rma(&acq, &plan, window, g, slab.as_ref())?,
-        };
+        let im = form_scene_image(scene, &acq, &plan, g, &|d| bar.set_position(d as u64))?;
         bar.finish();
         Ok(im)
     };

@@ -65,7 +65,7 @@ pub mod table;
 
 use crate::pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, echo_model, execute_planned,
-    form_image, image_grids, imaging_slab, metrics_config, plan_scene, plan_scene_with_robot,
+    form_scene_image, image_grids, metrics_config, plan_scene, plan_scene_with_robot,
 };
 use crate::rig::{IdealRig, Rig};
 use crate::rng::named_rng;
@@ -657,15 +657,7 @@ pub fn reference_image(scene: &Scene) -> Result<FormedImage, RunError> {
     };
     let acq = rig.acquire(&plan, &|_, _| {})?;
     let (grid, _) = image_grids(scene, &plan)?;
-    let slab = imaging_slab(scene);
-    Ok(form_image(
-        &acq,
-        sp.imaging.window,
-        sp.imaging.oversample.unwrap_or(8),
-        &grid,
-        slab.as_ref(),
-        &|_| {},
-    )?)
+    form_scene_image(scene, &acq, &plan, &grid, &|_| {})
 }
 
 /// Parse `I/N`.
