@@ -176,7 +176,91 @@ enum Reflection {
     },
 }
 
+/// Largest spacing (Hz) of the knots at which [`Reflection::fill`] evaluates the sphere's
+/// creeping-wave and small-sphere Mie factors exactly; in between, cubic Lagrange
+/// interpolation in frequency. The factors are smooth on the scale of the band (their
+/// propagation phase is in the contribution's path), so the interpolation error is
+/// about `h⁴ |d⁴F/df⁴| / 128` for knots h apart: below 1e-4 of max |F| (−80 dB, far below
+/// the model's own error against the Mie series) for h ≤ 260 MHz, a 6 cm sphere at 4-8 GHz
+/// being the worst case tested.
+const KNOT_STEP_HZ: f64 = 260e6;
+
+/// Samples between knots: the most that keeps them within [`KNOT_STEP_HZ`] (≥ 1).
+fn knot_spacing(w: &Waveform) -> usize {
+    let k = (KNOT_STEP_HZ / w.frequency_step_hz()).floor();
+    if k.is_finite() && k >= 1.0 {
+        (k as usize).min(1 << 16)
+    } else {
+        1
+    }
+}
+
+/// Re-anchor complex recurrences every this many samples (rounding drift ~1e-15 per step).
+const ANCHOR: usize = 32;
+
 impl Reflection {
+    /// The coefficient at every sample frequency of `w`, into `out` (length `w.samples`):
+    /// what [`Reflection::at`] gives, computed with fewer transcendental functions
+    /// (recurrences for the slab's phase, knots for the sphere factors).
+    fn fill(&self, w: &Waveform, out: &mut [Complex64]) {
+        match *self {
+            Reflection::Constant(g) => out.fill(Complex64::new(g, 0.0)),
+            Reflection::Slab { gamma, n, d } => {
+                let arg = |f: f64| -2.0 * TAU * f * n * d / SPEED_OF_LIGHT_MPS;
+                let step = Complex64::from_polar(1.0, arg(w.frequency_step_hz()));
+                let one = Complex64::new(1.0, 0.0);
+                let mut e = one;
+                for (i, o) in out.iter_mut().enumerate() {
+                    if i % ANCHOR == 0 {
+                        e = Complex64::from_polar(1.0, arg(w.frequency_hz(i)));
+                    }
+                    *o = gamma * (one - e) / (one - gamma * gamma * e);
+                    e *= step;
+                }
+            }
+            // Knots only where the band lies on one side of the switch between the ray
+            // and Mie models (a jump in frequency that no interpolation may cross).
+            Reflection::SphereCreeping { a, .. } | Reflection::SphereMie { a, .. }
+                if knot_spacing(w) > 1
+                    && out.len() > 3 * knot_spacing(w)
+                    && (sphere_ka(a, w.start_frequency_hz) >= SPHERE_RAY_MIN_KA)
+                        == (sphere_ka(a, w.frequency_hz(out.len() - 1)) >= SPHERE_RAY_MIN_KA) =>
+            {
+                let n = out.len();
+                let k = knot_spacing(w);
+                let knots: Vec<usize> = (0..n)
+                    .step_by(k)
+                    .chain(((n - 1) % k != 0).then_some(n - 1))
+                    .collect();
+                let vals: Vec<Complex64> =
+                    knots.iter().map(|&i| self.at(w.frequency_hz(i))).collect();
+                for (i, o) in out.iter_mut().enumerate() {
+                    // The 4 knots around sample i (shifted inwards at the ends).
+                    let seg = knots.partition_point(|&k| k <= i).saturating_sub(1);
+                    let j0 = seg.saturating_sub(1).min(knots.len() - 4);
+                    let xs = &knots[j0..j0 + 4];
+                    let x = i as f64;
+                    let mut acc = Complex64::new(0.0, 0.0);
+                    for a in 0..4 {
+                        let mut l = 1.0;
+                        for b in 0..4 {
+                            if a != b {
+                                l *= (x - xs[b] as f64) / (xs[a] as f64 - xs[b] as f64);
+                            }
+                        }
+                        acc += vals[j0 + a] * l;
+                    }
+                    *o = acc;
+                }
+            }
+            _ => {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = self.at(w.frequency_hz(i));
+                }
+            }
+        }
+    }
+
     fn at(&self, f: f64) -> Complex64 {
         match *self {
             Reflection::Constant(g) => Complex64::new(g, 0.0),
@@ -334,7 +418,8 @@ pub fn sphere_model_normalised(ka: f64) -> Result<Complex64, RadarError> {
 /// 9.2.9-10) to the (8z)^{-9} term (error below 2e-11 at |z| = 20).
 fn bessel_j(n: u32, z: Complex64) -> Complex64 {
     let nf = f64::from(n);
-    if z.norm() <= 20.0 {
+    let z_abs = z.norm();
+    if z_abs <= 20.0 {
         let q = -z * z * 0.25;
         let mut term = (z * 0.5).powu(n) / (1..=n).map(f64::from).product::<f64>();
         let mut sum = term;
@@ -342,7 +427,8 @@ fn bessel_j(n: u32, z: Complex64) -> Complex64 {
             let kf = f64::from(k);
             term = term * q / (kf * (kf + nf));
             sum += term;
-            if term.norm() < 1e-17 * sum.norm() && kf > 0.5 * z.norm() {
+            // |term| < 1e-17 |sum|, compared squared (no square roots in the loop).
+            if term.norm_sqr() < 1e-34 * sum.norm_sqr() && kf > 0.5 * z_abs {
                 break;
             }
         }
@@ -432,6 +518,7 @@ impl Transit {
     /// [`crate::media::slab`]) with its real phase thickness `Re δ` removed, since the ray's
     /// optical path already carries the propagation phase; what is left is the interface
     /// loss, the multiple-reflection ripple and the absorption.
+    #[cfg(test)]
     fn at(&self, f: f64) -> Complex64 {
         let delta = self.delta_per_hz * f;
         let j = Complex64::new(0.0, 1.0);
@@ -440,6 +527,33 @@ impl Transit {
         let one = Complex64::new(1.0, 0.0);
         let t = |r: Complex64| (one - r * r) * rest / (one - r * r * e2);
         0.5 * (t(self.r_te) + t(self.r_tm))
+    }
+
+    /// Multiply `out` (one value per sample of `w`) by [`Transit::at`] at each sample
+    /// frequency; `e^{−2jδ}` and the absorption `e^{Im δ}` follow by recurrence in the
+    /// sample index, re-anchored every [`ANCHOR`] samples.
+    fn multiply_into(&self, w: &Waveform, out: &mut [Complex64]) {
+        let j = Complex64::new(0.0, 1.0);
+        let e2_at = |f: f64| (-2.0 * j * self.delta_per_hz * f).exp();
+        // e^{−jδ} e^{+j Re δ} = e^{Im δ} (real).
+        let rest_at = |f: f64| (self.delta_per_hz.im * f).exp();
+        let df = w.frequency_step_hz();
+        let (e2_step, rest_step) = (e2_at(df), rest_at(df));
+        let one = Complex64::new(1.0, 0.0);
+        let (r2_te, r2_tm) = (self.r_te * self.r_te, self.r_tm * self.r_tm);
+        let (a_te, a_tm) = (one - r2_te, one - r2_tm);
+        let (mut e2, mut rest) = (one, 1.0);
+        for (i, o) in out.iter_mut().enumerate() {
+            if i % ANCHOR == 0 {
+                let f = w.frequency_hz(i);
+                e2 = e2_at(f);
+                rest = rest_at(f);
+            }
+            let t = 0.5 * rest * (a_te / (one - r2_te * e2) + a_tm / (one - r2_tm * e2));
+            *o *= t;
+            e2 *= e2_step;
+            rest *= rest_step;
+        }
     }
 }
 
@@ -497,22 +611,37 @@ impl EchoModel {
         let w = &self.waveform;
         let fc = w.center_frequency_hz();
         let mut out = vec![Complex64::new(0.0, 0.0); w.samples];
+        let mut factor = vec![Complex64::new(0.0, 0.0); w.samples];
+        // (f_n / f_c)^e per distinct exponent e, computed once per pulse.
+        let mut spreads: Vec<(f64, Vec<f64>)> = Vec::new();
         for c in &contributions {
-            // exp(-j 2π f_n L / c) by recurrence in n, re-anchored every 32 samples.
+            if !spreads.iter().any(|(e, _)| *e == c.freq_exponent) {
+                let e = c.freq_exponent;
+                let table = (0..w.samples)
+                    .map(|n| (w.frequency_hz(n) / fc).powf(e))
+                    .collect();
+                spreads.push((e, table));
+            }
+        }
+        for c in &contributions {
+            let spread = spreads
+                .iter()
+                .find(|(e, _)| *e == c.freq_exponent)
+                .map_or(&[][..], |(_, t)| &t[..]);
+            // Everything but the propagation phase and the spreading, per sample.
+            c.reflection.fill(w, &mut factor);
+            for t in &c.transits {
+                t.multiply_into(w, &mut factor);
+            }
+            // exp(-j 2π f_n L / c) by recurrence in n, re-anchored every ANCHOR samples.
             let k0 = -TAU * c.path_m / SPEED_OF_LIGHT_MPS;
             let step = Complex64::from_polar(1.0, k0 * w.frequency_step_hz());
             let mut ph = Complex64::new(1.0, 0.0);
-            for (n, s) in out.iter_mut().enumerate() {
-                let f = w.frequency_hz(n);
-                if n % 32 == 0 {
-                    ph = Complex64::from_polar(1.0, k0 * f);
+            for (n, ((s, g), sp)) in out.iter_mut().zip(&factor).zip(spread).enumerate() {
+                if n % ANCHOR == 0 {
+                    ph = Complex64::from_polar(1.0, k0 * w.frequency_hz(n));
                 }
-                let a = c.amp_c * (f / fc).powf(c.freq_exponent);
-                let mut z = ph * c.reflection.at(f) * a;
-                for t in &c.transits {
-                    z *= t.at(f);
-                }
-                *s += z;
+                *s += ph * g * (c.amp_c * sp);
                 ph *= step;
             }
         }
@@ -968,6 +1097,99 @@ mod tests {
     use nalgebra::UnitQuaternion;
     use rand_chacha::ChaCha20Rng;
     use rand_core::SeedableRng;
+
+    /// The per-band fast paths (recurrences, knots) against the per-frequency formulas, on
+    /// bands from 5 to 1024 samples: every coefficient within 1e-4 of its largest magnitude
+    /// over the band (the sphere knots' interpolation, `KNOT_SPACING`; the recurrences are
+    /// exact to 1e-12).
+    #[test]
+    fn band_fills_match_the_per_frequency_formulas() {
+        let reflections = [
+            Reflection::Constant(-0.3),
+            Reflection::Slab {
+                gamma: -0.25,
+                n: 1.67,
+                d: 0.003,
+            },
+            Reflection::WallFace {
+                material: Dielectric {
+                    permittivity: 4.0,
+                    loss_tangent: 0.02,
+                },
+                d: 0.06,
+                theta: 0.2,
+            },
+            Reflection::SphereSpecular { a: 0.02 },
+            Reflection::SphereCreeping {
+                a: 0.02,
+                gamma: 0.16,
+                p_perp: 0.9,
+                p_par: 0.1,
+            },
+            Reflection::SphereCreeping {
+                a: 0.06,
+                gamma: 0.3,
+                p_perp: 0.2,
+                p_par: 0.7,
+            },
+            Reflection::SphereMie {
+                a: 0.008,
+                gamma: 0.16,
+                p_perp: 0.9,
+                p_par: 0.1,
+            },
+        ];
+        let transits = [
+            Transit::new(
+                &Dielectric {
+                    permittivity: 2.8,
+                    loss_tangent: 0.01,
+                },
+                0.003,
+                0.3,
+            ),
+            Transit::new(
+                &Dielectric {
+                    permittivity: 4.0,
+                    loss_tangent: 0.05,
+                },
+                0.06,
+                0.1,
+            ),
+        ];
+        for (fc, b, n) in [
+            (6e9, 4e9, 64),
+            (3e9, 4e9, 1024),
+            (6.5e9, 7e9, 5),
+            (8e9, 4e9, 12),
+            (8e9, 4e9, 13),
+        ] {
+            let w = Waveform::new(fc, b, n).unwrap();
+            let mut out = vec![Complex64::new(0.0, 0.0); n];
+            for r in &reflections {
+                r.fill(&w, &mut out);
+                let scale = (0..n)
+                    .map(|i| r.at(w.frequency_hz(i)).norm())
+                    .fold(0.0, f64::max)
+                    .max(1e-300);
+                for (i, o) in out.iter().enumerate() {
+                    let want = r.at(w.frequency_hz(i));
+                    assert!(
+                        (o - want).norm() <= 1e-4 * scale,
+                        "{r:?} at sample {i} of {n}: {o} vs {want}"
+                    );
+                }
+            }
+            for t in &transits {
+                out.fill(Complex64::new(1.0, 0.0));
+                t.multiply_into(&w, &mut out);
+                for (i, o) in out.iter().enumerate() {
+                    let want = t.at(w.frequency_hz(i));
+                    assert!((o - want).norm() <= 1e-12, "{t:?} at {i}: {o} vs {want}");
+                }
+            }
+        }
+    }
 
     fn antenna(p: Vec3) -> Antenna {
         Antenna {

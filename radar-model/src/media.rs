@@ -171,45 +171,49 @@ impl SlabPath {
         } else {
             Vec3::zeros()
         };
-        let reach = |th: f64| {
-            let st = th.sin() / n_real;
-            (h1 + h3) * th.tan() + d_m * st / (1.0 - st * st).sqrt()
+        // Newton on p = sin θ (θ the angle in air) from the straight line's, kept inside a
+        // bisection bracket: the lateral reach ρ(p) = H p / sqrt(1 - p²) + d q / sqrt(1 - q²),
+        // q = p / n, H = h1 + h3, grows monotonically in p; only square roots per step.
+        let hh = h1 + h3;
+        let reach = |p: f64| {
+            let q = p / n_real;
+            hh * p / (1.0 - p * p).sqrt() + d_m * q / (1.0 - q * q).sqrt()
         };
-        // Newton on θ from the straight-line angle, kept inside a bisection bracket
-        // (the reach grows monotonically in θ); converges in a few steps.
-        let (mut lo, mut hi) = (0.0, std::f64::consts::FRAC_PI_2 * (1.0 - 1e-12));
-        let mut th = (rho / (h1 + h3 + d_m)).atan();
+        let (mut lo, mut hi) = (0.0, 1.0 - 1e-15);
+        let mut p = rho / rho.hypot(hh + d_m);
         if rho > 0.0 {
             for _ in 0..60 {
-                let f = reach(th) - rho;
+                let f = reach(p) - rho;
                 if f < 0.0 {
-                    lo = th;
+                    lo = p;
                 } else {
-                    hi = th;
+                    hi = p;
                 }
-                let st = th.sin() / n_real;
-                let ct = (1.0 - st * st).sqrt();
-                let df = (h1 + h3) / th.cos().powi(2) + d_m * th.cos() / (n_real * ct.powi(3));
-                let mut next = th - f / df;
+                let q = p / n_real;
+                let (c2, ct2) = (1.0 - p * p, 1.0 - q * q);
+                let df = hh / (c2 * c2.sqrt()) + d_m / (n_real * ct2 * ct2.sqrt());
+                let mut next = p - f / df;
                 if !(next > lo && next < hi) {
                     next = 0.5 * (lo + hi);
                 }
-                if (next - th).abs() < 1e-15 {
-                    th = next;
+                if (next - p).abs() < 1e-16 {
+                    p = next;
                     break;
                 }
-                th = next;
+                p = next;
             }
+        } else {
+            p = 0.0;
         }
-        let th = if rho > 0.0 { th } else { 0.0 };
-        let tt = (th.sin() / n_real).asin();
-        let entry = a - normal * h1 + u * (h1 * th.tan());
-        let exit = entry - normal * d_m + u * (d_m * tt.tan());
+        let q = p / n_real;
+        let (cos_i, cos_t) = ((1.0 - p * p).sqrt(), (1.0 - q * q).sqrt());
+        let entry = a - normal * h1 + u * (h1 * p / cos_i);
+        let exit = entry - normal * d_m + u * (d_m * q / cos_t);
         Some(Self {
-            theta_i: th,
-            theta_t: tt,
-            air_m: h1 / th.cos() + h3 / th.cos(),
-            slab_m: d_m / tt.cos(),
+            theta_i: p.asin(),
+            theta_t: q.asin(),
+            air_m: hh / cos_i,
+            slab_m: d_m / cos_t,
             entry_W: entry,
             exit_W: exit,
         })
