@@ -230,7 +230,7 @@ impl Reflection {
                 let k = knot_spacing(w);
                 let knots: Vec<usize> = (0..n)
                     .step_by(k)
-                    .chain(((n - 1) % k != 0).then_some(n - 1))
+                    .chain((!(n - 1).is_multiple_of(k)).then_some(n - 1))
                     .collect();
                 let vals: Vec<Complex64> =
                     knots.iter().map(|&i| self.at(w.frequency_hz(i))).collect();
