@@ -243,3 +243,59 @@ mod tests {
         assert!(r.shape[2] >= 40 && r.voxels_per_s > 0.0);
     }
 }
+
+/// Result of the visual-log benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct VisualBench {
+    /// Plan, acquisition, imaging and metrics ([`crate::execute`]) (s).
+    pub execute_s: f64,
+    /// Writing the run's other files ([`crate::write_outputs`]) (s).
+    pub outputs_s: f64,
+    /// Logging the run to a `.rrd` file and flushing it ([`crate::visual::write_rrd`]) (s).
+    pub visual_s: f64,
+    /// `visual_s / (execute_s + outputs_s)`: what the log adds to a run (dimensionless).
+    pub overhead: f64,
+    /// Size of the recording (bytes).
+    pub rrd_bytes: u64,
+    /// Pulses recorded.
+    pub pulses: usize,
+    /// Rig that ran.
+    pub rig: String,
+}
+
+/// Time a run of `scene` (default rig) with and without its visual log, writing into a
+/// temporary folder that is removed afterwards.
+pub fn visual(scene: &crate::Scene) -> Result<VisualBench, crate::RunError> {
+    let t0 = Instant::now();
+    let products = crate::execute(
+        scene,
+        &crate::ExecuteOptions {
+            seed: None,
+            rig: crate::RigKind::Auto,
+            progress: false,
+        },
+    )?;
+    let execute_s = t0.elapsed().as_secs_f64();
+    let dir = std::env::temp_dir().join(format!("twin-bench-visual-{}", std::process::id()));
+    let t1 = Instant::now();
+    let written = crate::write_outputs(scene, &products, &dir.join("out"));
+    let outputs_s = t1.elapsed().as_secs_f64();
+    let rrd = dir.join(crate::visual::RRD_FILE);
+    let t2 = Instant::now();
+    let logged = written
+        .map_err(|e| e.to_string())
+        .and_then(|_| crate::visual::write_rrd(&rrd, scene, &products).map_err(|e| e.to_string()));
+    let visual_s = t2.elapsed().as_secs_f64();
+    let rrd_bytes = std::fs::metadata(&rrd).map_or(0, |m| m.len());
+    let _ = std::fs::remove_dir_all(&dir);
+    logged.map_err(crate::RunError::Metrics)?;
+    Ok(VisualBench {
+        execute_s,
+        outputs_s,
+        visual_s,
+        overhead: visual_s / (execute_s + outputs_s),
+        rrd_bytes,
+        pulses: products.acq.pulses.len(),
+        rig: products.acq.rig.clone(),
+    })
+}

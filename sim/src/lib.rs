@@ -1,7 +1,8 @@
 //! # sim
 //!
 //! The twin's wiring: scene files ([`Scene`]), the [`Rig`] seam and its implementations
-//! ([`IdealRig`]), the run pipeline ([`run`]), outputs, and the `twin` command line.
+//! ([`IdealRig`]), the run pipeline ([`run`]), outputs, the visual log ([`visual`]), and the
+//! `twin` command line.
 //!
 //! The only crate that knows both the planner and the radar model.
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
@@ -21,16 +22,20 @@ mod scene;
 pub mod sensors;
 pub mod stepper;
 pub mod twin;
+pub mod visual;
 
 pub use output::{MARKER, OutputError, Staging};
 pub use pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, RunOptions, RunProducts, RunSummary,
     echo_model, execute, form_image, image_grids, image_metrics, imaging_slab, metric_objects,
-    metrics_config, plan_scene, plan_scene_with_robot, pretty, robot_plan, run, stripmap_request,
-    voxel_m, write_image_png, write_outputs,
+    metrics_config, plan_scene, plan_scene_with_robot, pretty, robot_plan, run, stage_outputs,
+    stripmap_request, voxel_m, write_image_png, write_outputs,
 };
 pub use radar_cmd::{RcsError, SphereRcs, sphere_rcs};
-pub use rig::{Acquisition, IdealRig, PulseRecord, PulseTruth, Rig, RigError, antennas};
+pub use rig::{
+    Acquisition, IdealRig, PulseRecord, PulseTruth, Rig, RigError, Telemetry, TelemetrySample,
+    antennas,
+};
 pub use rng::named_rng;
 pub use scene::{
     AcquisitionSection, Algorithm, BoxObject, ImagingSection, ImuSection, LinkObject, Material,

@@ -48,6 +48,16 @@ enum Command {
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Do not write the Rerun recording `run.rrd` into the output folder.
+        #[arg(long)]
+        no_rrd: bool,
+        /// Spawn a Rerun viewer (`rerun` on PATH) and stream the visual log to it.
+        #[arg(long)]
+        spawn: bool,
+        /// Stream the visual log to a running Rerun viewer, e.g.
+        /// rerun+http://127.0.0.1:9876/proxy.
+        #[arg(long, value_name = "URL")]
+        connect: Option<String>,
     },
     /// Sensor models on their own.
     Sensors {
@@ -138,6 +148,14 @@ enum BenchCommand {
     /// Real-time factor of the physics twin on a scene's scan.
     Twin {
         /// Scene file (TOML) with a [robot].
+        scene: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Cost of the visual log: a run of the scene, then its files and its `run.rrd`, timed.
+    Visual {
+        /// Scene file (TOML).
         scene: PathBuf,
         /// Print JSON.
         #[arg(long)]
@@ -263,6 +281,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             seed,
             rig,
             quiet,
+            no_rrd,
+            spawn,
+            connect,
         } => {
             let scene = Scene::load(&scene)?;
             let opts = RunOptions {
@@ -270,6 +291,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 seed,
                 rig,
                 progress: !quiet && std::io::stderr().is_terminal(),
+                visual: sim::visual::VisualSinks {
+                    file: !no_rrd,
+                    spawn,
+                    connect,
+                },
             };
             let summary = match sim::run(&scene, &opts) {
                 Ok(s) => s,
@@ -288,6 +314,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 summary.plan.pulses,
                 summary.rig
             );
+            if opts.visual.file {
+                outln!(
+                    "  visual log {} (open with `rerun`)",
+                    summary.out_dir.join(sim::visual::RRD_FILE).display()
+                );
+            }
             for o in &m.objects {
                 outln!(
                     "  {:<12} peak error {:>7} mm  {}",
@@ -398,6 +430,31 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     b.pulses,
                     b.physics_hz,
                     b.threads
+                );
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what: BenchCommand::Visual { scene, json },
+        } => {
+            let scene = Scene::load(&scene)?;
+            let b = match sim::bench::visual(&scene) {
+                Ok(b) => b,
+                Err(RunError::Scene(e)) => return Err(e.into()),
+                Err(e) => return Err(e.into()),
+            };
+            if json {
+                outln!("{}", sim::pretty(&b));
+            } else {
+                outln!(
+                    "visual log: {:.2} s on a run of {:.2} s + {:.2} s files ({:.1} %), run.rrd {:.1} MB ({} pulses, {} rig)",
+                    b.visual_s,
+                    b.execute_s,
+                    b.outputs_s,
+                    100.0 * b.overhead,
+                    b.rrd_bytes as f64 / 1e6,
+                    b.pulses,
+                    b.rig
                 );
             }
             Ok(())

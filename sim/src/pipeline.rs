@@ -32,6 +32,9 @@ pub enum RunError {
     /// The metrics could not be computed.
     #[error("image metrics failed: {0}")]
     Metrics(String),
+    /// The visual log (Rerun) failed.
+    #[error("visual log: {0}")]
+    Visual(#[from] crate::visual::VisualError),
     /// Rendering a PNG failed.
     #[error("rendering {file}: {source}")]
     Raster {
@@ -64,6 +67,9 @@ pub struct RunOptions {
     pub rig: RigKind,
     /// Show progress bars on a terminal.
     pub progress: bool,
+    /// Where the visual log goes ([`crate::visual`]): `twin run` writes
+    /// [`crate::visual::RRD_FILE`] into the output folder unless `--no-rrd`.
+    pub visual: crate::visual::VisualSinks,
 }
 
 /// What a finished run reports.
@@ -793,7 +799,15 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
         .out_dir
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scene.spec.name));
-    let out_dir = write_outputs(scene, &products, &out_dir)?;
+    let staging = Staging::new(&out_dir)?;
+    stage_outputs(scene, &products, &staging)?;
+    // The recording lands with the other files (staged); streams need no staging.
+    let rrd = staging.path(crate::visual::RRD_FILE);
+    if let Some(rec) = crate::visual::open(&opts.visual, &rrd)? {
+        crate::visual::log_run(&rec, scene, &products)?;
+        crate::visual::close(rec)?;
+    }
+    let out_dir = staging.commit()?;
     Ok(RunSummary {
         out_dir,
         rig: products.acq.rig.clone(),
@@ -887,12 +901,23 @@ pub fn execute(scene: &Scene, opts: &ExecuteOptions) -> Result<RunProducts, RunE
 }
 
 /// Write a run's files into `out_dir` (staged, then moved into place at once); returns
-/// the folder.
+/// the folder. No visual log (see [`crate::visual::write_rrd`]).
 pub fn write_outputs(
     scene: &Scene,
     products: &RunProducts,
     out_dir: &Path,
 ) -> Result<PathBuf, RunError> {
+    let staging = Staging::new(out_dir)?;
+    stage_outputs(scene, products, &staging)?;
+    Ok(staging.commit()?)
+}
+
+/// Write a run's files into a staging folder (committed by the caller).
+pub fn stage_outputs(
+    scene: &Scene,
+    products: &RunProducts,
+    staging: &Staging,
+) -> Result<(), RunError> {
     let RunProducts {
         seed,
         plan,
@@ -906,7 +931,6 @@ pub fn write_outputs(
     } = products;
     let seed = *seed;
     let sp = &scene.spec;
-    let staging = Staging::new(out_dir)?;
     let image = &formed.image;
 
     // Files.
@@ -968,10 +992,10 @@ pub fn write_outputs(
         })
         .collect();
     let title = format!("{} ({} dB)", sp.name, PNG_DYNAMIC_RANGE_DB);
-    write_image_files(&staging, "image", image, &markers, &title)?;
+    write_image_files(staging, "image", image, &markers, &title)?;
     if let Some(si) = slices {
         write_image_files(
-            &staging,
+            staging,
             "slices",
             si,
             &markers,
@@ -984,7 +1008,7 @@ pub fn write_outputs(
         obj.insert("pose".into(), p);
     }
     staging.write_text("metrics.json", &pretty(&mj))?;
-    Ok(staging.commit()?)
+    Ok(())
 }
 
 /// RMS and largest absolute error per world axis (m), and the RMS of the 3-D error.

@@ -718,7 +718,7 @@ fn draw_outlined_text(img: &mut RgbImage, clip: Rect, x: i64, y: i64, text: &str
 }
 
 /// Viridis colour for `v` on the scale `[lo, hi]`; NaN is grey.
-fn colormap(v: f32, lo: f32, hi: f32) -> Rgb<u8> {
+pub(crate) fn colormap(v: f32, lo: f32, hi: f32) -> Rgb<u8> {
     if v.is_nan() {
         return NAN_GREY;
     }

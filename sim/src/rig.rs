@@ -66,6 +66,38 @@ pub struct Acquisition {
     pub pulses: Vec<PulseRecord>,
     /// The truth per pulse, where the rig knows it.
     pub truth: Option<Vec<PulseTruth>>,
+    /// What the arm's drives and sensors did, decimated (the physics twin only; `None`
+    /// for rigs without an arm model, such as [`IdealRig`]).
+    pub telemetry: Option<Telemetry>,
+}
+
+/// The arm's state over a run, sampled every `1 / rate_hz` of simulated time: enough to
+/// replay and plot the run (the visual log), far less than the physics steps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Telemetry {
+    /// Sample rate (Hz).
+    pub rate_hz: f64,
+    /// Actuated joint names, the order of every per-joint vector.
+    pub joint_names: Vec<String>,
+    /// The samples, in time order.
+    pub samples: Vec<TelemetrySample>,
+}
+
+/// One telemetry sample, taken at the end of a physics step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TelemetrySample {
+    /// Time (s, from the first planned pulse; negative while the arm settles).
+    pub t_s: f64,
+    /// True joint angles (rad).
+    pub q_rad: Vec<f64>,
+    /// Commanded joint angles, the trajectory interpolated at `t_s` (rad).
+    pub q_cmd_rad: Vec<f64>,
+    /// Step count of each drive (microsteps since start, signed).
+    pub steps: Vec<i64>,
+    /// The latest count read from each encoder (counts; `None` before its first reading).
+    pub encoder_counts: Vec<Option<i64>>,
+    /// The latest IMU sample (`None` before the first one).
+    pub imu: Option<crate::sensors::imu::ImuSample>,
 }
 
 /// Why an acquisition failed.
@@ -207,6 +239,7 @@ pub(crate) fn synthesize(
         waveform: radar.waveform,
         pulses,
         truth: Some(truth),
+        telemetry: None,
     })
 }
 

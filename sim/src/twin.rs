@@ -16,13 +16,18 @@
 //!    the true head pose then gives the true Tx/Rx and the echo; the estimator's pose at the
 //!    nominal `t_k` is what the rig reports.
 //!
+//! 5. Telemetry: every `physics_hz / TELEMETRY_HZ` steps the true and commanded joint
+//!    angles, the drives' step counts, the latest encoder counts and the latest IMU sample
+//!    are kept ([`Telemetry`], for the visual log). Recording reads no random stream, so
+//!    the rest of the run is the same with or without it.
+//!
 //! Before the first pulse the arm settles for `settle_s` at the first trajectory sample.
 //! Everything is single-threaded and seeded by named streams, so a run is deterministic;
 //! echoes are synthesised afterwards in parallel, one noise stream per pulse.
 
 use crate::arm::{ArmError, ArmJoint, ArmModel, ArmSim, JointDrive, LinkInertia};
 use crate::estimation::{EstimatorSpec, PoseEstimator};
-use crate::rig::{Acquisition, PulsePose, Rig, RigError, synthesize};
+use crate::rig::{Acquisition, PulsePose, Rig, RigError, Telemetry, TelemetrySample, synthesize};
 use crate::rng::named_rng;
 use crate::sensors::encoder::{Encoder, EncoderSpec};
 use crate::sensors::imu::{Imu, ImuSpec};
@@ -30,6 +35,11 @@ use crate::stepper::{Stepper, StepperSpec};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{HeadGeometry, JointKind, Plan, Robot};
 use radar_model::{EchoModel, standard_normal};
+
+/// Rate of the twin's [`Telemetry`] (Hz): 100 Hz resolves the arm's motion (its joint
+/// trajectory is planned on a coarser grid) and the encoders' default rate, at about
+/// 100 × (6 × 4 + 6) numbers per simulated second.
+pub const TELEMETRY_HZ: f64 = 100.0;
 
 /// Settings of the twin.
 #[derive(Debug, Clone, PartialEq)]
@@ -409,6 +419,14 @@ impl Rig for TwinRig {
             .collect();
         let t_end = plan.observation_time_s + 0.1;
         let steps = ((t_end + spec.settle_s) * spec.physics_hz).ceil() as usize;
+        let tel_every = (spec.physics_hz / TELEMETRY_HZ).round().max(1.0) as usize;
+        let mut telemetry = Telemetry {
+            rate_hz: spec.physics_hz / tel_every as f64,
+            joint_names: rp.trajectory.joint_names.clone(),
+            samples: Vec::with_capacity(steps / tel_every + 1),
+        };
+        let mut last_counts: Vec<Option<i64>> = vec![None; encoders.len()];
+        let mut last_imu = None;
         let mut next = 0usize;
         let mut truth: Vec<Option<TruePulse>> = (0..n_pulses).map(|_| None).collect();
         let mut prev_X_WH = arm.X_WL(fh.body).map(|x| x * fh.X_ML);
@@ -448,12 +466,18 @@ impl Rig for TwinRig {
                 let w_I = X_WIt.rotation.inverse_transform_vector(&w_M);
                 let s = imu.sample(t1, &a_I, &X_WIt.rotation, &w_I, &mut rng_imu);
                 est.predict(&s);
+                last_imu = Some(s);
             }
             if k % enc_every == 0 {
+                // Read in joint order: the noise stream is drawn in the same order as ever.
+                let counts: Vec<Option<i64>> =
+                    encoders.iter().map(|e| e.read(t1, &mut rng_enc)).collect();
                 let q_enc: Vec<f64> = encoders
                     .iter()
-                    .map(|e| e.read(t1, &mut rng_enc).map_or(f64::NAN, |c| e.to_rad(c)))
+                    .zip(&counts)
+                    .map(|(e, c)| c.map_or(f64::NAN, |c| e.to_rad(c)))
                     .collect();
+                last_counts = counts;
                 let fk = robot.fk(&q_enc).map_err(|e| physics(e.to_string()))?;
                 let X_WIe = rp.config.X_WB * fk[imu_idx];
                 est.update_encoders(
@@ -487,6 +511,16 @@ impl Rig for TwinRig {
                 progress(next, n_pulses);
             }
             prev_X_WH = Some(X_WH);
+            if k % tel_every == 0 {
+                telemetry.samples.push(TelemetrySample {
+                    t_s: t1,
+                    q_rad: q.clone(),
+                    q_cmd_rad: q_cmd.clone(),
+                    steps: drives.iter().map(Stepper::steps).collect(),
+                    encoder_counts: last_counts.clone(),
+                    imu: last_imu,
+                });
+            }
         }
         let truth: Vec<TruePulse> = truth
             .into_iter()
@@ -504,7 +538,7 @@ impl Rig for TwinRig {
             })
             .collect();
         // Progress was reported as the pulses fired.
-        synthesize(
+        let mut acq = synthesize(
             self.name(),
             &self.radar,
             &self.head,
@@ -512,6 +546,8 @@ impl Rig for TwinRig {
             self.seed,
             &poses,
             &|_, _| {},
-        )
+        )?;
+        acq.telemetry = Some(telemetry);
+        Ok(acq)
     }
 }
