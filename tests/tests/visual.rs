@@ -325,7 +325,9 @@ fn twin_telemetry_samples_the_sensor_models() {
     // The IMU: at rest during the settle it measures gravity, 9.81 m/s² (± its noise:
     // ADIS16448-class white noise ~0.2 m/s² per sample at 200 Hz, turn-on bias ~0.2 m/s²).
     let rest: Vec<_> = tel.samples.iter().filter(|s| s.t_s < -0.1).collect();
-    assert!(rest.iter().all(|s| s.imu.is_some()));
+    // (The first sample, at the first physics step, comes before the first IMU sample.)
+    assert!(rest[0].imu.is_none() && rest[1..].iter().all(|s| s.imu.is_some()));
+    let rest = &rest[1..];
     let g = sim::sensors::imu::STANDARD_GRAVITY_MPS2;
     let mean: f64 = rest
         .iter()
