@@ -20,7 +20,7 @@
 //! | `telemetry/{q,q_cmd,tracking_error,steps,encoder_counts}` | per joint (rad, rad, rad, microsteps, counts) | telemetry rate |
 //! | `telemetry/imu/{accel,gyro}` | specific force (m/s²), rate (rad/s), body frame | telemetry rate |
 //! | `pulses/{pose_error,tracking_error}` | estimated − true, true − planned (m; x, y, z, norm) | per pulse |
-//! | `radar/echoes` | range-compressed echoes, dB, range bins (rows, near at top) × pulses (columns) | static |
+//! | `radar/echoes` | range-compressed echoes, dB, range bins (rows, near at top) × pulses (columns), the occupied span only | static |
 //! | `radar/echoes/cursor` | the column of the current pulse | per pulse |
 //! | `radar/range_profile` | the current pulse's range profile (dB vs range m) | per pulse |
 //! | `image/NAME` | SAR image planes (dB, viridis over [`IMAGE_DYNAMIC_RANGE_DB`]), objects as markers | static |
@@ -30,6 +30,10 @@
 //! - Range profile of pulse k: `p_k(τ)` from [`RangeCompressor`] (the imaging window,
 //!   2× zero padding), at range `r = c τ / 2` (the Tx-Rx offset is ignored: a display
 //!   axis, ±b/2 at most), in dB re the largest |p| of the run, floored at −[`ECHO_FLOOR_DB`].
+//!   The echo image keeps the bins whose peak over the run is within [`ECHO_CROP_DB`] of
+//!   the maximum (and 8 bins either side) and repeats each bin vertically (≤ 16×) so that
+//!   it is at most 3 times wider than high: a display choice; the range profile shows all
+//!   bins.
 //! - Image dB: `20 log10(|I| / max |I|)`; the voxels shown in 3-D are those within
 //!   [`VOLUME_THRESHOLD_DB`] of the maximum, at most [`MAX_VOLUME_POINTS`] of them (the
 //!   strongest).
@@ -81,6 +85,16 @@ pub const MAX_VOLUME_POINTS: usize = 200_000;
 pub const ECHO_FLOOR_DB: f32 = 60.0;
 /// Colour range of the echo image below the run's maximum (dB).
 pub const ECHO_DYNAMIC_RANGE_DB: f32 = 40.0;
+/// The echo image shows the range bins whose peak over the run is within this much of the
+/// maximum (dB), with 8 bins on either side.
+pub const ECHO_CROP_DB: f32 = 20.0;
+/// Bins kept on either side of the occupied range span.
+const ECHO_MARGIN_BINS: usize = 8;
+/// Each range bin is repeated vertically (at most [`ECHO_MAX_STRETCH`] times) until the
+/// echo image is at most this many times wider than high.
+const ECHO_MAX_ASPECT: usize = 3;
+/// Largest vertical repetition of a range bin in the echo image.
+const ECHO_MAX_STRETCH: usize = 16;
 /// A 3-D image whose slowest axis has at most this many planes is shown plane by plane;
 /// a larger one (a volume) as maximum projections.
 const MAX_PLANES: usize = 16;
@@ -574,10 +588,11 @@ fn log_telemetry(
         pulse_times,
         flat(&|s| s.q_rad.clone()),
     )?;
+    let cmd_names: Vec<String> = names.iter().map(|n| format!("{n} cmd")).collect();
     send_series(
         rec,
         "telemetry/q_cmd",
-        names,
+        &cmd_names,
         &t,
         pulse_times,
         flat(&|s| s.q_cmd_rad.clone()),
@@ -822,15 +837,39 @@ fn log_echoes(rec: &RecordingStream, scene: &Scene, acq: &Acquisition) -> Result
         .max(f32::MIN_POSITIVE);
     let db = |v: f32| (20.0 * (v.max(f32::MIN_POSITIVE) / max).log10()).max(-ECHO_FLOOR_DB);
     let np = profiles.len();
-    let mut rgb = Vec::with_capacity(3 * np * bins);
-    for b in 0..bins {
-        for p in &profiles {
-            let c = colormap(db(p[b]), -ECHO_DYNAMIC_RANGE_DB, 0.0);
-            rgb.extend_from_slice(&c.0);
+    // The image shows the occupied range span, each bin drawn `stretch` pixels high.
+    let peak_db = |b: usize| {
+        profiles
+            .iter()
+            .map(|p| db(p[b]))
+            .fold(-ECHO_FLOOR_DB, f32::max)
+    };
+    let occupied: Vec<usize> = (0..bins).filter(|&b| peak_db(b) >= -ECHO_CROP_DB).collect();
+    let first = occupied
+        .first()
+        .map_or(0, |b| b.saturating_sub(ECHO_MARGIN_BINS));
+    let last = occupied
+        .last()
+        .map_or(bins, |b| (b + ECHO_MARGIN_BINS + 1).min(bins));
+    let shown = last - first;
+    let stretch = (np / (ECHO_MAX_ASPECT * shown.max(1))).clamp(1, ECHO_MAX_STRETCH);
+    let mut rgb = Vec::with_capacity(3 * np * shown * stretch);
+    for b in first..last {
+        let row: Vec<u8> = profiles
+            .iter()
+            .flat_map(|p| colormap(db(p[b]), -ECHO_DYNAMIC_RANGE_DB, 0.0).0)
+            .collect();
+        for _ in 0..stretch {
+            rgb.extend_from_slice(&row);
         }
     }
     let e = "radar/echoes";
-    static_log(rec, e, &RrImage::from_rgb24(rgb, [np as u32, bins as u32]))?;
+    let height = shown * stretch;
+    static_log(
+        rec,
+        e,
+        &RrImage::from_rgb24(rgb, [np as u32, height as u32]),
+    )?;
     let step_m = 0.5 * SPEED_OF_LIGHT_MPS * rc.delay_step_s();
     let pulse_times: Vec<f64> = acq.pulses.iter().map(|p| p.t_s).collect();
     let ec = "radar/echoes/cursor";
@@ -842,7 +881,7 @@ fn log_echoes(rec: &RecordingStream, scene: &Scene, acq: &Acquisition) -> Result
             .with_radii([0.5]),
     )?;
     let cursor = LineStrips2D::update_fields()
-        .with_strips((0..np).map(|k| [[k as f32 + 0.5, 0.0], [k as f32 + 0.5, bins as f32]]))
+        .with_strips((0..np).map(|k| [[k as f32 + 0.5, 0.0], [k as f32 + 0.5, height as f32]]))
         .columns_of_unit_batches()
         .map_err(lg(ec))?;
     rec.send_columns(ec, time_columns(&pulse_times, &pulse_times), cursor)
