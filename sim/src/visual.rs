@@ -59,7 +59,7 @@ use rerun::sink::{FileSink, GrpcSink, LogSink};
 use rerun::{
     BarChart, Boxes3D, Capsules3D, Color, Cylinders3D, Ellipsoids3D, FillMode, Image as RrImage,
     LineStrips2D, LineStrips3D, Points2D, Points3D, Quaternion, RecordingStream,
-    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeCell, TimeColumn, Transform3D,
+    RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn, Transform3D,
     ViewCoordinates,
 };
 use std::path::Path;
@@ -314,14 +314,6 @@ fn pulse_at(pulse_times_s: &[f64], t_s: f64) -> i64 {
     pulse_times_s
         .partition_point(|p| *p <= t_s)
         .saturating_sub(1) as i64
-}
-
-fn set_pulse_time(rec: &RecordingStream, k: usize, t_s: f64) {
-    rec.set_time(TIMELINE_PULSE, TimeCell::from_sequence(k as i64));
-    rec.set_time(
-        TIMELINE_TIME,
-        TimeCell::from_duration_nanos((t_s * 1e9).round() as i64),
-    );
 }
 
 /// Rows of `n` scalars each, with their series names, as columns.
@@ -894,14 +886,15 @@ fn log_echoes(rec: &RecordingStream, scene: &Scene, acq: &Acquisition) -> Result
             .with_abscissa((0..bins).map(|b| b as f64 * step_m).collect::<Vec<f64>>())
             .with_color(Color::from_rgb(255, 200, 60)),
     )?;
-    for (k, p) in profiles.iter().enumerate() {
-        set_pulse_time(rec, k, pulse_times[k]);
-        let v: Vec<f32> = p[..bins].iter().map(|v| db(*v)).collect();
-        rec.log(er, &BarChart::update_fields().with_values(v))
-            .map_err(lg(er))?;
-    }
-    rec.reset_time();
-    Ok(())
+    let values = profiles
+        .iter()
+        .map(|p| p[..bins].iter().map(|v| db(*v)).collect::<Vec<f32>>());
+    let cols = BarChart::update_fields()
+        .with_many_values(values)
+        .columns_of_unit_batches()
+        .map_err(lg(er))?;
+    rec.send_columns(er, time_columns(&pulse_times, &pulse_times), cols)
+        .map_err(lg(er))
 }
 
 /// One displayed plane of an image: name, values (row-major, rows top to bottom),
