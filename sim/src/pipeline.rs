@@ -32,8 +32,8 @@ pub enum RunError {
     /// The metrics could not be computed.
     #[error("image metrics failed: {0}")]
     Metrics(String),
-    /// The visual log (Rerun) failed.
-    #[error("visual log: {0}")]
+    /// The visual log (Rerun) failed; nothing is written.
+    #[error(transparent)]
     Visual(#[from] crate::visual::VisualError),
     /// Rendering a PNG failed.
     #[error("rendering {file}: {source}")]
