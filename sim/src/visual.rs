@@ -22,7 +22,7 @@
 //! | `pulses/{pose_error,tracking_error}` | estimated − true, true − planned (m; x, y, z, norm) | per pulse |
 //! | `radar/echoes` | range-compressed echoes, dB, range bins (rows, near at top) × pulses (columns), the occupied span only | static |
 //! | `radar/echoes/cursor` | the column of the current pulse | per pulse |
-//! | `radar/range_profile` | the current pulse's range profile (dB vs range m) | per pulse |
+//! | `radar/range_profile` | the current pulse's range profile: dB above the −[`ECHO_FLOOR_DB`] floor vs range (m) | per pulse |
 //! | `image/NAME` | SAR image planes (dB, viridis over [`IMAGE_DYNAMIC_RANGE_DB`]), objects as markers | static |
 //! | `text/{plan,metrics}` | the plan and the metrics, as Markdown | static |
 //!
@@ -255,8 +255,14 @@ pub fn blueprint() -> bp::Blueprint {
     ]);
     let right = bp::Vertical::new([images.into(), series.into(), text.into()])
         .with_row_shares([0.45, 0.35, 0.2]);
+    // Simulated time plays at 10x: a suitcase scan (6 min) replays in 40 s.
     bp::Blueprint::new(
         bp::Horizontal::new([world.into(), right.into()]).with_column_shares([0.55, 0.45]),
+    )
+    .with_time_panel(
+        bp::TimePanel::new()
+            .with_timeline(TIMELINE_TIME)
+            .with_playback_speed(10.0),
     )
 }
 
@@ -884,11 +890,15 @@ fn log_echoes(rec: &RecordingStream, scene: &Scene, acq: &Acquisition) -> Result
         er,
         &BarChart::update_fields()
             .with_abscissa((0..bins).map(|b| b as f64 * step_m).collect::<Vec<f64>>())
+            .with_widths(std::iter::repeat_n(step_m as f32, bins))
             .with_color(Color::from_rgb(255, 200, 60)),
     )?;
-    let values = profiles
-        .iter()
-        .map(|p| p[..bins].iter().map(|v| db(*v)).collect::<Vec<f32>>());
+    let values = profiles.iter().map(|p| {
+        p[..bins]
+            .iter()
+            .map(|v| db(*v) + ECHO_FLOOR_DB)
+            .collect::<Vec<f32>>()
+    });
     let cols = BarChart::update_fields()
         .with_many_values(values)
         .columns_of_unit_batches()
