@@ -1001,24 +1001,33 @@ pub struct ExecuteOptions {
 
 /// Run a scene end to end and write its outputs.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
-    let products = execute(
+    // A scene the planner refuses touches no file.
+    let (plan, robot) = plan_scene_with_robot(scene)?;
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&scene.spec.name));
+    let staging = Staging::new(&out_dir)?;
+    // The recording lands with the other files (staged); streams need no staging. The
+    // scene goes out at once, so a spawned or connected viewer shows it while the rig runs.
+    let rrd = staging.path(crate::visual::RRD_FILE);
+    let rec = crate::visual::open(&opts.visual, &rrd)?;
+    if let Some(rec) = &rec {
+        crate::visual::log_setup(rec, scene)?;
+    }
+    let products = execute_planned(
         scene,
+        plan,
+        robot,
         &ExecuteOptions {
             seed: opts.seed,
             rig: opts.rig,
             progress: opts.progress,
         },
     )?;
-    let out_dir = opts
-        .out_dir
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scene.spec.name));
-    let staging = Staging::new(&out_dir)?;
     stage_outputs(scene, &products, &staging)?;
-    // The recording lands with the other files (staged); streams need no staging.
-    let rrd = staging.path(crate::visual::RRD_FILE);
-    if let Some(rec) = crate::visual::open(&opts.visual, &rrd)? {
-        crate::visual::log_run(&rec, scene, &products)?;
+    if let Some(rec) = rec {
+        crate::visual::log_results(&rec, scene, &products)?;
         crate::visual::close(rec)?;
     }
     let out_dir = staging.commit()?;

@@ -346,14 +346,30 @@ fn send_series(
         .map_err(lg(entity))
 }
 
-/// Log everything a run produced (see the module docs for the entities).
+/// Log everything a run produced (see the module docs for the entities):
+/// [`log_setup`] then [`log_results`].
 pub fn log_run(
     rec: &RecordingStream,
     scene: &Scene,
     products: &RunProducts,
 ) -> Result<(), VisualError> {
+    log_setup(rec, scene)?;
+    log_results(rec, scene, products)
+}
+
+/// What is known before the rig runs: the world frame (z up) and the scene's shapes.
+pub fn log_setup(rec: &RecordingStream, scene: &Scene) -> Result<(), VisualError> {
     static_log(rec, "world", &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-    log_scene(rec, scene)?;
+    log_scene(rec, scene)
+}
+
+/// What the run produced: plan and metrics text, the arm, telemetry, paths and beam,
+/// echoes, images.
+pub fn log_results(
+    rec: &RecordingStream,
+    scene: &Scene,
+    products: &RunProducts,
+) -> Result<(), VisualError> {
     log_text(rec, scene, products)?;
     let pulse_times: Vec<f64> = products.acq.pulses.iter().map(|p| p.t_s).collect();
     log_robot(rec, products, &pulse_times)?;
