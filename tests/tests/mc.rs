@@ -149,6 +149,12 @@ fn peak_gain_follows_the_coherent_loss_law_until_the_target_is_lost() {
         col(&h, "peak_gain_db_mean"),
         col(&h, "pose_error_rms_m"),
     );
+    // Each object has its own columns; with one object they are the aggregates.
+    let (kgo, kpo) = (col(&h, "peak_gain_db.p"), col(&h, "position_error_m.p"));
+    for x in &r {
+        assert_eq!(x[kgo], x[kg], "per-object gain column");
+        assert_eq!(x[kpo], x[col(&h, "position_error_max_m")]);
+    }
     let lambda = C / 8e9;
     let gains = |s: f64| -> Vec<f64> {
         r.iter()

@@ -33,6 +33,7 @@
 //! | `position_error_rms_m`, `position_error_max_m` | distance from each object's peak to its reference, RMS and largest over objects (m) |
 //! | `resolved_pairs`, `pairs` | neighbouring pairs resolved, and listed |
 //! | `entropy_nats`, `contrast` | image entropy (nats) and contrast |
+//! | `peak_gain_db.NAME`, `position_error_m.NAME` | the same two figures for each object NAME of the scene, in the metrics' order (dB, m) |
 //! | `wall_s` | the run's wall time (s; not deterministic) |
 //!
 //! Metrics are as [`radar_model::metrics`] defines them. A run that fails (a bad value,
@@ -65,7 +66,8 @@ pub mod table;
 
 use crate::pipeline::{
     ExecuteOptions, FormedImage, RigKind, RobotPlan, RunError, echo_model, execute_planned,
-    form_scene_image, image_grids, metrics_config, plan_scene, plan_scene_with_robot,
+    form_scene_image, image_grids, metric_objects, metrics_config, plan_scene,
+    plan_scene_with_robot,
 };
 use crate::rig::{IdealRig, Rig};
 use crate::rng::named_rng;
@@ -224,6 +226,10 @@ pub struct StudyFile {
     pub rig: String,
     /// This folder's shard [I, N] ([0, 1] unsharded).
     pub shard: [usize; 2],
+    /// The objects the metrics look at, in order: each has its own columns
+    /// (`peak_gain_db.NAME`, `position_error_m.NAME`).
+    #[serde(default)]
+    pub objects: Vec<String>,
 }
 
 impl StudyFile {
@@ -314,6 +320,8 @@ pub struct Study {
     pub runs: usize,
     /// The rig.
     pub rig: RigKind,
+    /// The objects the metrics look at (names, in the metrics' order).
+    pub objects: Vec<String>,
 }
 
 impl Study {
@@ -371,7 +379,15 @@ impl Study {
         if runs == 0 {
             return Err(McError::Args("--runs must be at least 1".into()));
         }
+        // No varied key changes the plan or the objects (keys::tests), so the columns are
+        // the unvaried scene's.
+        let plan = plan_scene(&scene)?;
+        let objects = metric_objects(&scene, &plan)
+            .into_iter()
+            .map(|o| o.name)
+            .collect();
         Ok(Self {
+            objects,
             path: path.to_path_buf(),
             seed: seed.unwrap_or_else(|| scene.seed()),
             text,
@@ -393,6 +409,7 @@ impl Study {
             vary: self.vary.iter().map(vary_arg).collect(),
             rig: rig_name(self.rig).into(),
             shard,
+            objects: self.objects.clone(),
         }
     }
 
@@ -442,6 +459,7 @@ impl Study {
                 .iter()
                 .map(|v| v.key().to_string())
                 .collect::<Vec<_>>(),
+            &self.objects,
         )
     }
 
@@ -490,6 +508,7 @@ impl Study {
                     Kind::Int => Cell::Int(None),
                     _ => Cell::Float(None),
                 }));
+                row.extend((0..PER_OBJECT.len() * self.objects.len()).map(|_| Cell::Float(None)));
             }
         }
         row.push(Cell::Float(Some(t0.elapsed().as_secs_f64())));
@@ -579,6 +598,12 @@ impl Study {
             f(Some(m.entropy)),
             f(Some(m.contrast)),
         ];
+        let mut cells = cells;
+        for name in &self.objects {
+            let o = objs.iter().find(|o| &o.name == name);
+            cells.push(f(o.and_then(|o| o.peak_gain_db)));
+            cells.push(f(o.and_then(|o| o.position_error_m)));
+        }
         Ok(cells)
     }
 }
@@ -615,14 +640,21 @@ pub const FIGURES: [(&str, Kind); 17] = [
     ("contrast", Kind::Float),
 ];
 
-/// The columns of a study varying `keys`.
-pub fn schema(keys: &[String]) -> Schema {
+/// The per-object columns, after [`FIGURES`], for each object in order: its peak gain
+/// against the reference (dB) and its peak's position error (m).
+pub const PER_OBJECT: [&str; 2] = ["peak_gain_db", "position_error_m"];
+
+/// The columns of a study varying `keys`, whose metrics look at `objects`.
+pub fn schema(keys: &[String], objects: &[String]) -> Schema {
     let mut columns: Vec<(String, Kind)> =
         vec![("run".into(), Kind::Int), ("seed".into(), Kind::Int)];
     columns.extend(keys.iter().map(|k| (k.clone(), Kind::Float)));
     columns.push(("status".into(), Kind::Text));
     columns.push(("error".into(), Kind::Text));
     columns.extend(FIGURES.iter().map(|(n, k)| ((*n).to_string(), *k)));
+    for o in objects {
+        columns.extend(PER_OBJECT.iter().map(|c| (format!("{c}.{o}"), Kind::Float)));
+    }
     columns.push(("wall_s".into(), Kind::Float));
     Schema { columns }
 }
@@ -882,7 +914,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<StudyReport, McError> {
                 .map(|a| Vary::parse(a))
                 .collect::<Result<_, _>>()?;
             let keys: Vec<String> = vary.iter().map(|v| v.key().to_string()).collect();
-            schema_vary = Some((schema(&keys), vary));
+            schema_vary = Some((schema(&keys, &f.objects), vary));
         }
         let Some((sch, _)) = &schema_vary else {
             continue;
