@@ -237,6 +237,15 @@ enum BenchCommand {
     },
 }
 
+/// A run's error for the exit-code logic: a scene error stays a [`sim::SceneError`]
+/// (exit code 2, it names the file, line and key), the rest as they are.
+fn run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Scene(e) => e.into(),
+        e => e.into(),
+    }
+}
+
 fn parse_voxels(s: &str) -> Result<[usize; 3], String> {
     let v: Vec<usize> = s
         .split(',')
@@ -528,11 +537,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             what: BenchCommand::Twin { scene, json },
         } => {
             let scene = Scene::load(&scene)?;
-            let b = match sim::bench::twin(&scene) {
-                Ok(b) => b,
-                Err(RunError::Scene(e)) => return Err(e.into()),
-                Err(e) => return Err(e.into()),
-            };
+            let b = sim::bench::twin(&scene).map_err(run_error)?;
             if json {
                 outln!("{}", sim::pretty(&b));
             } else {
@@ -552,11 +557,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             what: BenchCommand::Visual { scene, json },
         } => {
             let scene = Scene::load(&scene)?;
-            let b = match sim::bench::visual(&scene) {
-                Ok(b) => b,
-                Err(RunError::Scene(e)) => return Err(e.into()),
-                Err(e) => return Err(e.into()),
-            };
+            let b = sim::bench::visual(&scene).map_err(run_error)?;
             if json {
                 outln!("{}", sim::pretty(&b));
             } else {
