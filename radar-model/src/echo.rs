@@ -203,6 +203,7 @@ impl Reflection {
     /// what [`Reflection::at`] gives, computed with fewer transcendental functions
     /// (recurrences for the slab's phase, knots for the sphere factors).
     fn fill(&self, w: &Waveform, out: &mut [Complex64]) {
+        let k = knot_spacing(w);
         match *self {
             Reflection::Constant(g) => out.fill(Complex64::new(g, 0.0)),
             Reflection::Slab { gamma, n, d } => {
@@ -221,13 +222,12 @@ impl Reflection {
             // Knots only where the band lies on one side of the switch between the ray
             // and Mie models (a jump in frequency that no interpolation may cross).
             Reflection::SphereCreeping { a, .. } | Reflection::SphereMie { a, .. }
-                if knot_spacing(w) > 1
-                    && out.len() > 3 * knot_spacing(w)
+                if k > 1
+                    && out.len() > 3 * k
                     && (sphere_ka(a, w.start_frequency_hz) >= SPHERE_RAY_MIN_KA)
                         == (sphere_ka(a, w.frequency_hz(out.len() - 1)) >= SPHERE_RAY_MIN_KA) =>
             {
                 let n = out.len();
-                let k = knot_spacing(w);
                 let knots: Vec<usize> = (0..n)
                     .step_by(k)
                     .chain((!(n - 1).is_multiple_of(k)).then_some(n - 1))

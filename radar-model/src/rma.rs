@@ -744,12 +744,10 @@ pub fn resample_onto(
                     ),
                 });
             };
-            let rot: Vec<Complex64> = (0..8)
-                .map(|t| {
-                    let xs = ax.coord(x0 + t);
-                    Complex64::from_polar(wx[t], -carrier_rad_per_m * (xs - p.x))
-                })
-                .collect();
+            let rot: [Complex64; 8] = std::array::from_fn(|t| {
+                let xs = ax.coord(x0 + t);
+                Complex64::from_polar(wx[t], -carrier_rad_per_m * (xs - p.x))
+            });
             let mut acc = Complex64::new(0.0, 0.0);
             for (tz, wzt) in wz.iter().enumerate() {
                 for (ty, wyt) in wy.iter().enumerate() {

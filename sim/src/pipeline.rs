@@ -532,8 +532,21 @@ pub fn metrics_config(plan: &Plan) -> MetricsConfig {
 pub struct FormedImage {
     /// Magnitude on the grid.
     pub image: Image,
-    /// The complex backprojection values, same order.
+    /// The complex image values, same order.
     pub complex: Vec<radar_model::Complex32>,
+}
+
+impl FormedImage {
+    /// The image of complex values `complex` on `grid` (row-major), with its magnitude.
+    pub fn from_complex(grid: &Grid, complex: Vec<radar_model::Complex32>) -> Self {
+        Self {
+            image: Image {
+                grid: grid.clone(),
+                values: complex.iter().map(|z| z.norm()).collect(),
+            },
+            complex,
+        }
+    }
 }
 
 /// The slab the imager sees through: of the scene's walls (and plastic shells' front
@@ -582,13 +595,7 @@ pub fn form_image(
         Some(sl) => radar_model::backproject_through(&compressor, &pulses, grid, sl, progress)?,
         None => backproject(&compressor, &pulses, grid, progress)?,
     };
-    Ok(FormedImage {
-        image: Image {
-            grid: grid.clone(),
-            values: complex.iter().map(|z| z.norm()).collect(),
-        },
-        complex,
-    })
+    Ok(FormedImage::from_complex(grid, complex))
 }
 
 /// Range-migration imaging of a stripmap acquisition onto `grid`
@@ -696,7 +703,7 @@ pub fn form_image_rma(
             let k = r[first[i] + j];
             let rec = &acq.pulses[k];
             let p_lat = Vec3::new(x_a, y0 + offsets[i] + j as f64 * dy, z0 + i as f64 * dz);
-            if (plan.pulse_list[k].p_WH - p_lat).norm() > 1e-6 * dy.min(dz.max(dy)) {
+            if (plan.pulse_list[k].p_WH - p_lat).norm() > 1e-6 * dy {
                 return Err(grid_err(format!(
                     "pulse {k}: its planned position is not on the lattice (non-uniform cruise?)"
                 )));
@@ -757,13 +764,7 @@ pub fn form_image_rma(
         radar_model::range_migration_rows(&acq.waveform, &aperture, &offsets, &pulses, &opts)?;
     let kc = TAU / acq.waveform.center_wavelength_m();
     let complex = radar_model::resample_onto(&rma, grid, 2.0 * kc)?;
-    Ok(FormedImage {
-        image: Image {
-            grid: grid.clone(),
-            values: complex.iter().map(|z| z.norm()).collect(),
-        },
-        complex,
-    })
+    Ok(FormedImage::from_complex(grid, complex))
 }
 
 /// Image an acquisition of `scene` on `grid` the way the scene asks (`[imaging]`

@@ -469,7 +469,7 @@ impl Study {
     pub fn prepare(&self) -> Result<Prepared, McError> {
         let (plan, robot) = plan_scene_with_robot(&self.scene)?;
         Ok(Prepared {
-            reference: reference_image(&self.scene)?,
+            reference: reference_image(&self.scene, &plan)?,
             plan,
             robot,
         })
@@ -579,7 +579,7 @@ impl Study {
         let rms = |v: &[f64]| {
             (!v.is_empty()).then(|| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt())
         };
-        let cells = vec![
+        let mut cells = vec![
             f(p.pose.pose_error.as_ref().map(|e| e.rms_3d_m)),
             f(pose_max),
             f(p.pose.tracking_error.as_ref().map(|e| e.rms_3d_m)),
@@ -598,7 +598,6 @@ impl Study {
             f(Some(m.entropy)),
             f(Some(m.contrast)),
         ];
-        let mut cells = cells;
         for name in &self.objects {
             let o = objs.iter().find(|o| &o.name == name);
             cells.push(f(o.and_then(|o| o.peak_gain_db)));
@@ -673,10 +672,10 @@ fn vary_arg(v: &Vary) -> String {
     }
 }
 
-/// The ideal-rig, noise-free image of a scene: the reference of the peak gains.
-pub fn reference_image(scene: &Scene) -> Result<FormedImage, RunError> {
-    let plan = plan_scene(scene)?;
-    let mut model = echo_model(scene, &plan)?;
+/// The ideal-rig, noise-free image of a scene planned as `plan`: the reference of the
+/// peak gains.
+pub fn reference_image(scene: &Scene, plan: &planner::Plan) -> Result<FormedImage, RunError> {
+    let mut model = echo_model(scene, plan)?;
     model.noise = None;
     let sp = &scene.spec;
     let mut rig = IdealRig {
@@ -687,9 +686,9 @@ pub fn reference_image(scene: &Scene) -> Result<FormedImage, RunError> {
         cross_polarised: sp.radar.polarisation.is_cross(),
         seed: 0,
     };
-    let acq = rig.acquire(&plan, &|_, _| {})?;
-    let (grid, _) = image_grids(scene, &plan)?;
-    form_scene_image(scene, &acq, &plan, &grid, &|_| {})
+    let acq = rig.acquire(plan, &|_, _| {})?;
+    let (grid, _) = image_grids(scene, plan)?;
+    form_scene_image(scene, &acq, plan, &grid, &|_| {})
 }
 
 /// Parse `I/N`.
