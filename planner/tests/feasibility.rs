@@ -15,12 +15,19 @@ use std::f64::consts::FRAC_PI_2;
 /// origin on a 0.19 m table (the height of the suitcase's table), facing +x.
 const BASE_XYZ_M: [f64; 3] = [-0.27, 0.0, 0.19];
 
+/// The R17 URDF of this checkout. The runtime `CARGO_MANIFEST_DIR`: a test binary reused
+/// from a shared target directory keeps the build path of the checkout that built it.
+fn r17_path() -> std::path::PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(
+            || env!("CARGO_MANIFEST_DIR").into(),
+            std::path::PathBuf::from,
+        )
+        .join("../robots/r17/r17.urdf")
+}
+
 fn urdf_text() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../robots/r17/r17.urdf"
-    ))
-    .unwrap()
+    std::fs::read_to_string(r17_path()).unwrap()
 }
 
 fn r17() -> Robot {

@@ -9,12 +9,19 @@ use rand_chacha::ChaCha20Rng;
 use rand_core::{Rng, SeedableRng};
 use std::f64::consts::{FRAC_PI_2, PI};
 
+/// The R17 URDF of this checkout. The runtime `CARGO_MANIFEST_DIR`: a test binary reused
+/// from a shared target directory keeps the build path of the checkout that built it.
+fn r17_path() -> std::path::PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(
+            || env!("CARGO_MANIFEST_DIR").into(),
+            std::path::PathBuf::from,
+        )
+        .join("../robots/r17/r17.urdf")
+}
+
 fn r17() -> Robot {
-    Robot::from_urdf_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../robots/r17/r17.urdf"
-    ))
-    .unwrap()
+    Robot::from_urdf_file(r17_path()).unwrap()
 }
 
 fn pose_of(r: &Robot, q: &[f64], link: &str) -> Isometry3<f64> {

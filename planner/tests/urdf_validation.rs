@@ -5,12 +5,19 @@
 
 use planner::{Robot, RobotError};
 
+/// The R17 URDF of this checkout. The runtime `CARGO_MANIFEST_DIR`: a test binary reused
+/// from a shared target directory keeps the build path of the checkout that built it.
+fn r17_path() -> std::path::PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(
+            || env!("CARGO_MANIFEST_DIR").into(),
+            std::path::PathBuf::from,
+        )
+        .join("../robots/r17/r17.urdf")
+}
+
 fn r17_text() -> String {
-    std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../robots/r17/r17.urdf"
-    ))
-    .unwrap()
+    std::fs::read_to_string(r17_path()).unwrap()
 }
 
 /// The R17 text with `from` (which must occur exactly once) replaced by `to`.

@@ -146,6 +146,7 @@ pub fn twin(scene: &crate::Scene) -> Result<TwinBench, crate::RunError> {
         seed: scene.seed(),
         robot,
         spec,
+        arm_cache: None,
     };
     let t0 = Instant::now();
     let acq = rig.acquire(&plan, &|_, _| {})?;
@@ -273,6 +274,7 @@ pub fn visual(scene: &crate::Scene) -> Result<VisualBench, crate::RunError> {
             seed: None,
             rig: crate::RigKind::Auto,
             progress: false,
+            arm_cache: None,
         },
     )?;
     let execute_s = t0.elapsed().as_secs_f64();

@@ -47,9 +47,10 @@ pub enum RunError {
 }
 
 /// Which rig runs the plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum RigKind {
     /// The physics twin when the scene has a `[robot]`, else the ideal rig.
+    #[default]
     Auto,
     /// The physics twin: the arm in rapier, steppers, encoders, IMU, pose estimation.
     Twin,
@@ -990,7 +991,7 @@ pub struct RunProducts {
 }
 
 /// Options of [`execute`].
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Default)]
 pub struct ExecuteOptions {
     /// Seed (default: the scene's).
     pub seed: Option<u64>,
@@ -998,6 +999,9 @@ pub struct ExecuteOptions {
     pub rig: RigKind,
     /// Show progress bars on a terminal.
     pub progress: bool,
+    /// Arm recordings shared with other runs (a Monte-Carlo study); `None` simulates the
+    /// arm for this run alone.
+    pub arm_cache: Option<std::sync::Arc<crate::twin::ArmCache>>,
 }
 
 /// Run a scene end to end and write its outputs.
@@ -1024,6 +1028,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunSummary, RunError> {
             seed: opts.seed,
             rig: opts.rig,
             progress: opts.progress,
+            arm_cache: None,
         },
     )?;
     stage_outputs(scene, &products, &staging)?;
@@ -1080,6 +1085,7 @@ pub fn execute_planned(
                 seed,
                 robot: robot.clone(),
                 spec,
+                arm_cache: opts.arm_cache.clone(),
             })
         }
         (RigKind::Twin, None) => {

@@ -2,39 +2,58 @@
 //! joint trajectory, read back by joint encoders and the head IMU, and a pose estimator
 //! that tells the imager where the antennas were.
 //!
-//! # Loop (one physics step of `dt = 1/physics_hz`)
+//! # Two phases
+//! The controller is open loop (pulses from the plan), so nothing the sensors or the
+//! estimator do acts back on the arm. A run first simulates the arm ([`simulate`], steps
+//! 1–2 every physics step of `dt = 1/physics_hz`, recording the true state after each),
+//! then replays steps 3–5 over the recording. A Monte-Carlo study whose runs share the
+//! arm simulates it once ([`ArmCache`]); the result is bit-identical either way.
+//!
 //! 1. Controller: the joint command `q_cmd(t)` is the checked joint trajectory of the plan
 //!    (IK of the planned head pose, [`planner::check_plan`]) interpolated in time; each
 //!    drive gets the step pulses that bring its count to `q_cmd` (the R17 controller ramps
 //!    Cartesian moves and turns them into pulses the same way).
-//! 2. Drives: [`Stepper::drive`] turns (count, q, q̇) into the torque law, solved by
-//!    rapier ([`ArmSim::step_drives`]) with gravity, rotor inertia and damping.
-//! 3. Sensors: encoders record the true joint angles; at the IMU rate the IMU samples the
-//!    true specific force and rate of its link; at the encoder rate the estimator fuses
-//!    forward kinematics of the encoder counts with the IMU ([`PoseEstimator`]).
+//! 2. Drives: [`Stepper::drive`](crate::stepper::Stepper::drive) turns (count, q, q̇) into
+//!    the torque law, solved by rapier ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives))
+//!    with gravity, rotor inertia and damping.
+//! 3. Sensors: encoders record the true joint angles every step. Each sensor keeps its own
+//!    clock, independent of the physics rate: IMU sample n at `t_n = −settle_s + n/rate`,
+//!    encoder read-outs likewise at the encoder rate, taken in time order at the end of the
+//!    physics step `t_n` falls in, from the true state interpolated to `t_n`. The IMU is an
+//!    integrating one (Δv, Δθ), as MEMS IMUs with decimation filters are to first order:
+//!    it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)` and the mean rate
+//!    `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval `T = 1/rate`, so vibration
+//!    above its Nyquist rate averages out instead of aliasing. The estimator
+//!    ([`PoseEstimator`]) predicts with each IMU sample and fuses forward kinematics of
+//!    each encoder read-out.
 //! 4. Radar: a pulse planned at `t_k` fires at `t_k + δ_k` (trigger jitter, Gaussian);
-//!    the true head pose then gives the true Tx/Rx and the echo; the estimator's pose at the
-//!    nominal `t_k` is what the rig reports.
-//!
-//! 5. Telemetry: every `physics_hz / TELEMETRY_HZ` steps the true and commanded joint
-//!    angles, the drives' step counts, the latest encoder counts and the latest IMU sample
-//!    are kept ([`Telemetry`], for the visual log). Recording reads no random stream, so
-//!    the rest of the run is the same with or without it.
+//!    the true head pose there (cubic Hermite between the physics steps around it) gives
+//!    the true Tx/Rx and the echo; the estimator's pose at the nominal `t_k` is what the
+//!    rig reports.
+//! 5. Telemetry: at `t = −settle_s + m / TELEMETRY_HZ` (m ≥ 1) the true and commanded
+//!    joint angles, the drives' step counts, the latest encoder counts and the latest IMU
+//!    sample are kept ([`Telemetry`], for the visual log). Recording reads no random
+//!    stream, so the rest of the run is the same with or without it.
 //!
 //! Before the first pulse the arm settles for `settle_s` at the first trajectory sample.
-//! Everything is single-threaded and seeded by named streams, so a run is deterministic;
-//! echoes are synthesised afterwards in parallel, one noise stream per pulse.
+//! Both phases are single-threaded and seeded by named streams, so a run is
+//! deterministic; echoes are synthesised afterwards in parallel, one noise stream per
+//! pulse.
 
-use crate::arm::{ArmError, ArmJoint, ArmModel, ArmSim, JointDrive, LinkInertia};
+use crate::arm::{ArmJoint, ArmModel, LinkInertia};
 use crate::estimation::{EstimatorSpec, PoseEstimator};
 use crate::rig::{Acquisition, PulsePose, Rig, RigError, Telemetry, TelemetrySample, synthesize};
 use crate::rng::named_rng;
 use crate::sensors::encoder::{Encoder, EncoderSpec};
 use crate::sensors::imu::{Imu, ImuSpec};
-use crate::stepper::{Stepper, StepperSpec};
+use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{HeadGeometry, JointKind, Plan, Robot};
 use radar_model::{EchoModel, standard_normal};
+use std::sync::Arc;
+
+mod arm_run;
+pub use arm_run::{ArmCache, ArmInput, ArmRecording, ArmRunError, simulate};
 
 /// Rate of the twin's [`Telemetry`] (Hz): 100 Hz resolves the arm's motion (its joint
 /// trajectory is planned on a coarser grid) and the encoders' default rate, at about
@@ -143,10 +162,12 @@ impl TwinSpec {
             .collect();
         let estimator = EstimatorSpec {
             // The filter's process noise covers more than the accelerometer's white noise:
-            // attitude error leaking gravity, vibration the 200 Hz samples alias. A floor
-            // of 0.1 m/s²/√Hz keeps it from trusting its dead reckoning over the encoders
-            // (suitcase pose error RMS: 0.59 mm without it, 0.17 mm with it).
-            accel_noise_density: imu.accel.noise_density.max(0.1),
+            // attitude error leaking gravity and the lever-arm terms it neglects. A floor
+            // of 0.02 m/s²/√Hz (5x the ADIS16448's) keeps it from trusting its dead
+            // reckoning over the encoders too much. Suitcase pose error RMS
+            // (`twin run scenes/suitcase.toml`): 0.051 mm at the IMU's own 0.004,
+            // 0.049 mm at 0.02, 0.060 mm at 0.1, 0.071 mm at 0.3.
+            accel_noise_density: imu.accel.noise_density.max(0.02),
             accel_bias_random_walk: imu.accel.bias_random_walk,
             // Quantisation of 40 000 counts/rev at ~0.7 m reach: 0.7 · 2π/40000/√12 per
             // joint, a few joints adding: ~0.06 mm.
@@ -382,6 +403,59 @@ pub struct TwinRig {
     pub robot: crate::pipeline::RobotPlan,
     /// Twin settings.
     pub spec: TwinSpec,
+    /// Recordings of the arm shared with other runs (a Monte-Carlo study), if any.
+    pub arm_cache: Option<Arc<ArmCache>>,
+}
+
+/// The head link and the IMU link of `robot` (indices into `robot.links`).
+fn head_and_imu(robot: &Robot, spec: &TwinSpec) -> Result<(usize, usize), RigError> {
+    let physics = |e: String| RigError::Physics { reason: e };
+    let head_link = robot
+        .head
+        .ok_or_else(|| physics("the robot has no head link".into()))?;
+    let imu_idx = robot
+        .links
+        .iter()
+        .position(|l| l.name == spec.imu_link)
+        .ok_or_else(|| physics(format!("no IMU link {:?}", spec.imu_link)))?;
+    Ok((head_link, imu_idx))
+}
+
+/// What the twin's arm simulation of `plan` depends on, for a run seeded `seed`: the true
+/// arm ([`true_robot`]), its drives, the physics rate, the settling time and the checked
+/// trajectory.
+pub fn arm_input(
+    rp: &crate::pipeline::RobotPlan,
+    spec: &TwinSpec,
+    seed: u64,
+    plan: &Plan,
+) -> Result<ArmInput, RigError> {
+    let physics = |e: String| RigError::Physics { reason: e };
+    let real = true_robot(&rp.robot, spec, seed);
+    let (model, frames) = arm_model(
+        &real,
+        &rp.config.X_WB,
+        &spec.steppers,
+        spec.joint_friction_fraction,
+    )
+    .map_err(|e| physics(e.to_string()))?;
+    let (head_link, imu_idx) = head_and_imu(&rp.robot, spec)?;
+    let frame = |i: usize| {
+        frames
+            .get(i)
+            .copied()
+            .ok_or_else(|| physics(format!("link {i} has no simulated body")))
+    };
+    Ok(ArmInput {
+        model,
+        head: frame(head_link)?,
+        imu: frame(imu_idx)?,
+        steppers: spec.steppers.clone(),
+        physics_hz: spec.physics_hz,
+        settle_s: spec.settle_s,
+        t_end_s: plan.observation_time_s + 0.1,
+        trajectory: rp.trajectory.clone(),
+    })
 }
 
 fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
@@ -394,6 +468,35 @@ fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
     let a = x - i as f64;
     let (q0, q1) = (&s[i].q, &s[(i + 1).min(s.len() - 1)].q);
     q0.iter().zip(q1).map(|(u, v)| u + a * (v - u)).collect()
+}
+
+/// A sensor's sample clock: sample n (n ≥ 1) is at `t_start + n · period_s`.
+#[derive(Debug, Clone, Copy)]
+struct SensorClock {
+    t_start_s: f64,
+    period_s: f64,
+    /// Slack (s) for a sample time that equals a physics step's end up to rounding.
+    slack_s: f64,
+}
+
+impl SensorClock {
+    fn new(t_start_s: f64, rate_hz: f64, physics_dt_s: f64) -> Self {
+        Self {
+            t_start_s,
+            period_s: 1.0 / rate_hz,
+            slack_s: 1e-9 * physics_dt_s,
+        }
+    }
+
+    /// Time of sample `n` (s).
+    fn time(&self, n: u64) -> f64 {
+        self.t_start_s + n as f64 * self.period_s
+    }
+
+    /// True if sample `n` falls at or before `t_s`.
+    fn due(&self, n: u64, t_s: f64) -> bool {
+        self.time(n) <= t_s + self.slack_s
+    }
 }
 
 struct TruePulse {
@@ -420,16 +523,17 @@ impl Rig for TwinRig {
         let rp = &self.robot;
         let robot = &rp.robot;
         let physics = |e: String| RigError::Physics { reason: e };
-        // The simulated arm is the true one; the estimator's kinematics and the head offset
-        // from the IMU (X_IH) stay nominal.
-        let real = true_robot(robot, spec, self.seed);
-        let (model, frames) = arm_model(
-            &real,
-            &rp.config.X_WB,
-            &spec.steppers,
-            spec.joint_friction_fraction,
-        )
+        let input = arm_input(rp, spec, self.seed, plan)?;
+        // Phase 1: the true motion (shared with other runs of a study when it can be).
+        let pulses_by = |t: f64| plan.pulse_list.partition_point(|p| p.t_s <= t);
+        let on_time = |t: f64| progress(pulses_by(t), n_pulses);
+        let rec = match &self.arm_cache {
+            Some(cache) => cache.recording(&input, &on_time),
+            None => arm_run::simulate(&input, &on_time).map(Arc::new),
+        }
         .map_err(|e| physics(e.to_string()))?;
+        // Phase 2: sensors, estimator and pulses over the recording. The estimator's
+        // kinematics and the head offset from the IMU (X_IH) stay nominal.
         let (_, nominal_frames) = arm_model(
             robot,
             &rp.config.X_WB,
@@ -437,38 +541,15 @@ impl Rig for TwinRig {
             spec.joint_friction_fraction,
         )
         .map_err(|e| physics(e.to_string()))?;
-        let head_link = robot
-            .head
-            .ok_or_else(|| physics("the robot has no head link".into()))?;
-        let imu_idx = robot
-            .links
-            .iter()
-            .position(|l| l.name == spec.imu_link)
-            .ok_or_else(|| physics(format!("no IMU link {:?}", spec.imu_link)))?;
-        let (fh, fi) = (frames[head_link], frames[imu_idx]);
+        let (head_link, imu_idx) = head_and_imu(robot, spec)?;
         let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
-        let dt = 1.0 / spec.physics_hz;
-        let q_start = interp_q(&rp.trajectory, 0.0);
-        let mut arm = ArmSim::new(
-            model,
-            &q_start,
-            dt,
-            Vector3::new(0.0, 0.0, -crate::sensors::imu::STANDARD_GRAVITY_MPS2),
-        )
-        .map_err(|e: ArmError| physics(e.to_string()))?;
-        let mut drives: Vec<Stepper> = spec
-            .steppers
-            .iter()
-            .zip(&q_start)
-            .map(|(s, q)| Stepper::new(*s, *q))
-            .collect();
+        let dt = input.dt_s();
         let mut encoders: Vec<Encoder> = spec.encoders.iter().map(|e| Encoder::new(*e)).collect();
         let mut rng_imu = named_rng(self.seed, "imu", 0);
         let mut rng_enc = named_rng(self.seed, "encoder", 0);
         let mut rng_jit = named_rng(self.seed, "trigger-jitter", 0);
         let mut imu = Imu::new(spec.imu.clone(), &mut rng_imu);
-        let X_WI = |arm: &ArmSim| arm.X_WL(fi.body).map(|x| x * fi.X_ML);
-        let X_WI0 = X_WI(&arm).ok_or_else(|| physics("no IMU body".into()))?;
+        let X_WI0 = rec.X_WI0;
         let mut est = PoseEstimator::new(
             spec.estimator,
             -spec.settle_s,
@@ -477,96 +558,89 @@ impl Rig for TwinRig {
             1e-3,
             0.1,
         );
-        let imu_every = (spec.physics_hz / spec.imu.rate_hz).round().max(1.0) as usize;
-        let enc_every = (spec.physics_hz / spec.encoder_hz).round().max(1.0) as usize;
+        // Sensor clocks: the IMU samples at t = -settle_s + n / rate_hz, the encoders are
+        // read at t = -settle_s + n / encoder_hz, whatever the physics rate; a sample is
+        // taken at the end of the physics step its time falls in, from the true state
+        // interpolated to its time.
+        let imu_clock = SensorClock::new(-spec.settle_s, spec.imu.rate_hz, dt);
+        let enc_clock = SensorClock::new(-spec.settle_s, spec.encoder_hz, dt);
+        let (mut n_imu, mut n_enc) = (1u64, 1u64);
         let triggers: Vec<f64> = plan
             .pulse_list
             .iter()
             .map(|p| p.t_s + spec.trigger_jitter_s * standard_normal(&mut rng_jit))
             .collect();
-        let t_end = plan.observation_time_s + 0.1;
-        let steps = ((t_end + spec.settle_s) * spec.physics_hz).ceil() as usize;
-        let tel_every = (spec.physics_hz / TELEMETRY_HZ).round().max(1.0) as usize;
+        let steps = rec.steps;
+        let tel_every = rec.telemetry_every;
         let mut telemetry = Telemetry {
             rate_hz: spec.physics_hz / tel_every as f64,
             joint_names: rp.trajectory.joint_names.clone(),
-            samples: Vec::with_capacity(steps / tel_every + 1),
+            samples: Vec::with_capacity(steps / tel_every),
         };
         let mut last_counts: Vec<Option<i64>> = vec![None; encoders.len()];
         let mut last_imu = None;
         let mut next = 0usize;
         let mut truth: Vec<Option<TruePulse>> = (0..n_pulses).map(|_| None).collect();
-        let mut prev_X_WH = arm.X_WL(fh.body).map(|x| x * fh.X_ML);
-        let mut prev_v_I = Vector3::zeros();
+        // The IMU's previous sample instant: it reports the mean over (t_{n-1}, t_n].
+        let mut imu_from = rec.imu[0];
         for k in 0..steps {
             let t0 = -spec.settle_s + k as f64 * dt;
             let t1 = t0 + dt;
-            let q_cmd = interp_q(&rp.trajectory, t1.max(0.0));
-            let q = arm.q();
-            let qd = arm.qdot();
-            let cmds: Vec<JointDrive> = drives
-                .iter_mut()
-                .enumerate()
-                .map(|(j, d)| {
-                    d.pulse_toward(q_cmd[j], 1_000_000);
-                    d.drive(q[j], qd[j])
-                })
-                .collect();
-            arm.step_drives(&cmds).map_err(|e| physics(e.to_string()))?;
-            let q = arm.q();
-            for (e, qj) in encoders.iter_mut().zip(&q) {
+            let q = rec.q(k);
+            for (e, qj) in encoders.iter_mut().zip(q) {
                 e.record(t1, *qj);
             }
-            // IMU: true specific force and rate at the IMU point.
-            let X_WIt = X_WI(&arm).ok_or_else(|| physics("no IMU body".into()))?;
-            let (v_M, w_M) = arm
-                .velocity_WL(fi.body)
-                .ok_or_else(|| physics("no IMU body".into()))?;
-            let X_WM = arm
-                .X_WL(fi.body)
-                .ok_or_else(|| physics("no IMU body".into()))?;
-            let r = X_WIt.translation.vector - X_WM.translation.vector;
-            let v_I = v_M + w_M.cross(&r);
-            let a_I = (v_I - prev_v_I) / dt;
-            prev_v_I = v_I;
-            if k % imu_every == 0 && k > 0 {
-                let w_I = X_WIt.rotation.inverse_transform_vector(&w_M);
-                let s = imu.sample(t1, &a_I, &X_WIt.rotation, &w_I, &mut rng_imu);
-                est.predict(&s);
-                last_imu = Some(s);
-            }
-            if k % enc_every == 0 {
-                // Read in joint order: the noise stream is drawn in the same order as ever.
-                let counts: Vec<Option<i64>> =
-                    encoders.iter().map(|e| e.read(t1, &mut rng_enc)).collect();
-                let q_enc: Vec<f64> = encoders
-                    .iter()
-                    .zip(&counts)
-                    .map(|(e, c)| c.map_or(f64::NAN, |c| e.to_rad(c)))
-                    .collect();
-                last_counts = counts;
-                let fk = robot.fk(&q_enc).map_err(|e| physics(e.to_string()))?;
-                let X_WIe = rp.config.X_WB * fk[imu_idx];
-                est.update_encoders(
-                    &X_WIe.translation.vector,
-                    &X_WIe.rotation,
-                    enc_every as f64 * dt,
-                );
-                if !est.is_finite() {
-                    return Err(physics(format!(
-                        "the pose estimate went non-finite at t = {t1} s"
-                    )));
+            let (imu_t0, imu_t1) = (&rec.imu[k], &rec.imu[k + 1]);
+            // Sensor samples due in (t0, t1], in time order (the IMU first on a tie).
+            loop {
+                let (t_i, t_e) = (imu_clock.time(n_imu), enc_clock.time(n_enc));
+                let imu_due = imu_clock.due(n_imu, t1);
+                let enc_due = enc_clock.due(n_enc, t1);
+                if imu_due && (!enc_due || t_i <= t_e) {
+                    // An integrating IMU: the mean specific force and rate over its sample
+                    // interval T, from the velocity change Δv_WI and the attitude change.
+                    let a = ((t_i - t0) / dt).clamp(0.0, 1.0);
+                    let at = imu_t0.lerp(imu_t1, a);
+                    let T = imu_clock.period_s;
+                    let a_W = (at.v_WI - imu_from.v_WI) / T;
+                    let w_I = (imu_from.R_WI.inverse() * at.R_WI).scaled_axis() / T;
+                    imu_from = at;
+                    let s = imu.sample(t_i, &a_W, &at.R_WI, &w_I, &mut rng_imu);
+                    est.predict(&s);
+                    last_imu = Some(s);
+                    n_imu += 1;
+                } else if enc_due {
+                    // Read in joint order: the noise stream is drawn in the same order.
+                    let counts: Vec<Option<i64>> =
+                        encoders.iter().map(|e| e.read(t_e, &mut rng_enc)).collect();
+                    let q_enc: Vec<f64> = encoders
+                        .iter()
+                        .zip(&counts)
+                        .map(|(e, c)| c.map_or(f64::NAN, |c| e.to_rad(c)))
+                        .collect();
+                    last_counts = counts;
+                    let fk = robot.fk(&q_enc).map_err(|e| physics(e.to_string()))?;
+                    let X_WIe = rp.config.X_WB * fk[imu_idx];
+                    est.update_encoders(
+                        &X_WIe.translation.vector,
+                        &X_WIe.rotation,
+                        enc_clock.period_s,
+                    );
+                    if !est.is_finite() {
+                        return Err(physics(format!(
+                            "the pose estimate went non-finite at t = {t_e} s"
+                        )));
+                    }
+                    n_enc += 1;
+                } else {
+                    break;
                 }
             }
-            let X_WH = arm
-                .X_WL(fh.body)
-                .map(|x| x * fh.X_ML)
-                .ok_or_else(|| physics("no head body".into()))?;
             // Pulses whose true trigger falls in (t0, t1]: interpolate the true pose.
+            let (head_t0, head_t1) = (&rec.head[k], &rec.head[k + 1]);
             while next < n_pulses && triggers[next] <= t1 {
                 let a = ((triggers[next] - t0) / dt).clamp(0.0, 1.0);
-                let from = prev_X_WH.unwrap_or(X_WH);
-                let X = from.lerp_slerp(&X_WH, a);
+                let X = head_t0.interpolate(head_t1, a, dt);
                 let (p_WI, R_WI) = est.pose_at(plan.pulse_list[next].t_s);
                 let est_X_WH = Isometry3::from_parts(p_WI.into(), R_WI) * X_IH;
                 truth[next] = Some(TruePulse {
@@ -575,20 +649,21 @@ impl Rig for TwinRig {
                     est_X_WH,
                 });
                 next += 1;
-                progress(next, n_pulses);
             }
-            prev_X_WH = Some(X_WH);
-            if k % tel_every == 0 {
+            if (k + 1) % tel_every == 0 {
+                let j = (k + 1) / tel_every - 1;
+                let n = rec.n;
                 telemetry.samples.push(TelemetrySample {
                     t_s: t1,
-                    q_rad: q.clone(),
-                    q_cmd_rad: q_cmd.clone(),
-                    steps: drives.iter().map(Stepper::steps).collect(),
+                    q_rad: q.to_vec(),
+                    q_cmd_rad: rec.tel_q_cmd[j * n..(j + 1) * n].to_vec(),
+                    steps: rec.tel_steps[j * n..(j + 1) * n].to_vec(),
                     encoder_counts: last_counts.clone(),
                     imu: last_imu,
                 });
             }
         }
+        drop(rec);
         let truth: Vec<TruePulse> = truth
             .into_iter()
             .enumerate()
@@ -604,7 +679,7 @@ impl Rig for TwinRig {
                 X_measured: tp.est_X_WH,
             })
             .collect();
-        // Progress was reported as the pulses fired.
+        progress(n_pulses, n_pulses);
         let mut acq = synthesize(
             self.name(),
             &self.radar,

@@ -2,8 +2,9 @@
 //! coherent-loss law exp(-(4πσ/λc)²) within 1 dB; a study's rows (wall time aside) are the
 //! same with 1 and 2 threads, sharded and merged, and after resuming a cut-off study;
 //! results.parquet holds the CSV's rows (pyarrow as the peer reader); link-length errors
-//! raise the pose error and a payload the tracking error of the twin; a failed run is a
-//! row; bad input exits 2 naming the key and the value.
+//! raise the pose error and a payload the tracking error of the twin; runs that share
+//! the arm (only sensor settings vary) simulate it once and give the rows of runs made
+//! alone; a failed run is a row; bad input exits 2 naming the key and the value.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -387,12 +388,63 @@ fn link_calibration_raises_pose_error_and_payload_raises_tracking_error() {
     );
 }
 
+/// The twin's arm is simulated once per distinct arm: a study varying only sensor settings
+/// shares one recording, a grid over the payload one per value, random payloads or
+/// per-run link errors none. Sharing changes no row: each run of a shared study equals the
+/// same run made alone (`--shard i/N` with one run per shard), with 2 threads.
+#[test]
+fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = robot_scene(dir.path());
+    let s = scene.to_str().unwrap();
+    let shared = |vary: &[&str], runs: usize| -> usize {
+        let vary: Vec<String> = vary.iter().map(|v| v.to_string()).collect();
+        let study =
+            sim::mc::Study::new(&scene, &vary, Some(runs), Some(3), sim::RigKind::Auto).unwrap();
+        let pending: Vec<usize> = (0..runs).collect();
+        let p = study.prepare(&pending).unwrap();
+        p.arm_cache.map_or(0, |c| c.len())
+    };
+    let sensors = [
+        "sensors.imu.accel_noise_density_mps2_rthz=0.001,0.02",
+        "twin.trigger_jitter_s=0..1e-4",
+    ];
+    assert_eq!(shared(&sensors, 4), 1);
+    assert_eq!(shared(&["twin.payload_kg=0,2"], 4), 2);
+    assert_eq!(shared(&["twin.payload_kg=0..2"], 4), 0);
+    assert_eq!(shared(&["twin.link_length_error_sigma_m=0.001"], 4), 0);
+    assert_eq!(shared(&sensors, 1), 0, "a lone run keeps nothing");
+
+    let study = |name: &str, extra: &[&str]| -> PathBuf {
+        let out = dir.path().join(name);
+        let mut args = vec![s, "--runs", "4", "--seed", "3"];
+        for v in sensors {
+            args.extend_from_slice(&["--vary", v]);
+        }
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        args.extend_from_slice(extra);
+        ok(&mc(&args, "2"));
+        out
+    };
+    let (h, together) = rows(&study("together", &[]));
+    assert_eq!(together.len(), 4);
+    let (ks, kr) = (col(&h, "status"), col(&h, "run"));
+    assert!(together.iter().all(|r| r[ks] == "ok"), "{together:?}");
+    for i in 0..4 {
+        let shard = format!("{i}/4");
+        let (_, alone) = rows(&study(&format!("alone{i}"), &["--shard", &shard]));
+        assert_eq!(alone.len(), 1);
+        let run = together.iter().find(|r| r[kr] == i.to_string()).unwrap();
+        assert_eq!(&alone[0], run, "run {i} shared vs alone");
+    }
+}
+
 #[test]
 fn a_failed_run_is_a_row_with_its_reason() {
     let dir = tempfile::tempdir().unwrap();
     let scene = point_scene(dir.path());
     let study = sim::mc::Study::new(&scene, &[], Some(1), Some(1), sim::RigKind::Ideal).unwrap();
-    let mut prepared = study.prepare().unwrap();
+    let mut prepared = study.prepare(&[0]).unwrap();
     prepared.plan.pulse_list.clear();
     let row = study.run(0, &prepared);
     let schema = study.schema();

@@ -27,6 +27,7 @@ fn execute(scene: &Scene, rig: RigKind) -> sim::RunProducts {
             seed: None,
             rig,
             progress: false,
+            arm_cache: None,
         },
     )
     .unwrap()

@@ -280,6 +280,7 @@ fn twin_telemetry_samples_the_sensor_models() {
         seed: None,
         rig: sim::RigKind::Twin,
         progress: false,
+        arm_cache: None,
     };
     let p = sim::execute(&scene, &opts).unwrap();
     let tel = p
@@ -291,7 +292,7 @@ fn twin_telemetry_samples_the_sensor_models() {
     assert_eq!(tel.joint_names.len(), 6);
     let robot = &p.robot.as_ref().unwrap().robot;
     let spec = sim::twin::TwinSpec::for_scene(robot, &scene).unwrap();
-    // Samples every 1/100 s, from the first physics step of the settle on.
+    // Samples every 1/100 s from the start of the settle on, the first 1/100 s in.
     let dt = 1.0 / tel.rate_hz;
     for w in tel.samples.windows(2) {
         let step = w[1].t_s - w[0].t_s;
@@ -300,19 +301,20 @@ fn twin_telemetry_samples_the_sensor_models() {
             "{step}"
         );
     }
-    assert!((tel.samples[0].t_s + spec.settle_s - 1.0 / spec.physics_hz).abs() < 1e-12);
+    assert!((tel.samples[0].t_s + spec.settle_s - dt).abs() < 1e-12);
     for s in &tel.samples {
         for j in 0..6 {
             // The drive pulses to round(q_cmd / step) every physics step (sim::stepper).
             let step = spec.steppers[j].step_angle_joint_rad();
             let e = s.steps[j] as f64 * step - s.q_cmd_rad[j];
             assert!(e.abs() <= 0.5 * step * (1.0 + 1e-9), "joint {j}: {e} rad");
-            // Encoders read at the same step, with no noise or latency by default: the
-            // count is round(q CPR / 2π) of the true angle (sim::sensors::encoder).
+            // Encoders read at the same instant (their 100 Hz clock starts with the
+            // settle too), with no noise or latency by default: the count is
+            // round(q CPR / 2π) of the true angle (sim::sensors::encoder).
             let cpr = spec.encoders[j].counts_per_rev;
             // (The encoder interpolates its history, exact to a few ulps.)
             let c = s.q_rad[j] * cpr / std::f64::consts::TAU;
-            let n = s.encoder_counts[j].expect("read at the first step") as f64;
+            let n = s.encoder_counts[j].expect("read at every sample") as f64;
             assert!(
                 (n - c).abs() <= 0.5 + 1e-9 * c.abs().max(1.0),
                 "joint {j} at {} s: {n} counts for {c}",
@@ -325,9 +327,8 @@ fn twin_telemetry_samples_the_sensor_models() {
     // The IMU: at rest during the settle it measures gravity, 9.81 m/s² (± its noise:
     // ADIS16448-class white noise ~0.2 m/s² per sample at 200 Hz, turn-on bias ~0.2 m/s²).
     let rest: Vec<_> = tel.samples.iter().filter(|s| s.t_s < -0.1).collect();
-    // (The first sample, at the first physics step, comes before the first IMU sample.)
-    assert!(rest[0].imu.is_none() && rest[1..].iter().all(|s| s.imu.is_some()));
-    let rest = &rest[1..];
+    // (The IMU samples at 200 Hz from the start of the settle: twice before the first.)
+    assert!(rest.iter().all(|s| s.imu.is_some()));
     let g = sim::sensors::imu::STANDARD_GRAVITY_MPS2;
     let mean: f64 = rest
         .iter()

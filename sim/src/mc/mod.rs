@@ -72,6 +72,7 @@ use crate::pipeline::{
 use crate::rig::{IdealRig, Rig};
 use crate::rng::named_rng;
 use crate::scene::{Scene, SceneError};
+use crate::twin::{ArmCache, ArmInput};
 use keys::KeyError;
 use planner::HeadGeometry;
 use radar_model::metrics::{self, MetricsInput};
@@ -80,7 +81,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use table::{Cell, Kind, Schema, TableError};
 
 /// Why a study could not run (a failed *run* is a row, not an error).
@@ -463,16 +464,38 @@ impl Study {
         )
     }
 
-    /// What every run shares, made once: the plan, the robot's check of it (no varied
-    /// key changes either) and the gain reference (the unvaried scene through the ideal
-    /// rig, without noise).
-    pub fn prepare(&self) -> Result<Prepared, McError> {
+    /// What the runs `pending` share, made once: the plan, the robot's check of it (no
+    /// varied key changes either), the gain reference (the unvaried scene through the
+    /// ideal rig, without noise) and, for the twin, the arm recordings that more than one
+    /// of them needs ([`ArmCache`]: a study varying only sensor and estimator settings
+    /// simulates the arm once).
+    pub fn prepare(&self, pending: &[usize]) -> Result<Prepared, McError> {
         let (plan, robot) = plan_scene_with_robot(&self.scene)?;
+        let arm_cache = match (&robot, self.rig) {
+            (Some(rp), RigKind::Auto | RigKind::Twin) => Some(Arc::new(ArmCache::for_runs(
+                self.arm_inputs(rp, &plan, pending),
+            ))),
+            _ => None,
+        };
         Ok(Prepared {
             reference: reference_image(&self.scene, &plan)?,
             plan,
             robot,
+            arm_cache,
         })
+    }
+
+    /// The arm inputs of runs `pending` under the twin, where they can be made (a run
+    /// whose settings fail reports that in its own row).
+    fn arm_inputs(&self, rp: &RobotPlan, plan: &planner::Plan, pending: &[usize]) -> Vec<ArmInput> {
+        pending
+            .iter()
+            .filter_map(|&i| {
+                let scene = keys::override_scene(&self.path, &self.text, &self.settings(i)).ok()?;
+                let spec = crate::twin::TwinSpec::for_scene(&rp.robot, &scene).ok()?;
+                crate::twin::arm_input(rp, &spec, self.run_seed(i), plan).ok()
+            })
+            .collect()
     }
 
     /// Run i: its row (never an error: a failure is a row with its reason).
@@ -532,6 +555,7 @@ impl Study {
                 seed: Some(seed),
                 rig: self.rig,
                 progress: false,
+                arm_cache: prepared.arm_cache.clone(),
             },
         )
         .map_err(|e| e.to_string())?;
@@ -616,6 +640,8 @@ pub struct Prepared {
     pub plan: planner::Plan,
     /// The robot's check of the plan.
     pub robot: Option<RobotPlan>,
+    /// Arm recordings shared by the runs (twin rig).
+    pub arm_cache: Option<Arc<ArmCache>>,
 }
 
 /// The figure columns of a row, after `run, seed`, the settings, `status, error`.
@@ -806,7 +832,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
     let pending: Vec<usize> = (0..study.runs)
         .filter(|i| i % sn == si && !done.contains(i))
         .collect();
-    let prepared = study.prepare()?;
+    let prepared = study.prepare(&pending)?;
     let csv = std::fs::OpenOptions::new()
         .append(true)
         .open(&csv_path)

@@ -3,9 +3,15 @@
 
 use std::path::{Path, PathBuf};
 
-/// The repository root.
+/// The repository root: from the runtime `CARGO_MANIFEST_DIR`, since a test binary reused
+/// from a shared target directory keeps the build path of the checkout that built it.
 pub fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(
+            || Path::new(env!("CARGO_MANIFEST_DIR")).into(),
+            PathBuf::from,
+        )
+        .join("..")
 }
 
 /// The `twin` binary built by this workspace.
@@ -71,6 +77,7 @@ pub fn image_scene(toml: &str) -> (radar_model::metrics::Metrics, planner::Plan,
             seed: None,
             rig: sim::RigKind::Ideal,
             progress: false,
+            arm_cache: None,
         },
     )
     .unwrap();
