@@ -196,7 +196,7 @@ impl TwinSpec {
 /// Where a named link sits: on which simulated body, and its pose in that body's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyFrame {
-    /// Body index in the [`ArmSim`] (0 = base).
+    /// Body index in the [`ArmSim`](crate::arm::ArmSim) (0 = base).
     pub body: usize,
     /// Pose of the link in the body frame.
     pub X_ML: Isometry3<f64>,

@@ -261,7 +261,7 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
 }
 
 /// Recordings shared between the runs of a study. A study announces, before its runs
-/// start, each run's [`ArmInput`] ([`ArmCache::expect`]); inputs that come up at least
+/// start, each run's [`ArmInput`] ([`ArmCache::for_runs`]); inputs that come up at least
 /// twice are simulated once, by the first run that needs them (the others wait for it), and
 /// dropped after their last run. An input seen once is not kept. Recordings are a pure
 /// function of their input, so a run's result does not depend on whether it hit the cache,
