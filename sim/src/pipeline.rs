@@ -256,8 +256,8 @@ pub struct RobotPlan {
     pub robot: planner::Robot,
     /// Where it stands and the settings of the check.
     pub config: planner::FeasibilityConfig,
-    /// The checked joint trajectory.
-    pub trajectory: planner::JointTrajectory,
+    /// The checked joint trajectory (shared: every run of a study reads the same one).
+    pub trajectory: std::sync::Arc<planner::JointTrajectory>,
     /// Everything the arm must not touch.
     pub obstacles: Vec<planner::Obstacle>,
 }
@@ -343,7 +343,7 @@ pub fn robot_plan(scene: &Scene, plan: &Plan) -> Result<Option<RobotPlan>, Scene
     Ok(Some(RobotPlan {
         robot,
         config,
-        trajectory,
+        trajectory: std::sync::Arc::new(trajectory),
         obstacles,
     }))
 }

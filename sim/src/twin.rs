@@ -20,10 +20,10 @@
 //!    clock, independent of the physics rate: IMU sample n at `t_n = −settle_s + n/rate`,
 //!    encoder read-outs likewise at the encoder rate, taken in time order at the end of the
 //!    physics step `t_n` falls in, from the true state interpolated to `t_n`. The IMU is an
-//!    integrating one (Δv, Δθ), as MEMS IMUs with decimation filters are to first order:
-//!    it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)` and the mean rate
-//!    `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval `T = 1/rate`, so vibration
-//!    above its Nyquist rate averages out instead of aliasing. The estimator
+//!    integrating one (Δv, Δθ, [`interval_motion`]), as MEMS IMUs with decimation filters
+//!    are to first order: it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)`
+//!    and the mean rate `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval
+//!    `T = 1/rate`, so vibration above its Nyquist rate averages out instead of aliasing. The estimator
 //!    ([`PoseEstimator`]) predicts with each IMU sample and fuses forward kinematics of
 //!    each encoder read-out.
 //! 4. Radar: a pulse planned at `t_k` fires at `t_k + δ_k` (trigger jitter, Gaussian);
@@ -45,7 +45,7 @@ use crate::estimation::{EstimatorSpec, PoseEstimator};
 use crate::rig::{Acquisition, PulsePose, Rig, RigError, Telemetry, TelemetrySample, synthesize};
 use crate::rng::named_rng;
 use crate::sensors::encoder::{Encoder, EncoderSpec};
-use crate::sensors::imu::{Imu, ImuSpec};
+use crate::sensors::imu::{Imu, ImuSpec, interval_motion};
 use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{HeadGeometry, JointKind, Plan, Robot};
@@ -601,9 +601,13 @@ impl Rig for TwinRig {
                     // interval T, from the velocity change Δv_WI and the attitude change.
                     let a = ((t_i - t0) / dt).clamp(0.0, 1.0);
                     let at = imu_t0.lerp(imu_t1, a);
-                    let T = imu_clock.period_s;
-                    let a_W = (at.v_WI - imu_from.v_WI) / T;
-                    let w_I = (imu_from.R_WI.inverse() * at.R_WI).scaled_axis() / T;
+                    let (a_W, w_I) = interval_motion(
+                        &imu_from.R_WI,
+                        &imu_from.v_WI,
+                        &at.R_WI,
+                        &at.v_WI,
+                        imu_clock.period_s,
+                    );
                     imu_from = at;
                     let s = imu.sample(t_i, &a_W, &at.R_WI, &w_I, &mut rng_imu);
                     est.predict(&s);

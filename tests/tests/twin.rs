@@ -1,12 +1,13 @@
 //! Pins the physics twin end to end: `twin run scenes/suitcase.toml` runs the R17 in rapier
 //! (the default rig when the scene has a [robot]), still resolves every object with the
 //! default sensor noise, reports a non-zero pose error and the tracking error, and gives
-//! bit-identical outputs with 1 and 2 rayon threads.
+//! bit-identical outputs with 1 and 2 rayon threads; the sensors sample on their own
+//! clocks whatever the physics rate, and the pose error hardly depends on that rate.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
-use common::{repo, twin};
+use common::{repo, small_robot_scene, twin};
 use serde_json::Value;
 
 #[test]
@@ -56,4 +57,62 @@ fn suitcase_through_the_twin_resolves_and_is_deterministic() {
             "{f} differs between 1 and 2 threads"
         );
     }
+}
+
+/// The IMU samples on its 200 Hz grid from the start of the settle and the encoders on
+/// their 100 Hz grid, at 400 Hz physics (2.5 ms steps: every other IMU sample falls
+/// inside a step) as at 1 kHz; the pose error (estimate − truth) then depends on the
+/// physics rate only through the arm's motion. The tolerance: the suitcase's pose error
+/// RMS moves by 7 % between 500 Hz and 1 kHz (BENCHMARKS.md, physics rate).
+#[test]
+fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
+    let mut pose_rms = Vec::new();
+    for hz in [400.0, 1000.0] {
+        let text = format!("{}\n[twin]\nphysics_hz = {hz}\n", small_robot_scene());
+        let scene = sim::Scene::parse(&repo().join("small_robot.toml"), &text).unwrap();
+        let p = sim::execute(
+            &scene,
+            &sim::ExecuteOptions {
+                rig: sim::RigKind::Twin,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let robot = &p.robot.as_ref().unwrap().robot;
+        let spec = sim::twin::TwinSpec::for_scene(robot, &scene).unwrap();
+        let tel = p.acq.telemetry.as_ref().unwrap();
+        let on_grid = |t: f64, rate: f64| {
+            let n = (t + spec.settle_s) * rate;
+            (n - n.round()).abs() < 1e-6
+        };
+        let mut imu_times = std::collections::BTreeSet::new();
+        for s in &tel.samples {
+            let imu = s
+                .imu
+                .expect("the IMU has sampled by the first telemetry sample");
+            assert!(on_grid(imu.t_s, spec.imu.rate_hz), "IMU at {} s", imu.t_s);
+            assert!(imu.t_s <= s.t_s + 1e-9);
+            imu_times.insert(((imu.t_s + spec.settle_s) * spec.imu.rate_hz).round() as i64);
+            // Telemetry (100 Hz) and encoder read-outs (100 Hz) share instants: the count
+            // is that of the true angle then (no noise or latency by default).
+            for (j, c) in s.encoder_counts.iter().enumerate() {
+                let want = s.q_rad[j] * spec.encoders[j].counts_per_rev / std::f64::consts::TAU;
+                let n = c.expect("read by the first telemetry sample") as f64;
+                assert!(
+                    (n - want).abs() <= 0.5 + 1e-9 * want.abs().max(1.0),
+                    "joint {j}"
+                );
+            }
+        }
+        assert!(imu_times.len() > tel.samples.len() / 2);
+        let rms = p.pose.pose_error.as_ref().unwrap().rms_3d_m;
+        assert!(rms > 0.0 && rms.is_finite());
+        pose_rms.push(rms);
+    }
+    let ratio = pose_rms[0] / pose_rms[1];
+    assert!(
+        (ratio - 1.0).abs() < 0.15,
+        "pose error RMS {:?} m at 400 Hz and 1 kHz",
+        pose_rms
+    );
 }

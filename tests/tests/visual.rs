@@ -10,68 +10,10 @@
 
 mod common;
 
-use common::{repo, twin, write};
+use common::{repo, small_robot_scene, twin, write};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
-
-/// A small scene with the R17 (the suitcase's stand and tables), one sphere and one link
-/// in a 10 x 6 cm target area: a short twin run.
-fn small_robot_scene() -> String {
-    r#"name = "small_robot"
-seed = 3
-
-[radar]
-center_frequency_hz = 8.0e9
-bandwidth_hz = 4.0e9
-prf_hz = 12.0
-beamwidth_deg = [20.0, 20.0]
-tx_rx_offset_m = 0.08
-polarisation = "VV"
-snr_db = 50.0
-
-[acquisition]
-mode = "stripmap"
-standoff_m = 0.5
-accel_time_s = 0.5
-
-[target]
-center_m = [0.845, 0.0, 0.40]
-size_m = [0.10, 0.06]
-
-[robot]
-base_m = [-0.27, 0.0, 0.19]
-base_yaw_deg = 0.0
-safety_margin_m = 0.01
-allowed_contacts = [["base_link", "robot_table"]]
-
-[[obstacles]]
-name = "robot_table"
-center_m = [-0.27, 0.0, 0.095]
-size_m = [0.30, 0.30, 0.19]
-
-[[objects]]
-kind = "sphere"
-name = "ball"
-center_m = [0.85, -0.02, 0.40]
-radius_m = 0.02
-material = "metal"
-
-[[objects]]
-kind = "link"
-name = "rod"
-from_m = [0.86, 0.02, 0.38]
-to_m = [0.86, 0.02, 0.42]
-radius_m = 0.006
-material = "metal"
-
-[imaging]
-algorithm = "backprojection"
-window = "hann"
-voxel_m = 0.005
-"#
-    .to_string()
-}
 
 /// The `rerun` CLI, or `None` when the environment says to skip (else a failing test with
 /// the instruction).

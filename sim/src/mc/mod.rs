@@ -487,15 +487,17 @@ impl Study {
 
     /// The arm inputs of runs `pending` under the twin, where they can be made (a run
     /// whose settings fail reports that in its own row).
-    fn arm_inputs(&self, rp: &RobotPlan, plan: &planner::Plan, pending: &[usize]) -> Vec<ArmInput> {
-        pending
-            .iter()
-            .filter_map(|&i| {
-                let scene = keys::override_scene(&self.path, &self.text, &self.settings(i)).ok()?;
-                let spec = crate::twin::TwinSpec::for_scene(&rp.robot, &scene).ok()?;
-                crate::twin::arm_input(rp, &spec, self.run_seed(i), plan).ok()
-            })
-            .collect()
+    fn arm_inputs<'a>(
+        &'a self,
+        rp: &'a RobotPlan,
+        plan: &'a planner::Plan,
+        pending: &'a [usize],
+    ) -> impl Iterator<Item = ArmInput> + 'a {
+        pending.iter().filter_map(move |&i| {
+            let scene = keys::override_scene(&self.path, &self.text, &self.settings(i)).ok()?;
+            let spec = crate::twin::TwinSpec::for_scene(&rp.robot, &scene).ok()?;
+            crate::twin::arm_input(rp, &spec, self.run_seed(i), plan).ok()
+        })
     }
 
     /// Run i: its row (never an error: a failure is a row with its reason).

@@ -202,6 +202,34 @@ impl Imu {
     }
 }
 
+/// The motion an integrating IMU senses over one sample interval of `T_s` (s): the
+/// velocity increment and the attitude increment (Δv, Δθ) divided by `T_s`. MEMS IMUs
+/// with decimation filters report this to first order, and it does not alias vibration
+/// above the output rate.
+///
+/// From the body's attitude and velocity at the interval's start (`R_WB0`, `v_W0`) and
+/// end (`R_WB1`, `v_W1`) it returns the mean acceleration and the mean body rate
+///
+/// ```text
+/// ā_W = (v_W1 − v_W0) / T          (m/s², in W)
+/// ω̄_B = log(R_WB0ᵀ R_WB1) / T      (rad/s, in B)
+/// ```
+///
+/// exact for constant acceleration and for rotation at a constant rate about a fixed axis.
+/// Feed them to [`Imu::sample`] with the attitude at the interval's end.
+pub fn interval_motion(
+    R_WB0: &UnitQuaternion<f64>,
+    v_W0: &Vector3<f64>,
+    R_WB1: &UnitQuaternion<f64>,
+    v_W1: &Vector3<f64>,
+    T_s: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        (v_W1 - v_W0) / T_s,
+        (R_WB0.inverse() * R_WB1).scaled_axis() / T_s,
+    )
+}
+
 /// Record a stationary, level IMU for `duration_s` (s) at its rate, seeded by `seed`, as
 /// CSV with columns `t_s, ax, ay, az, gx, gy, gz` (m/s², rad/s).
 pub fn stationary_csv(spec: &ImuSpec, duration_s: f64, seed: u64) -> String {
@@ -227,6 +255,20 @@ pub fn stationary_csv(spec: &ImuSpec, duration_s: f64, seed: u64) -> String {
 mod tests {
     use super::*;
     use crate::rng::named_rng;
+
+    #[test]
+    fn interval_motion_is_exact_for_constant_acceleration_and_rate() {
+        let T = 0.005;
+        let a_W = Vector3::new(0.3, -1.2, 2.5);
+        let w_B = Vector3::new(0.2, -0.1, 0.4);
+        let R0 = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        let R1 = R0 * UnitQuaternion::from_scaled_axis(w_B * T);
+        let v0 = Vector3::new(0.1, 0.0, -0.05);
+        let (a, w) = interval_motion(&R0, &v0, &R1, &(v0 + a_W * T), T);
+        // Tolerances: a few ulps of the inputs, divided by T.
+        assert!((a - a_W).norm() <= 8.0 * f64::EPSILON * (v0.norm() + a_W.norm() * T) / T);
+        assert!((w - w_B).norm() <= 64.0 * f64::EPSILON / T, "{w} vs {w_B}");
+    }
 
     #[test]
     fn a_level_imu_at_rest_reads_gravity_up() {

@@ -32,8 +32,8 @@ pub struct ArmInput {
     pub settle_s: f64,
     /// Simulated time after t = 0 (s).
     pub t_end_s: f64,
-    /// The joint command: the plan's checked trajectory.
-    pub trajectory: planner::JointTrajectory,
+    /// The joint command: the plan's checked trajectory (compared by value).
+    pub trajectory: Arc<planner::JointTrajectory>,
 }
 
 impl ArmInput {
@@ -287,8 +287,9 @@ impl ArmCache {
     }
 
     /// Build a cache for runs whose inputs are `inputs` (one per run, in any order):
-    /// inputs that repeat are kept until their last run took them.
-    pub fn for_runs(inputs: Vec<ArmInput>) -> Self {
+    /// inputs that repeat are kept until their last run took them. Inputs are counted as
+    /// they come, so only the distinct ones are held at once.
+    pub fn for_runs(inputs: impl IntoIterator<Item = ArmInput>) -> Self {
         let mut counted: Vec<(ArmInput, usize)> = Vec::new();
         for input in inputs {
             match counted.iter_mut().find(|(i, _)| *i == input) {
@@ -384,7 +385,7 @@ mod tests {
             physics_hz,
             settle_s: 0.01,
             t_end_s: 0.01,
-            trajectory: JointTrajectory {
+            trajectory: Arc::new(JointTrajectory {
                 joint_names: r.actuated_joints().map(|j| j.name.clone()).collect(),
                 time_step_s: 0.01,
                 samples: vec![sample(0.0), sample(0.01)],
@@ -392,7 +393,7 @@ mod tests {
                 peak_velocity_fraction: 0.0,
                 peak_acceleration_fraction: 0.0,
                 min_clearance: None,
-            },
+            }),
         }
     }
 
