@@ -151,6 +151,9 @@ pub struct ArmSim {
     joints: Vec<MultibodyJointHandle>,
     model: ArmModel,
     t_s: f64,
+    /// Joint angles (rad) and speeds (rad/s), read from rapier after each change.
+    q: Vec<f64>,
+    qdot: Vec<f64>,
 }
 
 impl std::fmt::Debug for ArmSim {
@@ -241,8 +244,11 @@ impl ArmSim {
             joints,
             model,
             t_s: 0.0,
+            q: Vec::new(),
+            qdot: Vec::new(),
         };
         sim.configure(q0)?;
+        sim.read_state();
         Ok(sim)
     }
 
@@ -292,31 +298,34 @@ impl ArmSim {
     }
 
     /// Joint angles (rad).
-    pub fn q(&self) -> Vec<f64> {
-        self.joints
-            .iter()
-            .map(|h| {
-                self.world
-                    .multibody_joints
-                    .get(*h)
-                    .and_then(|(mb, link)| mb.link(link))
-                    .map_or(f64::NAN, |l| l.joint().coords()[3])
-            })
-            .collect()
+    pub fn q(&self) -> &[f64] {
+        &self.q
     }
 
     /// Joint speeds (rad/s).
-    pub fn qdot(&self) -> Vec<f64> {
-        self.joints
-            .iter()
-            .map(|h| {
-                self.world
-                    .multibody_joints
-                    .get(*h)
-                    .and_then(|(mb, link)| mb.link(link).map(|l| (mb, l)))
-                    .map_or(f64::NAN, |(mb, l)| mb.joint_velocity(l)[0])
-            })
-            .collect()
+    pub fn qdot(&self) -> &[f64] {
+        &self.qdot
+    }
+
+    /// Read the joint coordinates and speeds out of rapier (NaN for a joint it lost).
+    fn read_state(&mut self) {
+        let mbs = &self.world.multibody_joints;
+        let link = |h: &MultibodyJointHandle| {
+            mbs.get(*h)
+                .and_then(|(mb, link)| mb.link(link).map(|l| (mb, l)))
+        };
+        self.q.clear();
+        self.q.extend(
+            self.joints
+                .iter()
+                .map(|h| link(h).map_or(f64::NAN, |(_, l)| l.joint().coords()[3])),
+        );
+        self.qdot.clear();
+        self.qdot.extend(
+            self.joints
+                .iter()
+                .map(|h| link(h).map_or(f64::NAN, |(mb, l)| mb.joint_velocity(l)[0])),
+        );
     }
 
     /// Pose of link `k` in W (0: the base; k ≥ 1: the child of joint k-1).
@@ -406,8 +415,8 @@ impl ArmSim {
         self.world.step();
         let dt = self.world.integration_parameters.dt;
         self.t_s += dt;
-        let q = self.q();
-        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+        self.read_state();
+        if let Some(i) = self.q.iter().position(|v| !v.is_finite()) {
             return Err(ArmError::NonFinite {
                 t_s: self.t_s,
                 joint: self.model.joints[i].name.clone(),

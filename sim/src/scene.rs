@@ -10,6 +10,9 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// Highest IMU or encoder rate a scene may set (Hz): the fastest physics rate.
+pub const MAX_SENSOR_RATE_HZ: f64 = 100_000.0;
+
 /// The repository's R17 URDF, built in so that `[robot]` without `urdf` works anywhere.
 pub const BUILTIN_R17_URDF: &str = include_str!("../../robots/r17/r17.urdf");
 
@@ -999,6 +1002,12 @@ impl Scene {
             nonneg_opt("sensors.encoders.noise_counts", e.noise_counts, false)?;
             nonneg_opt("sensors.encoders.latency_s", e.latency_s, false)?;
             nonneg_opt("sensors.encoders.rate_hz", e.rate_hz, true)?;
+            if e.rate_hz.is_some_and(|r| r > MAX_SENSOR_RATE_HZ) {
+                return Err(self.error(
+                    "sensors.encoders.rate_hz",
+                    format!("must be at most {MAX_SENSOR_RATE_HZ} Hz"),
+                ));
+            }
         }
         if let Some(t) = &s.twin {
             nonneg_opt("twin.physics_hz", t.physics_hz, true)?;
@@ -1110,8 +1119,11 @@ impl Scene {
             Ok(())
         };
         if let Some(r) = sec.rate_hz {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(self.error(&k("rate_hz"), format!("must be > 0 (got {r})")));
+            if !(r.is_finite() && r > 0.0 && r <= MAX_SENSOR_RATE_HZ) {
+                return Err(self.error(
+                    &k("rate_hz"),
+                    format!("must be > 0 and at most {MAX_SENSOR_RATE_HZ} Hz (got {r})"),
+                ));
             }
             spec.rate_hz = r;
         }

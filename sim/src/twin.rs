@@ -13,9 +13,10 @@
 //!    (IK of the planned head pose, [`planner::check_plan`]) interpolated in time; each
 //!    drive gets the step pulses that bring its count to `q_cmd` (the R17 controller ramps
 //!    Cartesian moves and turns them into pulses the same way).
-//! 2. Drives: [`Stepper::drive`](crate::stepper::Stepper::drive) turns (count, q, q̇) into
-//!    the torque law, solved by rapier ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives))
-//!    with gravity, rotor inertia and damping.
+//! 2. Drives: [`Stepper::drive`](crate::stepper::Stepper::drive) turns (count, q, q̇)
+//!    into the torque law, solved by rapier
+//!    ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives)) with gravity, rotor
+//!    inertia and damping.
 //! 3. Sensors: encoders record the true joint angles every step. Each sensor keeps its own
 //!    clock, independent of the physics rate: IMU sample n at `t_n = −settle_s + n/rate`,
 //!    encoder read-outs likewise at the encoder rate, taken in time order at the end of the
@@ -30,10 +31,12 @@
 //!    the true head pose there (cubic Hermite between the physics steps around it) gives
 //!    the true Tx/Rx and the echo; the estimator's pose at the nominal `t_k` is what the
 //!    rig reports.
-//! 5. Telemetry: at `t = −settle_s + m / TELEMETRY_HZ` (m ≥ 1) the true and commanded
-//!    joint angles, the drives' step counts, the latest encoder counts and the latest IMU
-//!    sample are kept ([`Telemetry`], for the visual log). Recording reads no random
-//!    stream, so the rest of the run is the same with or without it.
+//! 5. Telemetry: every `round(physics_hz / TELEMETRY_HZ)` steps (at
+//!    `t = −settle_s + m / TELEMETRY_HZ`, m ≥ 1, when the physics rate is a multiple of
+//!    100 Hz) the true and commanded joint angles, the drives' step counts, the latest
+//!    encoder counts and the latest IMU sample are kept ([`Telemetry`], for the visual
+//!    log). Recording reads no random stream, so the rest of the run is the same with or
+//!    without it.
 //!
 //! Before the first pulse the arm settles for `settle_s` at the first trajectory sample.
 //! Both phases are single-threaded and seeded by named streams, so a run is
@@ -140,7 +143,7 @@ impl TwinSpec {
     }
 
     /// Defaults for `robot` (the R17 URDF of this repository): drives from the R17's step
-    /// counts, encoders of 40 000 counts per joint revolution with 10 ms latency, the
+    /// counts, encoders of 40 000 counts per joint revolution without noise or latency, the
     /// given IMU, 50 µs trigger jitter.
     pub fn r17_defaults(robot: &Robot, imu: ImuSpec) -> Self {
         let steps = [9818.0, 18000.0, 9000.0, 3000.0, 3000.0, 3000.0];
@@ -470,12 +473,16 @@ fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
     q0.iter().zip(q1).map(|(u, v)| u + a * (v - u)).collect()
 }
 
-/// A sensor's sample clock: sample n (n ≥ 1) is at `t_start + n · period_s`.
+/// A sensor's sample clock: sample n (n ≥ 1) is at `t_start_s + n · period_s`.
 #[derive(Debug, Clone, Copy)]
 struct SensorClock {
+    /// Time of sample 0 (s): the start of the settle.
     t_start_s: f64,
+    /// Sample period (s).
     period_s: f64,
-    /// Slack (s) for a sample time that equals a physics step's end up to rounding.
+    /// Slack (s) for a sample time that equals a physics step's end up to rounding:
+    /// 1e-6 of a step, far above the rounding of times of a few hundred seconds (~1e-13 s)
+    /// and far below any step.
     slack_s: f64,
 }
 
@@ -484,7 +491,7 @@ impl SensorClock {
         Self {
             t_start_s,
             period_s: 1.0 / rate_hz,
-            slack_s: 1e-9 * physics_dt_s,
+            slack_s: 1e-6 * physics_dt_s,
         }
     }
 
@@ -562,6 +569,14 @@ impl Rig for TwinRig {
         // read at t = -settle_s + n / encoder_hz, whatever the physics rate; a sample is
         // taken at the end of the physics step its time falls in, from the true state
         // interpolated to its time.
+        for (name, rate) in [("IMU", spec.imu.rate_hz), ("encoder", spec.encoder_hz)] {
+            if !(rate.is_finite() && rate > 0.0 && rate <= crate::scene::MAX_SENSOR_RATE_HZ) {
+                return Err(physics(format!(
+                    "the {name} rate must be > 0 and at most {} Hz (got {rate})",
+                    crate::scene::MAX_SENSOR_RATE_HZ
+                )));
+            }
+        }
         let imu_clock = SensorClock::new(-spec.settle_s, spec.imu.rate_hz, dt);
         let enc_clock = SensorClock::new(-spec.settle_s, spec.encoder_hz, dt);
         let (mut n_imu, mut n_enc) = (1u64, 1u64);
@@ -596,7 +611,7 @@ impl Rig for TwinRig {
                 let (t_i, t_e) = (imu_clock.time(n_imu), enc_clock.time(n_enc));
                 let imu_due = imu_clock.due(n_imu, t1);
                 let enc_due = enc_clock.due(n_enc, t1);
-                if imu_due && (!enc_due || t_i <= t_e) {
+                if imu_due && (!enc_due || t_i <= t_e + imu_clock.slack_s) {
                     // An integrating IMU: the mean specific force and rate over its sample
                     // interval T, from the velocity change Δv_WI and the attitude change.
                     let a = ((t_i - t0) / dt).clamp(0.0, 1.0);

@@ -310,6 +310,21 @@ fn plans_the_arm_cannot_execute_are_refused() {
 fn twin_and_encoder_settings_are_checked() {
     let text = format!("{GOOD}\n[twin]\nphysics_hz = 10.0\n");
     expect_err(&text, Some("twin.physics_hz"), None, "100..=100000");
+    // Sensor rates are capped at the fastest physics rate: each read-out costs work.
+    let text = format!("{GOOD}\n[sensors.encoders]\nrate_hz = 1e9\n");
+    expect_err(
+        &text,
+        Some("sensors.encoders.rate_hz"),
+        None,
+        "at most 100000 Hz",
+    );
+    let text = format!("{GOOD}\n[sensors.imu]\nrate_hz = 1e9\n");
+    expect_err(
+        &text,
+        Some("sensors.imu.rate_hz"),
+        None,
+        "at most 100000 Hz",
+    );
     let text = format!("{GOOD}\n[sensors.encoders]\ncounts_per_rev = -5.0\n");
     expect_err(
         &text,

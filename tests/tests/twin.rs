@@ -60,14 +60,15 @@ fn suitcase_through_the_twin_resolves_and_is_deterministic() {
 }
 
 /// The IMU samples on its 200 Hz grid from the start of the settle and the encoders on
-/// their 100 Hz grid, at 400 Hz physics (2.5 ms steps: every other IMU sample falls
-/// inside a step) as at 1 kHz; the pose error (estimate − truth) then depends on the
-/// physics rate only through the arm's motion. The tolerance: the suitcase's pose error
-/// RMS moves by 7 % between 500 Hz and 1 kHz (BENCHMARKS.md, physics rate).
+/// their 100 Hz grid, at 700 Hz physics (5 ms is 3.5 steps: every other IMU sample falls
+/// inside a step and is interpolated) as at 1 kHz; the pose error (estimate − truth) then
+/// depends on the physics rate only through the arm's motion. The tolerance: the
+/// suitcase's pose error RMS moves by 7 % between 500 Hz and 1 kHz (BENCHMARKS.md,
+/// physics rate).
 #[test]
 fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     let mut pose_rms = Vec::new();
-    for hz in [400.0, 1000.0] {
+    for hz in [700.0, 1000.0] {
         let text = format!("{}\n[twin]\nphysics_hz = {hz}\n", small_robot_scene());
         let scene = sim::Scene::parse(&repo().join("small_robot.toml"), &text).unwrap();
         let p = sim::execute(
@@ -112,7 +113,7 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     let ratio = pose_rms[0] / pose_rms[1];
     assert!(
         (ratio - 1.0).abs() < 0.15,
-        "pose error RMS {:?} m at 400 Hz and 1 kHz",
+        "pose error RMS {:?} m at 700 Hz and 1 kHz",
         pose_rms
     );
 }

@@ -471,17 +471,27 @@ impl Study {
     /// simulates the arm once).
     pub fn prepare(&self, pending: &[usize]) -> Result<Prepared, McError> {
         let (plan, robot) = plan_scene_with_robot(&self.scene)?;
-        let arm_cache = match (&robot, self.rig) {
-            (Some(rp), RigKind::Auto | RigKind::Twin) => Some(Arc::new(ArmCache::for_runs(
-                self.arm_inputs(rp, &plan, pending),
-            ))),
-            _ => None,
+        let (arm_cache, order) = match (&robot, self.rig) {
+            (Some(rp), RigKind::Auto | RigKind::Twin) => {
+                let (cache, groups) =
+                    ArmCache::for_runs_grouped(self.arm_inputs(rp, &plan, pending));
+                // Runs that share an arm one after another: few recordings alive at once.
+                let mut order: Vec<(Option<usize>, usize)> =
+                    groups.into_iter().zip(pending.iter().copied()).collect();
+                order.sort_unstable();
+                (
+                    Some(Arc::new(cache)),
+                    order.into_iter().map(|(_, i)| i).collect(),
+                )
+            }
+            _ => (None, pending.to_vec()),
         };
         Ok(Prepared {
             reference: reference_image(&self.scene, &plan)?,
             plan,
             robot,
             arm_cache,
+            order,
         })
     }
 
@@ -492,8 +502,8 @@ impl Study {
         rp: &'a RobotPlan,
         plan: &'a planner::Plan,
         pending: &'a [usize],
-    ) -> impl Iterator<Item = ArmInput> + 'a {
-        pending.iter().filter_map(move |&i| {
+    ) -> impl Iterator<Item = Option<ArmInput>> + 'a {
+        pending.iter().map(move |&i| {
             let scene = keys::override_scene(&self.path, &self.text, &self.settings(i)).ok()?;
             let spec = crate::twin::TwinSpec::for_scene(&rp.robot, &scene).ok()?;
             crate::twin::arm_input(rp, &spec, self.run_seed(i), plan).ok()
@@ -644,6 +654,8 @@ pub struct Prepared {
     pub robot: Option<RobotPlan>,
     /// Arm recordings shared by the runs (twin rig).
     pub arm_cache: Option<Arc<ArmCache>>,
+    /// The pending runs in the order to start them: runs that share an arm together.
+    pub order: Vec<usize>,
 }
 
 /// The figure columns of a row, after `run, seed`, the settings, `status, error`.
@@ -850,7 +862,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
     let parquet_path = dir.join("results.parquet");
     let bars = crate::progress::Bars::new(opts.progress);
     let bar = bars.bar("runs", pending.len() as u64);
-    pending.par_iter().with_max_len(1).for_each(|&i| {
+    prepared.order.par_iter().with_max_len(1).for_each(|&i| {
         let row = study.run(i, &prepared);
         if let Ok(mut s) = sink.lock() {
             let line = format!("{}\n", schema.line(&row));

@@ -55,8 +55,9 @@ impl Encoder {
     /// Record the true joint angle `q_rad` at time `t_s` (call in increasing time).
     pub fn record(&mut self, t_s: f64, q_rad: f64) {
         self.history.push_back((t_s, q_rad));
-        // Keep what the latency needs, plus one older sample to interpolate from.
-        while self.history.len() > 2 && self.history[1].0 <= t_s - self.spec.latency_s {
+        // Keep what the latency needs, plus two older samples: a read-out may come at any
+        // time up to one record interval before `t_s`, and still interpolates.
+        while self.history.len() > 3 && self.history[2].0 <= t_s - self.spec.latency_s {
             self.history.pop_front();
         }
     }

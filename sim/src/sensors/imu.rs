@@ -207,11 +207,11 @@ impl Imu {
 /// with decimation filters report this to first order, and it does not alias vibration
 /// above the output rate.
 ///
-/// From the body's attitude and velocity at the interval's start (`R_WB0`, `v_W0`) and
-/// end (`R_WB1`, `v_W1`) it returns the mean acceleration and the mean body rate
+/// From the body's attitude and velocity at the interval's start (`R_WB0`, `v_WB0`) and
+/// end (`R_WB1`, `v_WB1`) it returns the mean acceleration and the mean body rate
 ///
 /// ```text
-/// ā_W = (v_W1 − v_W0) / T          (m/s², in W)
+/// ā_W = (v_WB1 − v_WB0) / T        (m/s², in W)
 /// ω̄_B = log(R_WB0ᵀ R_WB1) / T      (rad/s, in B)
 /// ```
 ///
@@ -219,13 +219,13 @@ impl Imu {
 /// Feed them to [`Imu::sample`] with the attitude at the interval's end.
 pub fn interval_motion(
     R_WB0: &UnitQuaternion<f64>,
-    v_W0: &Vector3<f64>,
+    v_WB0: &Vector3<f64>,
     R_WB1: &UnitQuaternion<f64>,
-    v_W1: &Vector3<f64>,
+    v_WB1: &Vector3<f64>,
     T_s: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
     (
-        (v_W1 - v_W0) / T_s,
+        (v_WB1 - v_WB0) / T_s,
         (R_WB0.inverse() * R_WB1).scaled_axis() / T_s,
     )
 }

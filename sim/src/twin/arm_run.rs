@@ -85,9 +85,10 @@ pub(crate) struct HeadState {
 
 impl HeadState {
     /// The pose a fraction `a` ∈ [0, 1] of a step of `dt_s` (s) toward `to`: the position
-    /// by cubic Hermite interpolation of both ends' positions and velocities (error
-    /// O(dt⁴ p⁗), so vibration between physics steps is not flattened as a straight line
-    /// would), the attitude by geodesic interpolation.
+    /// by cubic Hermite interpolation of both ends' positions and velocities, so vibration
+    /// between physics steps is not flattened as a straight line would (the velocities are
+    /// rapier's semi-implicit Euler ones, consistent with the positions to O(dt)), the
+    /// attitude by geodesic interpolation.
     pub(crate) fn interpolate(&self, to: &Self, a: f64, dt_s: f64) -> Isometry3<f64> {
         let (p0, p1) = (self.X_WH.translation.vector, to.X_WH.translation.vector);
         let (a2, a3) = (a * a, a * a * a);
@@ -165,24 +166,24 @@ pub enum ArmRunError {
 fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
     let missing = || ArmRunError::MissingBody { body: f.body };
     let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
-    let (v_M, w_M) = arm.velocity_WL(f.body).ok_or_else(missing)?;
+    let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
     let X_WI = X_WM * f.X_ML;
-    let r = X_WI.translation.vector - X_WM.translation.vector;
+    let p_MoI_W = X_WI.translation.vector - X_WM.translation.vector;
     Ok(ImuPointState {
         R_WI: X_WI.rotation,
-        v_WI: v_M + w_M.cross(&r),
+        v_WI: v_WMo + w_WM.cross(&p_MoI_W),
     })
 }
 
 fn head_state(arm: &ArmSim, f: &BodyFrame) -> Result<HeadState, ArmRunError> {
     let missing = || ArmRunError::MissingBody { body: f.body };
     let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
-    let (v_M, w_M) = arm.velocity_WL(f.body).ok_or_else(missing)?;
+    let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
     let X_WH = X_WM * f.X_ML;
-    let r = X_WH.translation.vector - X_WM.translation.vector;
+    let p_MoH_W = X_WH.translation.vector - X_WM.translation.vector;
     Ok(HeadState {
         X_WH,
-        v_WH: v_M + w_M.cross(&r),
+        v_WH: v_WMo + w_WM.cross(&p_MoH_W),
     })
 }
 
@@ -238,15 +239,13 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
     for k in 0..steps {
         let t1 = input.t_end_of_step(k);
         let q_cmd = interp_q(&input.trajectory, t1.max(0.0));
-        let q = arm.q();
-        let qd = arm.qdot();
         cmds.clear();
         for (j, d) in drives.iter_mut().enumerate() {
             d.pulse_toward(q_cmd[j], 1_000_000);
-            cmds.push(d.drive(q[j], qd[j]));
+            cmds.push(d.drive(arm.q()[j], arm.qdot()[j]));
         }
         arm.step_drives(&cmds)?;
-        rec.q.extend(arm.q());
+        rec.q.extend_from_slice(arm.q());
         rec.imu.push(imu_state(&arm, &input.imu)?);
         rec.head.push(head_state(&arm, &input.head)?);
         if (k + 1) % tel_every == 0 {
@@ -263,7 +262,8 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
 /// Recordings shared between the runs of a study. A study announces, before its runs
 /// start, each run's [`ArmInput`] ([`ArmCache::for_runs`]); inputs that come up at least
 /// twice are simulated once, by the first run that needs them (the others wait for it), and
-/// dropped after their last run. An input seen once is not kept. Recordings are a pure
+/// dropped after their last run (a run announced but failing before it asks keeps its
+/// entry until the cache goes). An input seen once is not kept. Recordings are a pure
 /// function of their input, so a run's result does not depend on whether it hit the cache,
 /// on the order runs finish, or on the thread count.
 #[derive(Debug, Default)]
@@ -290,11 +290,33 @@ impl ArmCache {
     /// inputs that repeat are kept until their last run took them. Inputs are counted as
     /// they come, so only the distinct ones are held at once.
     pub fn for_runs(inputs: impl IntoIterator<Item = ArmInput>) -> Self {
+        Self::for_runs_grouped(inputs.into_iter().map(Some)).0
+    }
+
+    /// [`ArmCache::for_runs`] for runs some of which have no input (`None`: they will not
+    /// ask), also returning each run's group: the index of its distinct input, the same
+    /// for runs that share a recording. Running a group's runs one after another keeps
+    /// few recordings alive at once: a recording lives from its group's first run to its
+    /// last (about `steps × (n + 17) × 8` bytes, 63 MB for the suitcase at 1 kHz).
+    pub fn for_runs_grouped(
+        inputs: impl IntoIterator<Item = Option<ArmInput>>,
+    ) -> (Self, Vec<Option<usize>>) {
         let mut counted: Vec<(ArmInput, usize)> = Vec::new();
+        let mut groups = Vec::new();
         for input in inputs {
-            match counted.iter_mut().find(|(i, _)| *i == input) {
-                Some((_, c)) => *c += 1,
-                None => counted.push((input, 1)),
+            let Some(input) = input else {
+                groups.push(None);
+                continue;
+            };
+            match counted.iter().position(|(i, _)| *i == input) {
+                Some(g) => {
+                    counted[g].1 += 1;
+                    groups.push(Some(g));
+                }
+                None => {
+                    groups.push(Some(counted.len()));
+                    counted.push((input, 1));
+                }
             }
         }
         let entries = counted
@@ -306,9 +328,10 @@ impl ArmCache {
                 cell: Arc::default(),
             })
             .collect();
-        Self {
+        let cache = Self {
             entries: Mutex::new(entries),
-        }
+        };
+        (cache, groups)
     }
 
     /// Inputs held (simulated or still to be).
@@ -349,6 +372,10 @@ impl ArmCache {
             }
         };
         match cell {
+            // Other runs needing this input wait here while one simulates it. That cannot
+            // deadlock: `simulate` runs no rayon task (rapier is built without its
+            // `parallel` feature), so a waiting worker never picks up a run that waits on
+            // the same cell.
             Some(cell) => cell
                 .get_or_init(|| simulate(input, progress).map(Arc::new))
                 .clone(),
