@@ -481,6 +481,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 r.failed,
                 r.missing
             );
+            if r.shared_arms > 0 {
+                outln!(
+                    "  arms simulated once and shared between runs: {}",
+                    r.shared_arms
+                );
+            }
             Ok(())
         }
         Command::Sensors {

@@ -415,7 +415,7 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
     assert_eq!(shared(&["twin.link_length_error_sigma_m=0.001"], 4), 0);
     assert_eq!(shared(&sensors, 1), 0, "a lone run keeps nothing");
 
-    let study = |name: &str, extra: &[&str]| -> PathBuf {
+    let study = |name: &str, extra: &[&str]| -> (PathBuf, String) {
         let out = dir.path().join(name);
         let mut args = vec![s, "--runs", "4", "--seed", "3"];
         for v in sensors {
@@ -423,16 +423,21 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
         }
         args.extend_from_slice(&["--out", out.to_str().unwrap()]);
         args.extend_from_slice(extra);
-        ok(&mc(&args, "2"));
-        out
+        let o = mc(&args, "2");
+        ok(&o);
+        (out, String::from_utf8_lossy(&o.stdout).into_owned())
     };
-    let (h, together) = rows(&study("together", &[]));
+    let (out, said) = study("together", &[]);
+    assert!(said.contains("shared between runs: 1"), "{said}");
+    let (h, together) = rows(&out);
     assert_eq!(together.len(), 4);
     let (ks, kr) = (col(&h, "status"), col(&h, "run"));
     assert!(together.iter().all(|r| r[ks] == "ok"), "{together:?}");
     for i in 0..4 {
         let shard = format!("{i}/4");
-        let (_, alone) = rows(&study(&format!("alone{i}"), &["--shard", &shard]));
+        let (out, said) = study(&format!("alone{i}"), &["--shard", &shard]);
+        assert!(!said.contains("shared between runs"), "{said}");
+        let (_, alone) = rows(&out);
         assert_eq!(alone.len(), 1);
         let run = together.iter().find(|r| r[kr] == i.to_string()).unwrap();
         assert_eq!(&alone[0], run, "run {i} shared vs alone");

@@ -302,6 +302,8 @@ pub struct StudyReport {
     pub failed: usize,
     /// Runs of this folder's shard (of the whole study, for a merge) that have no row.
     pub missing: usize,
+    /// Arm simulations shared by more than one run of this call (twin rig).
+    pub shared_arms: usize,
 }
 
 /// A study ready to run.
@@ -847,6 +849,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
         .filter(|i| i % sn == si && !done.contains(i))
         .collect();
     let prepared = study.prepare(&pending)?;
+    let shared_arms = prepared.arm_cache.as_ref().map_or(0, |c| c.len());
     let csv = std::fs::OpenOptions::new()
         .append(true)
         .open(&csv_path)
@@ -906,6 +909,7 @@ pub fn run_study(opts: &StudyOptions) -> Result<StudyReport, McError> {
         ran: pending.len(),
         failed: count_failed(&schema, &rows),
         missing: in_shard.saturating_sub(rows.len()),
+        shared_arms,
     })
 }
 
@@ -1015,6 +1019,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<StudyReport, McError> {
         ran: 0,
         failed: count_failed(&sch, &rows),
         missing: f.runs.saturating_sub(rows.len()),
+        shared_arms: 0,
     })
 }
 
