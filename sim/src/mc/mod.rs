@@ -56,9 +56,14 @@
 //!
 //! # Cost
 //! A study plans once and images the gain reference once ([`Study::prepare`]); each run
-//! then costs one acquisition (the twin's physics and the echo synthesis), one image and
-//! its metrics, in one rayon task (the inner parallel loops share the pool). Nothing is
-//! written per run but its row.
+//! then costs one acquisition (the twin's sensors, estimator and echo synthesis), one image
+//! and its metrics, in one rayon task (the inner parallel loops share the pool). The
+//! twin's arm is open loop, so its simulation depends only on the arm, its drives, the
+//! physics rate and the plan ([`crate::twin::ArmInput`]): runs that agree on those (every
+//! run of a study varying sensor or estimator settings) share one simulation
+//! ([`crate::twin::ArmCache`]), and runs sharing one start together so that few
+//! recordings are alive at once. Rows do not depend on it. Nothing is written per run but
+//! its row.
 
 pub mod keys;
 pub mod summary;
