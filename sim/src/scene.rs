@@ -430,7 +430,8 @@ pub struct SensorsSection {
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TwinSection {
-    /// Physics rate (Hz; default 1000).
+    /// Physics rate (Hz; default 1000, 100..=100000). A run records the arm's true state
+    /// after every step, (6 + 17) f64 for the R17: 63 MB for the suitcase scan at 1 kHz.
     pub physics_hz: Option<f64>,
     /// Standard deviation of the radar trigger time (s; default 50e-6).
     pub trigger_jitter_s: Option<f64>,

@@ -66,7 +66,7 @@ pub const TELEMETRY_HZ: f64 = 100.0;
 /// Settings of the twin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinSpec {
-    /// Physics rate (Hz).
+    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
     pub physics_hz: f64,
     /// Encoder read-out rate into the estimator (Hz).
     pub encoder_hz: f64,
