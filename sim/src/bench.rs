@@ -116,6 +116,11 @@ pub struct TwinBench {
     pub simulated_s: f64,
     /// Wall time (s).
     pub wall_s: f64,
+    /// Of it, the arm's simulation (s): rapier and the drives, single-threaded.
+    pub arm_s: f64,
+    /// Of it, the sensors, the estimator and the echoes replayed over the arm's recording
+    /// (s): what each further run of a study that shares the arm costs.
+    pub replay_s: f64,
     /// Pulses recorded.
     pub pulses: usize,
     /// Physics rate (Hz).
@@ -137,6 +142,19 @@ pub fn twin(scene: &crate::Scene) -> Result<TwinBench, crate::RunError> {
     let spec = crate::twin::TwinSpec::for_scene(&robot.robot, scene)?;
     let physics_hz = spec.physics_hz;
     let simulated_s = plan.observation_time_s + spec.settle_s;
+    // The arm first (announced twice: this call and the acquisition), then the rest.
+    let input = crate::twin::arm_input(&robot, &spec, scene.seed(), &plan)?;
+    let cache = std::sync::Arc::new(crate::twin::ArmCache::for_runs([
+        input.clone(),
+        input.clone(),
+    ]));
+    let t0 = Instant::now();
+    cache
+        .recording(&input, &|_| {})
+        .map_err(|e| crate::rig::RigError::Physics {
+            reason: e.to_string(),
+        })?;
+    let arm_s = t0.elapsed().as_secs_f64();
     let mut rig = crate::twin::TwinRig {
         radar: model,
         head: planner::HeadGeometry {
@@ -146,15 +164,18 @@ pub fn twin(scene: &crate::Scene) -> Result<TwinBench, crate::RunError> {
         seed: scene.seed(),
         robot,
         spec,
-        arm_cache: None,
+        arm_cache: Some(cache),
     };
-    let t0 = Instant::now();
+    let t1 = Instant::now();
     let acq = rig.acquire(&plan, &|_, _| {})?;
-    let wall_s = t0.elapsed().as_secs_f64();
+    let replay_s = t1.elapsed().as_secs_f64();
+    let wall_s = arm_s + replay_s;
     Ok(TwinBench {
         real_time_factor: simulated_s / wall_s,
         simulated_s,
         wall_s,
+        arm_s,
+        replay_s,
         pulses: acq.pulses.len(),
         physics_hz,
         threads: rayon::current_num_threads(),

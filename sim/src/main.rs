@@ -556,6 +556,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     b.physics_hz,
                     b.threads
                 );
+                outln!(
+                    "  arm (rapier, drives) {:.2} s; sensors, estimator and echoes over its recording {:.2} s",
+                    b.arm_s,
+                    b.replay_s
+                );
             }
             Ok(())
         }

@@ -2,12 +2,13 @@
 //! (the default rig when the scene has a [robot]), still resolves every object with the
 //! default sensor noise, reports a non-zero pose error and the tracking error, and gives
 //! bit-identical outputs with 1 and 2 rayon threads; the sensors sample on their own
-//! clocks whatever the physics rate, and the pose error hardly depends on that rate.
+//! clocks whatever the physics rate, and the pose error hardly depends on that rate;
+//! `twin bench twin` splits its time into the arm and the replay over its recording.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
-use common::{repo, small_robot_scene, twin};
+use common::{repo, small_robot_scene, twin, write};
 use serde_json::Value;
 
 #[test]
@@ -116,4 +117,28 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
         "pose error RMS {:?} m at 700 Hz and 1 kHz",
         pose_rms
     );
+}
+
+/// `twin bench twin --json` reports the acquisition's wall time as the arm's simulation
+/// plus the replay of the sensors, estimator and echoes over its recording (no speed is
+/// pinned here: figures live in BENCHMARKS.md).
+#[test]
+fn bench_twin_splits_the_arm_from_the_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "small_robot.toml", &small_robot_scene());
+    let out = twin()
+        .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("{k} in {b}"));
+    assert!(f("arm_s") > 0.0 && f("replay_s") > 0.0);
+    assert!((f("wall_s") - f("arm_s") - f("replay_s")).abs() <= 1e-12 * f("wall_s"));
+    assert!(b["pulses"].as_u64().unwrap() > 0);
+    assert_eq!(f("physics_hz"), 1000.0);
 }
