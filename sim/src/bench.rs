@@ -151,9 +151,7 @@ pub fn twin(scene: &crate::Scene) -> Result<TwinBench, crate::RunError> {
     let t0 = Instant::now();
     cache
         .recording(&input, &|_| {})
-        .map_err(|e| crate::rig::RigError::Physics {
-            reason: e.to_string(),
-        })?;
+        .map_err(crate::rig::RigError::from)?;
     let arm_s = t0.elapsed().as_secs_f64();
     let mut rig = crate::twin::TwinRig {
         radar: model,

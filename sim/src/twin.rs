@@ -24,9 +24,9 @@
 //!    integrating one (Δv, Δθ, [`interval_motion`]), as MEMS IMUs with decimation filters
 //!    are to first order: it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)`
 //!    and the mean rate `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval
-//!    `T = 1/rate`, so vibration above its Nyquist rate averages out instead of aliasing. The estimator
-//!    ([`PoseEstimator`]) predicts with each IMU sample and fuses forward kinematics of
-//!    each encoder read-out.
+//!    `T = 1/rate`, so vibration above its Nyquist rate averages out instead of aliasing.
+//!    The estimator ([`PoseEstimator`]) predicts with each IMU sample and fuses forward
+//!    kinematics of each encoder read-out.
 //! 4. Radar: a pulse planned at `t_k` fires at `t_k + δ_k` (trigger jitter, Gaussian);
 //!    the true head pose there (cubic Hermite between the physics steps around it) gives
 //!    the true Tx/Rx and the echo; the estimator's pose at the nominal `t_k` is what the
@@ -410,9 +410,13 @@ pub struct TwinRig {
     pub arm_cache: Option<Arc<ArmCache>>,
 }
 
+/// The rig's physics error.
+fn physics(reason: String) -> RigError {
+    RigError::Physics { reason }
+}
+
 /// The head link and the IMU link of `robot` (indices into `robot.links`).
 fn head_and_imu(robot: &Robot, spec: &TwinSpec) -> Result<(usize, usize), RigError> {
-    let physics = |e: String| RigError::Physics { reason: e };
     let head_link = robot
         .head
         .ok_or_else(|| physics("the robot has no head link".into()))?;
@@ -433,7 +437,6 @@ pub fn arm_input(
     seed: u64,
     plan: &Plan,
 ) -> Result<ArmInput, RigError> {
-    let physics = |e: String| RigError::Physics { reason: e };
     let real = true_robot(&rp.robot, spec, seed);
     let (model, frames) = arm_model(
         &real,
@@ -529,7 +532,6 @@ impl Rig for TwinRig {
         let spec = &self.spec;
         let rp = &self.robot;
         let robot = &rp.robot;
-        let physics = |e: String| RigError::Physics { reason: e };
         let input = arm_input(rp, spec, self.seed, plan)?;
         // Phase 1: the true motion (shared with other runs of a study when it can be).
         let pulses_by = |t: f64| plan.pulse_list.partition_point(|p| p.t_s <= t);
@@ -537,8 +539,7 @@ impl Rig for TwinRig {
         let rec = match &self.arm_cache {
             Some(cache) => cache.recording(&input, &on_time),
             None => arm_run::simulate(&input, &on_time).map(Arc::new),
-        }
-        .map_err(|e| physics(e.to_string()))?;
+        }?;
         // Phase 2: sensors, estimator and pulses over the recording. The estimator's
         // kinematics and the head offset from the IMU (X_IH) stay nominal.
         let (_, nominal_frames) = arm_model(
@@ -585,7 +586,7 @@ impl Rig for TwinRig {
             .iter()
             .map(|p| p.t_s + spec.trigger_jitter_s * standard_normal(&mut rng_jit))
             .collect();
-        let steps = rec.steps;
+        let steps = rec.steps();
         let tel_every = rec.telemetry_every;
         let mut telemetry = Telemetry {
             rate_hz: spec.physics_hz / tel_every as f64,
@@ -599,8 +600,7 @@ impl Rig for TwinRig {
         // The IMU's previous sample instant: it reports the mean over (t_{n-1}, t_n].
         let mut imu_from = rec.imu[0];
         for k in 0..steps {
-            let t0 = -spec.settle_s + k as f64 * dt;
-            let t1 = t0 + dt;
+            let (t0, t1) = (input.t_start_of_step(k), input.t_end_of_step(k));
             let q = rec.q(k);
             for (e, qj) in encoders.iter_mut().zip(q) {
                 e.record(t1, *qj);
@@ -669,14 +669,12 @@ impl Rig for TwinRig {
                 });
                 next += 1;
             }
-            if (k + 1) % tel_every == 0 {
-                let j = (k + 1) / tel_every - 1;
-                let n = rec.n;
+            if let Some((q_cmd, drive_steps)) = rec.telemetry_after(k) {
                 telemetry.samples.push(TelemetrySample {
                     t_s: t1,
                     q_rad: q.to_vec(),
-                    q_cmd_rad: rec.tel_q_cmd[j * n..(j + 1) * n].to_vec(),
-                    steps: rec.tel_steps[j * n..(j + 1) * n].to_vec(),
+                    q_cmd_rad: q_cmd.to_vec(),
+                    steps: drive_steps.to_vec(),
                     encoder_counts: last_counts.clone(),
                     imu: last_imu,
                 });

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{twin, write};
+use common::{ok, twin, write};
 use std::path::{Path, PathBuf};
 
 /// A point target on an ideal rig, scanned slowly (0.03 m/s: 891 pulses, ~4x the
@@ -66,15 +66,6 @@ fn mc(args: &[&str], threads: &str) -> std::process::Output {
         .arg("--quiet")
         .output()
         .unwrap()
-}
-
-fn ok(out: &std::process::Output) {
-    assert!(
-        out.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 /// The table as (header, rows); each row is its fields without the last (`wall_s`, the

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{repo, small_robot_scene, twin, write};
+use common::{ok, repo, small_robot_scene, twin, write};
 use serde_json::Value;
 
 #[test]
@@ -130,11 +130,7 @@ fn bench_twin_splits_the_arm_from_the_replay() {
         .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    ok(&out);
     let b: Value = serde_json::from_slice(&out.stdout).unwrap();
     let f = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("{k} in {b}"));
     assert!(f("arm_s") > 0.0 && f("replay_s") > 0.0);

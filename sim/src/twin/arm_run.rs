@@ -53,9 +53,14 @@ impl ArmInput {
         (self.physics_hz / TELEMETRY_HZ).round().max(1.0) as usize
     }
 
+    /// Start time of step `k` (s).
+    pub fn t_start_of_step(&self, k: usize) -> f64 {
+        -self.settle_s + k as f64 * self.dt_s()
+    }
+
     /// End time of step `k` (s).
     pub fn t_end_of_step(&self, k: usize) -> f64 {
-        -self.settle_s + k as f64 * self.dt_s() + self.dt_s()
+        self.t_start_of_step(k) + self.dt_s()
     }
 }
 
@@ -113,15 +118,14 @@ pub struct ArmRecording {
     pub(crate) X_WI0: Isometry3<f64>,
     /// Joints.
     pub(crate) n: usize,
-    /// Steps simulated.
-    pub(crate) steps: usize,
     /// Joint angles after each step (rad), `steps × n`, row-major.
     pub(crate) q: Vec<f64>,
     /// The IMU point, `steps + 1`.
     pub(crate) imu: Vec<ImuPointState>,
     /// The head, `steps + 1`.
     pub(crate) head: Vec<HeadState>,
-    /// Telemetry decimation: a sample after steps `k` with `(k + 1) % telemetry_every == 0`.
+    /// Telemetry decimation: a sample after steps `k` with `(k + 1) % telemetry_every == 0`
+    /// ([`ArmRecording::telemetry_after`]).
     pub(crate) telemetry_every: usize,
     /// Commanded joint angles at the telemetry steps (rad), row-major.
     pub(crate) tel_q_cmd: Vec<f64>,
@@ -137,7 +141,20 @@ impl ArmRecording {
 
     /// Steps simulated.
     pub fn steps(&self) -> usize {
-        self.steps
+        self.head.len().saturating_sub(1)
+    }
+
+    /// The telemetry recorded after step `k`, if that step is one: the commanded joint
+    /// angles (rad) and the drives' step counts.
+    pub(crate) fn telemetry_after(&self, k: usize) -> Option<(&[f64], &[i64])> {
+        if !is_telemetry_step(k, self.telemetry_every) {
+            return None;
+        }
+        let j = ((k + 1) / self.telemetry_every - 1) * self.n;
+        Some((
+            self.tel_q_cmd.get(j..j + self.n)?,
+            self.tel_steps.get(j..j + self.n)?,
+        ))
     }
 }
 
@@ -163,28 +180,42 @@ pub enum ArmRunError {
     },
 }
 
-fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
+/// True if telemetry is recorded after step `k`: every `every`-th step end.
+fn is_telemetry_step(k: usize, every: usize) -> bool {
+    (k + 1).is_multiple_of(every)
+}
+
+/// A failed arm simulation is the rig's physics error.
+impl From<ArmRunError> for crate::rig::RigError {
+    fn from(e: ArmRunError) -> Self {
+        Self::Physics {
+            reason: e.to_string(),
+        }
+    }
+}
+
+/// The pose in W of the link that `f` places on a body, and the velocity of its origin
+/// (m/s, in W): `v_WLo = v_WMo + ω_WM × p_MoLo`.
+fn link_motion(arm: &ArmSim, f: &BodyFrame) -> Result<(Isometry3<f64>, Vector3<f64>), ArmRunError> {
     let missing = || ArmRunError::MissingBody { body: f.body };
     let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
     let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
-    let X_WI = X_WM * f.X_ML;
-    let p_MoI_W = X_WI.translation.vector - X_WM.translation.vector;
+    let X_WL = X_WM * f.X_ML;
+    let p_MoLo_W = X_WL.translation.vector - X_WM.translation.vector;
+    Ok((X_WL, v_WMo + w_WM.cross(&p_MoLo_W)))
+}
+
+fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
+    let (X_WI, v_WI) = link_motion(arm, f)?;
     Ok(ImuPointState {
         R_WI: X_WI.rotation,
-        v_WI: v_WMo + w_WM.cross(&p_MoI_W),
+        v_WI,
     })
 }
 
 fn head_state(arm: &ArmSim, f: &BodyFrame) -> Result<HeadState, ArmRunError> {
-    let missing = || ArmRunError::MissingBody { body: f.body };
-    let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
-    let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
-    let X_WH = X_WM * f.X_ML;
-    let p_MoH_W = X_WH.translation.vector - X_WM.translation.vector;
-    Ok(HeadState {
-        X_WH,
-        v_WH: v_WMo + w_WM.cross(&p_MoH_W),
-    })
+    let (X_WH, v_WH) = link_motion(arm, f)?;
+    Ok(HeadState { X_WH, v_WH })
 }
 
 /// Simulate the arm: every physics step the controller turns the joint command
@@ -215,16 +246,10 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         .collect();
     let steps = input.steps();
     let tel_every = input.telemetry_every();
-    let X_WI0 =
-        arm.X_WL(input.imu.body)
-            .map(|x| x * input.imu.X_ML)
-            .ok_or(ArmRunError::MissingBody {
-                body: input.imu.body,
-            })?;
+    let (X_WI0, _) = link_motion(&arm, &input.imu)?;
     let mut rec = ArmRecording {
         X_WI0,
         n,
-        steps,
         q: Vec::with_capacity(steps * n),
         imu: Vec::with_capacity(steps + 1),
         head: Vec::with_capacity(steps + 1),
@@ -248,7 +273,7 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         rec.q.extend_from_slice(arm.q());
         rec.imu.push(imu_state(&arm, &input.imu)?);
         rec.head.push(head_state(&arm, &input.head)?);
-        if (k + 1) % tel_every == 0 {
+        if is_telemetry_step(k, tel_every) {
             rec.tel_q_cmd.extend_from_slice(&q_cmd);
             rec.tel_steps.extend(drives.iter().map(Stepper::steps));
         }

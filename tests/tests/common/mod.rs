@@ -19,6 +19,16 @@ pub fn twin() -> assert_cmd::Command {
     assert_cmd::Command::new(assert_cmd::cargo::cargo_bin("twin"))
 }
 
+/// Assert that a command succeeded, showing its output if not.
+pub fn ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 /// A scene with the paper's radar, a target area `size` (m) centred at (0.85, 0, 0.40),
 /// R = 0.5 m, and the given `[[objects]]` and `[imaging]` TOML.
 pub fn scene_toml(
