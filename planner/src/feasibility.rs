@@ -27,7 +27,7 @@
 //! are also solved and must be reachable inside the limits.
 
 use crate::collision::{BuildError, CollisionModel, Obstacle};
-use crate::ik::{HeadTarget, IkTolerance};
+use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
 use crate::robot::Robot;
 use crate::{KinematicsError, Plan};
 use nalgebra::{Isometry3, Vector3};
@@ -304,6 +304,7 @@ pub fn check_plan(
     let names: Vec<String> = robot.actuated_joints().map(|j| j.name.clone()).collect();
     let steps = (T / dt - 1e-9).ceil().max(0.0) as usize;
     let kin = |e: KinematicsError| invalid("kinematics", e.to_string());
+    let ik = InverseKinematics::new(robot);
 
     // IK along the grid, seeded by continuity.
     let mut ts = Vec::with_capacity(steps + 1);
@@ -314,7 +315,7 @@ pub fn check_plan(
         let t = k as f64 * dt;
         let p_WH = plan.head_position_at(t);
         let target = HeadTarget::from_world(&cfg.X_WB, &p_WH, &R_WH);
-        let s = robot.ik(&target, &prev).map_err(kin)?;
+        let s = ik.solve(&target, &prev).map_err(kin)?;
         if s.position_error_m > cfg.ik_tolerance.position_m
             || s.rotation_error_rad > cfg.ik_tolerance.rotation_rad
         {
@@ -448,7 +449,7 @@ pub fn check_plan(
         let k = ((pulse.t_s / dt).floor().max(0.0) as usize).min(m.saturating_sub(1));
         let seed_k = samples.get(k).map_or(&seed, |s| &s.q);
         let target = HeadTarget::from_world(&cfg.X_WB, &pulse.p_WH, &R_WH);
-        match robot.ik_checked(&target, seed_k, &cfg.ik_tolerance) {
+        match ik.solve_checked(&target, seed_k, &cfg.ik_tolerance) {
             Ok(q) => pulse_q.push(q),
             Err(KinematicsError::OutOfLimit {
                 joint,

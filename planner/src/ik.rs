@@ -116,7 +116,7 @@ pub enum IkMethod {
     DampedLeastSquares,
 }
 
-/// An IK answer, possibly outside the limits or off the target (see [`Robot::ik`]).
+/// An IK answer, possibly outside the limits or off the target (see [`InverseKinematics::solve`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct IkSolution {
     /// Joint values, in the order of q (rad or m).
@@ -397,6 +397,36 @@ impl Robot {
             })
         }
     }
+}
+
+/// The inverse kinematics of a robot: a solver object built from the model (as Drake's
+/// `InverseKinematics(plant)`), so that the model does not know its solvers. Building it
+/// recognises the analytic R17 layout once (module docs); without it, every solve is damped
+/// least squares.
+#[derive(Debug, Clone)]
+pub struct InverseKinematics<'a> {
+    robot: &'a Robot,
+    analytic: Option<ArmGeometry>,
+}
+
+impl<'a> InverseKinematics<'a> {
+    /// The IK of `robot` (its head link as set when it was loaded).
+    pub fn new(robot: &'a Robot) -> Self {
+        Self {
+            robot,
+            analytic: ArmGeometry::extract(robot),
+        }
+    }
+
+    /// The robot it solves for.
+    pub fn robot(&self) -> &'a Robot {
+        self.robot
+    }
+
+    /// Whether the analytic IK applies (the R17 layout; else damped least squares).
+    pub fn is_analytic(&self) -> bool {
+        self.analytic.is_some()
+    }
 
     /// Inverse kinematics for the head pose `target`, preferring the solution nearest
     /// `seed` (rad or m, in the order of q).
@@ -404,9 +434,9 @@ impl Robot {
     /// Returns, in this order of preference: a solution inside the limits and on target
     /// (1 µm, 1 µrad); else the exact analytic solution nearest the limits (outside them);
     /// else the damped-least-squares optimum inside the limits (off target). Errors only
-    /// for bad input. See [`Robot::ik_checked`] for a verdict.
-    pub fn ik(&self, target: &HeadTarget, seed: &[f64]) -> Result<IkSolution, KinematicsError> {
-        self.check_ik_input(target, seed)?;
+    /// for bad input. See [`InverseKinematics::solve_checked`] for a verdict.
+    pub fn solve(&self, target: &HeadTarget, seed: &[f64]) -> Result<IkSolution, KinematicsError> {
+        self.robot.check_ik_input(target, seed)?;
         let tol = IkTolerance::default();
         let X_t = target.pose();
         let mut exact_outside: Option<IkSolution> = None;
@@ -417,11 +447,11 @@ impl Robot {
                     .iter()
                     .enumerate()
                     .map(|(i, &v)| {
-                        let (lo, hi) = self.limits(i).map_or((-PI, PI), |l| (l.lower, l.upper));
+                        let (lo, hi) = self.robot.limits(i).map_or((-PI, PI), |l| (l.lower, l.upper));
                         wrap_into(v, seed[i], lo, hi)
                     })
                     .collect();
-                let viol = self.violation(&q);
+                let viol = self.robot.violation(&q);
                 let dist: f64 = q.iter().zip(seed).map(|(a, b)| (a - b) * (a - b)).sum();
                 if best
                     .as_ref()
@@ -431,7 +461,7 @@ impl Robot {
                 }
             }
             if let Some((viol, _, q)) = best {
-                let (pe, re) = pose_error(&self.head_pose(&q)?, &X_t);
+                let (pe, re) = pose_error(&self.robot.head_pose(&q)?, &X_t);
                 let sol = IkSolution {
                     q,
                     position_error_m: pe,
@@ -446,7 +476,7 @@ impl Robot {
                 }
             }
         }
-        let dls = self.ik_dls(&X_t, seed)?;
+        let dls = self.solve_dls(&X_t, seed)?;
         let on_target =
             dls.position_error_m <= tol.position_m && dls.rotation_error_rad <= tol.rotation_rad;
         Ok(match exact_outside {
@@ -455,37 +485,37 @@ impl Robot {
         })
     }
 
-    /// Like [`Robot::ik`], but a solution outside the limits is `OutOfLimit` (the first
+    /// Like [`InverseKinematics::solve`], but a solution outside the limits is `OutOfLimit` (the first
     /// such joint) and one off target by more than `tol` is `Unreachable`.
-    pub fn ik_checked(
+    pub fn solve_checked(
         &self,
         target: &HeadTarget,
         seed: &[f64],
         tol: &IkTolerance,
     ) -> Result<Vec<f64>, KinematicsError> {
-        let s = self.ik(target, seed)?;
+        let s = self.solve(target, seed)?;
         if s.position_error_m > tol.position_m || s.rotation_error_rad > tol.rotation_rad {
             return Err(KinematicsError::Unreachable {
                 position_error_m: s.position_error_m,
                 rotation_error_rad: s.rotation_error_rad,
             });
         }
-        self.check_limits(&s.q)?;
+        self.robot.check_limits(&s.q)?;
         Ok(s.q)
     }
 
     /// Damped least squares from `seed`, inside the limits (module docs).
-    pub fn ik_dls(
+    pub fn solve_dls(
         &self,
         X_t: &Isometry3<f64>,
         seed: &[f64],
     ) -> Result<IkSolution, KinematicsError> {
         const ELL: f64 = 0.2;
-        let n = self.dof();
+        let n = self.robot.dof();
         let mut q = seed.to_vec();
-        self.clamp(&mut q);
+        self.robot.clamp(&mut q);
         let err = |q: &[f64]| -> Result<(DVector<f64>, f64), KinematicsError> {
-            let X = self.head_pose(q)?;
+            let X = self.robot.head_pose(q)?;
             let ep = X_t.translation.vector - X.translation.vector;
             let er = (X_t.rotation * X.rotation.inverse()).scaled_axis() * ELL;
             let e = DVector::from_iterator(6, ep.iter().chain(er.iter()).copied());
@@ -498,7 +528,7 @@ impl Robot {
             if en < 1e-12 {
                 break;
             }
-            let mut J = self.jacobian(&q)?;
+            let mut J = self.robot.jacobian(&q)?;
             for r in 3..6 {
                 for c in 0..n {
                     J[(r, c)] *= ELL;
@@ -516,7 +546,7 @@ impl Robot {
                 dq *= 0.2 / m;
             }
             let mut q_new: Vec<f64> = q.iter().zip(dq.iter()).map(|(a, b)| a + b).collect();
-            self.clamp(&mut q_new);
+            self.robot.clamp(&mut q_new);
             let (e_new, en_new) = err(&q_new)?;
             if en_new < en {
                 q = q_new;
@@ -530,7 +560,7 @@ impl Robot {
                 }
             }
         }
-        let (pe, re) = pose_error(&self.head_pose(&q)?, X_t);
+        let (pe, re) = pose_error(&self.robot.head_pose(&q)?, X_t);
         Ok(IkSolution {
             q,
             position_error_m: pe,

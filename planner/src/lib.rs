@@ -30,7 +30,7 @@ pub use feasibility::{
     FeasibilityConfig, FeasibilityError, JointSample, JointTrajectory, check_plan,
 };
 pub use head::HeadGeometry;
-pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance};
+pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance, InverseKinematics};
 pub use robot::{Geometry, Joint, JointKind, JointLimits, Link, Robot, Shape};
 pub use stripmap::{
     MAX_PULSES, MAX_SLICES, Plan, PlannedPulse, SarSpec, Segment, StripmapRequest, plan_stripmap,

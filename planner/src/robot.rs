@@ -153,7 +153,6 @@ pub struct Robot {
     pub actuated: Vec<usize>,
     /// Index of the head link in `links`, if the robot has one.
     pub head: Option<usize>,
-    pub(crate) analytic: Option<crate::ik::ArmGeometry>,
 }
 
 fn iso(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -422,7 +421,6 @@ impl Robot {
             joints,
             actuated,
             head: None,
-            analytic: None,
         };
         if robot.link_index(HEAD_LINK).is_some() {
             robot.set_head_link(HEAD_LINK)?;
@@ -436,7 +434,6 @@ impl Robot {
             link: name.to_string(),
         })?;
         self.head = Some(i);
-        self.analytic = crate::ik::ArmGeometry::extract(self);
         Ok(())
     }
 
@@ -458,11 +455,6 @@ impl Robot {
     /// Limits of actuated joint `i` (in the order of q).
     pub fn limits(&self, i: usize) -> Option<JointLimits> {
         self.actuated.get(i).and_then(|&j| self.joints[j].limits)
-    }
-
-    /// Whether the analytic IK applies (the R17 layout; else damped least squares).
-    pub fn has_analytic_ik(&self) -> bool {
-        self.analytic.is_some()
     }
 
     fn check_q(&self, q: &[f64]) -> Result<(), KinematicsError> {

@@ -4,7 +4,7 @@
 #![allow(non_snake_case, clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use planner::{HeadTarget, IkMethod, IkTolerance, KinematicsError, Robot};
+use planner::{HeadTarget, IkMethod, IkTolerance, InverseKinematics, KinematicsError, Robot};
 use rand_chacha::ChaCha20Rng;
 use rand_core::{Rng, SeedableRng};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -50,7 +50,7 @@ fn structure() {
         ["waist", "shoulder", "elbow", "hand", "wrist", "head_roll"]
     );
     assert_eq!(r.links[0].name, "base_link");
-    assert!(r.has_analytic_ik());
+    assert!(InverseKinematics::new(&r).is_analytic());
     assert_eq!(r.links[r.head.unwrap()].name, "radar_head");
 }
 
@@ -212,9 +212,9 @@ fn ik_round_trip_on_random_reachable_targets() {
             R_BH: X.rotation,
         };
         let seed = random_q(&r, &mut rng);
-        let s = r.ik(&target, &seed).unwrap();
+        let s = InverseKinematics::new(&r).solve(&target, &seed).unwrap();
         assert_eq!(s.method, IkMethod::Analytic, "case {n}");
-        let q = r.ik_checked(&target, &seed, &tol).unwrap();
+        let q = InverseKinematics::new(&r).solve_checked(&target, &seed, &tol).unwrap();
         r.check_limits(&q).unwrap();
         let Y = r.head_pose(&q).unwrap();
         assert!(
@@ -223,7 +223,7 @@ fn ik_round_trip_on_random_reachable_targets() {
         );
         assert!(Y.rotation.angle_to(&X.rotation) < 1e-9, "case {n}");
         // Seeded with the true solution, IK returns it (nearest branch).
-        let back = r.ik(&target, &q_true).unwrap();
+        let back = InverseKinematics::new(&r).solve(&target, &q_true).unwrap();
         for (a, b) in back.q.iter().zip(&q_true) {
             assert!((a - b).abs() < 1e-7, "case {n}: {:?} vs {q_true:?}", back.q);
         }
@@ -241,7 +241,7 @@ fn damped_least_squares_converges_near_a_solution() {
             .iter()
             .map(|v| v + uniform(&mut rng, -0.2, 0.2))
             .collect();
-        let s = r.ik_dls(&X, &seed).unwrap();
+        let s = InverseKinematics::new(&r).solve_dls(&X, &seed).unwrap();
         assert_eq!(s.method, IkMethod::DampedLeastSquares);
         assert!(
             s.position_error_m < 1e-9 && s.rotation_error_rad < 1e-9,
@@ -274,7 +274,7 @@ fn boresight_and_roll_targets() {
         let roll = z_H.dot(&-y0).atan2(z_H.dot(&z0));
         let t = HeadTarget::from_boresight(p, d * 3.0, roll).unwrap();
         assert!(t.R_BH.angle_to(&X.rotation) < 1e-12, "case {n}");
-        let q = r.ik_checked(&t, &posture, &tol).unwrap();
+        let q = InverseKinematics::new(&r).solve_checked(&t, &posture, &tol).unwrap();
         let Y = r.head_pose(&q).unwrap();
         assert!((Y.translation.vector - p).norm() < 1e-9, "case {n}");
         assert!(Y.rotation.angle_to(&X.rotation) < 1e-9, "case {n}");
@@ -288,7 +288,7 @@ fn checked_variants_refuse() {
     // Beyond the reach: 2 m in front of the base.
     let far = HeadTarget::from_boresight(Vector3::new(2.0, 0.0, 0.4), Vector3::x(), 0.0).unwrap();
     assert!(matches!(
-        r.ik_checked(&far, &[0.0; 6], &tol),
+        InverseKinematics::new(&r).solve_checked(&far, &[0.0; 6], &tol),
         Err(KinematicsError::Unreachable { position_error_m, .. }) if position_error_m > 0.5
     ));
     // H 0.135 m ahead of a flange point 5 cm from the waist axis at shoulder height, looking
@@ -297,9 +297,9 @@ fn checked_variants_refuse() {
     // ≈ 158° > 120°.
     let t =
         HeadTarget::from_boresight(Vector3::new(0.185, 0.024, 0.355), Vector3::x(), 0.0).unwrap();
-    let s = r.ik(&t, &[0.0; 6]).unwrap();
+    let s = InverseKinematics::new(&r).solve(&t, &[0.0; 6]).unwrap();
     assert!(s.position_error_m < 1e-9, "{s:?}");
-    match r.ik_checked(&t, &[0.0; 6], &tol) {
+    match InverseKinematics::new(&r).solve_checked(&t, &[0.0; 6], &tol) {
         Err(KinematicsError::OutOfLimit {
             joint,
             value,

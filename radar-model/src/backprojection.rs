@@ -1047,10 +1047,14 @@ fn image_tile(
     voxels: &[Vec3],
     tables: &[PulseTable],
     k: KernelParams,
+    from: &[Complex32],
 ) -> Vec<Complex32> {
     let g = TileGeometry::new(voxels);
     let mut acc_re = [0f32; TILE];
     let mut acc_im = [0f32; TILE];
+    for ((re, im), z) in acc_re.iter_mut().zip(acc_im.iter_mut()).zip(from) {
+        (*re, *im) = (z.re, z.im);
+    }
     macro_rules! op {
         () => {
             TileOp {
@@ -1076,11 +1080,34 @@ fn image_tile(
         .collect()
 }
 
-/// The instruction set the fast imager uses on this CPU: `"avx512"` (in-register table
+/// The environment variable that caps the imager's instruction set: `avx2` (or
+/// `avx2+fma`) keeps an AVX-512 machine on the AVX2+FMA path, `scalar` on the portable one;
+/// unset (or anything else) lets the CPU decide. It exists so that one machine can measure
+/// and pin the path another machine takes (the CI machine has AVX2 but no AVX-512).
+pub const SIMD_CAP_VAR: &str = "TWIN_SIMD";
+
+/// The best instruction set of this CPU, capped by [`SIMD_CAP_VAR`]; read once.
+fn kernel_arch() -> pulp::Arch {
+    static ARCH: std::sync::OnceLock<pulp::Arch> = std::sync::OnceLock::new();
+    *ARCH.get_or_init(|| {
+        let best = pulp::Arch::new();
+        match std::env::var(SIMD_CAP_VAR).as_deref() {
+            Ok("scalar") => pulp::Arch::Scalar,
+            #[cfg(target_arch = "x86_64")]
+            Ok("avx2" | "avx2+fma") => match (best, pulp::x86::V3::try_new()) {
+                (pulp::Arch::V4(_), Some(v3)) => pulp::Arch::V3(v3),
+                _ => best,
+            },
+            _ => best,
+        }
+    })
+}
+
+/// The instruction set the fast imager uses on this CPU (capped by [`SIMD_CAP_VAR`]): `"avx512"` (in-register table
 /// lookup, 16 lanes), `"avx2+fma"` (in-register lookup, 8 lanes), `"simd"` (another
 /// architecture's vector unit, auto-vectorised) or `"scalar"`.
 pub fn backprojection_simd() -> &'static str {
-    let arch = pulp::Arch::new();
+    let arch = kernel_arch();
     #[cfg(target_arch = "x86_64")]
     if let pulp::Arch::V4(_) = arch {
         return "avx512";
@@ -1125,9 +1152,25 @@ fn image_grid(
     slab: Option<&Slab>,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Complex32>, RadarError> {
-    // Visit the grid in compact blocks of TILE voxels (8 × 8 × 8, 16 × 32 or 512), so that
-    // each tile sees a narrow span of delays per pulse, then put the values back in
-    // row-major order.
+    let (order, voxels, tiles) = tiled_voxels(grid);
+    let mut acc = vec![Complex32::new(0.0, 0.0); voxels.len()];
+    image_tiles(
+        compressor,
+        pulses,
+        &voxels,
+        &tiles,
+        slab,
+        kernel_arch(),
+        progress,
+        &mut acc,
+    )?;
+    Ok(unshuffle(&order, &acc))
+}
+
+/// The voxels of `grid` in compact blocks of TILE (8 × 8 × 8, 16 × 32 or 512), so that
+/// each tile sees a narrow span of delays per pulse: the row-major index of each voxel in
+/// that order, the voxel positions, and the tiles.
+fn tiled_voxels(grid: &Grid) -> (Vec<usize>, Vec<Vec3>, Vec<Range<usize>>) {
     let (order, tiles) = block_order(grid);
     let dims = grid.axes.len();
     let voxels: Vec<Vec3> = order
@@ -1137,20 +1180,84 @@ fn image_grid(
             grid.position_f(&[i[0] as f64, i[1] as f64, i[2] as f64][..dims])
         })
         .collect();
-    let values = image_tiles(
-        compressor,
-        pulses,
-        &voxels,
-        &tiles,
-        slab,
-        pulp::Arch::new(),
-        progress,
-    )?;
+    (order, voxels, tiles)
+}
+
+/// Values in tile order put back in row-major order.
+fn unshuffle(order: &[usize], values: &[Complex32]) -> Vec<Complex32> {
     let mut out = vec![Complex32::new(0.0, 0.0); values.len()];
     for (&k, v) in order.iter().zip(values) {
-        out[k] = v;
+        out[k] = *v;
     }
-    Ok(out)
+    out
+}
+
+/// A backprojection image that takes its pulses in batches, as a rig delivers them: the
+/// running image of a scan (`twin run --live-image-every N`, a cognitive loop's view).
+///
+/// Backprojection is a sum over pulses, `I(v) = Σ_k s_k(τ_k(v))`, and the fast imager sums
+/// each voxel's pulses in index order in f32 (module docs). The running image keeps those
+/// f32 accumulators between batches and continues the same sums, so after batches
+/// `B_1, …, B_m` it is bit-identical to [`backproject`] (or [`backproject_through`]) of
+/// their concatenation at once, whatever the batch sizes.
+#[derive(Debug)]
+pub struct RunningBackprojection {
+    compressor: RangeCompressor,
+    slab: Option<Slab>,
+    order: Vec<usize>,
+    voxels: Vec<Vec3>,
+    tiles: Vec<Range<usize>>,
+    acc: Vec<Complex32>,
+    pulses: usize,
+}
+
+impl RunningBackprojection {
+    /// An empty image on `grid` (through `slab`, if any).
+    pub fn new(compressor: RangeCompressor, grid: &Grid, slab: Option<Slab>) -> Self {
+        let (order, voxels, tiles) = tiled_voxels(grid);
+        let acc = vec![Complex32::new(0.0, 0.0); voxels.len()];
+        Self {
+            compressor,
+            slab,
+            order,
+            voxels,
+            tiles,
+            acc,
+            pulses: 0,
+        }
+    }
+
+    /// Add a batch of pulses (the next ones in firing order). On an error the image is
+    /// unchanged.
+    pub fn add(&mut self, pulses: &[BackprojectionPulse<'_>]) -> Result<(), RadarError> {
+        if pulses.is_empty() {
+            return Ok(());
+        }
+        let mut acc = self.acc.clone();
+        image_tiles(
+            &self.compressor,
+            pulses,
+            &self.voxels,
+            &self.tiles,
+            self.slab.as_ref(),
+            kernel_arch(),
+            &|_| {},
+            &mut acc,
+        )?;
+        self.acc = acc;
+        self.pulses += pulses.len();
+        Ok(())
+    }
+
+    /// Pulses summed so far.
+    pub fn pulses(&self) -> usize {
+        self.pulses
+    }
+
+    /// The image so far, in the grid's row-major order.
+    pub fn image(&self) -> Vec<Complex32> {
+        unshuffle(&self.order, &self.acc)
+    }
 }
 
 /// Flat indices of `grid` grouped in blocks of [`TILE`] voxels (fewer at the edges),
@@ -1227,19 +1334,24 @@ fn image_list(
         .step_by(TILE)
         .map(|a| a..(a + TILE).min(voxels.len()))
         .collect();
+    let mut acc = vec![Complex32::new(0.0, 0.0); voxels.len()];
     image_tiles(
         compressor,
         pulses,
         voxels,
         &tiles,
         slab,
-        pulp::Arch::new(),
+        kernel_arch(),
         progress,
-    )
+        &mut acc,
+    )?;
+    Ok(acc)
 }
 
 /// The fast imager on `voxels` cut into `tiles` (ranges of at most [`TILE`] voxels that
-/// cover the list in order).
+/// cover the list in order), adding each voxel's sum over `pulses` to its value in `acc`
+/// (same order as `voxels`).
+#[allow(clippy::too_many_arguments)]
 fn image_tiles(
     compressor: &RangeCompressor,
     pulses: &[BackprojectionPulse<'_>],
@@ -1248,7 +1360,8 @@ fn image_tiles(
     slab: Option<&Slab>,
     arch: pulp::Arch,
     progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Complex32>, RadarError> {
+    acc: &mut [Complex32],
+) -> Result<(), RadarError> {
     let wf = *compressor.waveform();
     check(pulses, wf.samples)?;
     if let Some(k) = voxels.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
@@ -1259,7 +1372,12 @@ fn image_tiles(
         });
     }
     if voxels.is_empty() {
-        return Ok(Vec::new());
+        return Ok(());
+    }
+    if acc.len() != voxels.len() {
+        return Err(RadarError::Grid {
+            reason: format!("{} accumulators for {} voxels", acc.len(), voxels.len()),
+        });
     }
     if let Some(sl) = slab {
         check_slab(sl, pulses)?;
@@ -1279,11 +1397,13 @@ fn image_tiles(
         slab: slab.copied(),
     };
     let done = AtomicUsize::new(0);
+    let init: &[Complex32] = acc;
     let parts: Vec<Vec<Complex32>> = tiles
         .par_iter()
         .map(|r| {
             let chunk = voxels.get(r.clone()).unwrap_or(&[]);
-            let out = image_tile(arch, chunk, &tables, k);
+            let from = init.get(r.clone()).unwrap_or(&[]);
+            let out = image_tile(arch, chunk, &tables, k, from);
             progress(done.fetch_add(chunk.len(), Ordering::Relaxed) + chunk.len());
             out
         })
@@ -1295,7 +1415,8 @@ fn image_tiles(
             pulse: 0,
         });
     }
-    Ok(out)
+    acc.copy_from_slice(&out);
+    Ok(())
 }
 
 /// The exact matched filter, for checking [`backproject`]: per voxel and pulse, the sum
@@ -1423,7 +1544,9 @@ mod tests {
         }
         for slab in [None, Some(&wall)] {
             let run = |list: &[Vec3], tiles: &[Range<usize>], arch| {
-                image_tiles(&rc, &ps, list, tiles, slab, arch, &|_| {}).unwrap()
+                let mut acc = vec![Complex32::new(0.0, 0.0); list.len()];
+                image_tiles(&rc, &ps, list, tiles, slab, arch, &|_| {}, &mut acc).unwrap();
+                acc
             };
             let sorted: Vec<Vec3> = {
                 let mut v = voxels.clone();

@@ -183,6 +183,18 @@ impl Occluders {
     }
 }
 
+// Line of sight lives with the tracer, so the scene model does not know it.
+impl RadarScene {
+    /// True if the straight segment from `a` to `b` (m) passes through no opaque object:
+    /// metal or absorber boxes, metal spheres and metal links (rays are shadowed by what
+    /// stands in front). Touching a surface does not block, and a sphere or link that
+    /// contains an end point is the scatterer itself, not an obstacle. Traced with parry3d
+    /// ([`Occluders`]); build those once when asking many rays of one scene.
+    pub fn line_of_sight(&self, a: &Vec3, b: &Vec3) -> bool {
+        Occluders::new(self).line_of_sight(a, b)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -220,17 +220,6 @@ pub struct RadarScene {
     pub walls: Vec<Wall>,
 }
 
-impl RadarScene {
-    /// True if the straight segment from `a` to `b` (m) passes through no opaque object:
-    /// metal or absorber boxes, metal spheres and metal links (rays are shadowed by what
-    /// stands in front). Touching a surface does not block, and a sphere or link that
-    /// contains an end point is the scatterer itself, not an obstacle. Traced with parry3d
-    /// ([`crate::Occluders`]); build those once when asking many rays of one scene.
-    pub fn line_of_sight(&self, a: &Vec3, b: &Vec3) -> bool {
-        crate::Occluders::new(self).line_of_sight(a, b)
-    }
-}
-
 /// Closest distance between the segments p0–p1 and q0–q1 (m) (Ericson, *Real-Time
 /// Collision Detection*, §5.1.9). The analytic shadow tests below are the independent
 /// reference the parry3d tracer ([`crate::Occluders`]) is checked against.

@@ -2,11 +2,12 @@
 //! matched filter (signal-to-error ratio ≥ 60 dB), an f64 evaluation of the same
 //! interpolated matched filter (≥ 80 dB, so the f32 kernel adds no error of its own),
 //! bit-identical images for 1 and 2 threads, the polynomial sin/cos to 1e-6 rad, and
-//! imaging through a dielectric slab against exact Snell rays.
+//! imaging through a dielectric slab against exact Snell rays, and the running image (pulses
+//! added in batches) bit-identical to the image of all pulses at once.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use radar_model::{
-    BackprojectionPulse, Complex32, Complex64, Grid, GridAxis, RadarError, RangeCompressor,
+    BackprojectionPulse, Complex32, RunningBackprojection, Complex64, Grid, GridAxis, RadarError, RangeCompressor,
     SPEED_OF_LIGHT_MPS, Slab, Vec3, Waveform, Window, WorldAxis, backproject,
     backproject_reference, backproject_reference_voxels, backproject_reference_voxels_through,
     backproject_through, backproject_voxels, poly_sin_cos,
@@ -304,6 +305,60 @@ fn bad_input_is_an_error() {
             .unwrap()
             .is_empty()
     );
+}
+
+/// Backprojection is a sum over pulses and each voxel sums in pulse order: batches of any
+/// size give the bit-identical image, with and without a slab, on 2-D and 3-D grids.
+#[test]
+fn running_image_in_batches_is_bit_identical_to_all_pulses_at_once() {
+    let wf = waveform();
+    let rc = RangeCompressor::new(wf, Window::Hann, 8);
+    for through in [None, Some(slab())] {
+        let acq = match &through {
+            Some(s) => acquisition_through(&wf, s),
+            None => acquisition(&wf),
+        };
+        let ps = pulses(&acq);
+        for grid in [box_grid(9, 0.004), slice_grid(21, 0.003)] {
+            let whole = match &through {
+                Some(s) => backproject_through(&rc, &ps, &grid, s, &|_| {}).unwrap(),
+                None => backproject(&rc, &ps, &grid, &|_| {}).unwrap(),
+            };
+            for batch in [1, 7, 40, ps.len()] {
+                let mut run =
+                    RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, through);
+                assert_eq!(run.pulses(), 0);
+                assert!(run.image().iter().all(|z| z.norm() == 0.0));
+                for b in ps.chunks(batch) {
+                    run.add(b).unwrap();
+                }
+                run.add(&[]).unwrap();
+                assert_eq!(run.pulses(), ps.len());
+                assert!(run.image() == whole, "batch {batch}, slab {through:?}");
+            }
+            // Half the pulses is a different (weaker) image: the comparison above can fail.
+            let mut half =
+                RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, through);
+            half.add(&ps[..ps.len() / 2]).unwrap();
+            assert!(half.image() != whole);
+        }
+    }
+    // A bad batch leaves the image as it was.
+    let acq = acquisition(&wf);
+    let ps = pulses(&acq);
+    let grid = slice_grid(11, 0.003);
+    let mut run = RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, None);
+    run.add(&ps[..3]).unwrap();
+    let before = run.image();
+    let short = [Complex32::new(1.0, 0.0); 3];
+    let bad = [BackprojectionPulse {
+        p_WTx: ps[3].p_WTx,
+        p_WRx: ps[3].p_WRx,
+        echo: &short,
+    }];
+    assert!(matches!(run.add(&bad), Err(RadarError::EchoLength { .. })));
+    assert_eq!(run.pulses(), 3);
+    assert!(run.image() == before);
 }
 
 /// A 1 cm slab of ε_r = 4 (n = 2) with its front face at x = 0.40 m, between the aperture

@@ -8,7 +8,7 @@ mod common;
 
 use common::{repo, twin};
 use serde_json::Value;
-use sim::npy;
+use sim_core::npy;
 
 #[test]
 fn plan_json_shows_the_paper_figures() {

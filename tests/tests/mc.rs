@@ -92,7 +92,7 @@ fn col(header: &[String], name: &str) -> usize {
 
 const C: f64 = 299_792_458.0;
 
-/// Validation study. Theory (sim::inject_phase_center_error docs): each measured phase
+/// Validation study. Theory (sim_core::inject_phase_center_error docs): each measured phase
 /// centre is off by e_k, i.i.d. N(0, σ²) per world axis; for a scatterer along the unit
 /// line of sight u the two-way path error is 2 u·e_k (Tx and Rx legs, bistatic angle
 /// ~9°: cos 4.6° = 0.997), u·e_k ~ N(0, σ²), so the phase error at λ has std
@@ -391,7 +391,7 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
     let shared = |vary: &[&str], runs: usize| -> usize {
         let vary: Vec<String> = vary.iter().map(|v| v.to_string()).collect();
         let study =
-            sim::mc::Study::new(&scene, &vary, Some(runs), Some(3), sim::RigKind::Auto).unwrap();
+            sim_mc::Study::new(&scene, &vary, Some(runs), Some(3), sim_physics::RigKind::Auto).unwrap();
         let pending: Vec<usize> = (0..runs).collect();
         let p = study.prepare(&pending).unwrap();
         p.arm_cache.map_or(0, |c| c.len())
@@ -439,7 +439,7 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
 fn a_failed_run_is_a_row_with_its_reason() {
     let dir = tempfile::tempdir().unwrap();
     let scene = point_scene(dir.path());
-    let study = sim::mc::Study::new(&scene, &[], Some(1), Some(1), sim::RigKind::Ideal).unwrap();
+    let study = sim_mc::Study::new(&scene, &[], Some(1), Some(1), sim_physics::RigKind::Ideal).unwrap();
     let mut prepared = study.prepare(&[0]).unwrap();
     prepared.plan.pulse_list.clear();
     let row = study.run(0, &prepared);

@@ -9,7 +9,8 @@ mod common;
 
 use common::{repo, twin};
 use serde_json::Value;
-use sim::{ExecuteOptions, RigKind, Scene};
+use sim_core::Scene;
+use sim_physics::{RigKind, SimOptions};
 
 fn suitcase(algorithm: &str) -> Scene {
     let path = repo().join("scenes/suitcase.toml");
@@ -20,14 +21,12 @@ fn suitcase(algorithm: &str) -> Scene {
     Scene::parse(&path, &text).unwrap()
 }
 
-fn execute(scene: &Scene, rig: RigKind) -> sim::RunProducts {
-    sim::execute(
+fn execute(scene: &Scene, rig: RigKind) -> sim_core::RunProducts {
+    sim_physics::execute(
         scene,
-        &ExecuteOptions {
-            seed: None,
+        &SimOptions {
             rig,
-            progress: false,
-            arm_cache: None,
+            ..Default::default()
         },
     )
     .unwrap()

@@ -71,17 +71,17 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     let mut pose_rms = Vec::new();
     for hz in [700.0, 1000.0] {
         let text = format!("{}\n[twin]\nphysics_hz = {hz}\n", small_robot_scene());
-        let scene = sim::Scene::parse(&repo().join("small_robot.toml"), &text).unwrap();
-        let p = sim::execute(
+        let scene = sim_core::Scene::parse(&repo().join("small_robot.toml"), &text).unwrap();
+        let p = sim_physics::execute(
             &scene,
-            &sim::ExecuteOptions {
-                rig: sim::RigKind::Twin,
+            &sim_physics::SimOptions {
+                rig: sim_physics::RigKind::Twin,
                 ..Default::default()
             },
         )
         .unwrap();
         let robot = &p.robot.as_ref().unwrap().robot;
-        let spec = sim::twin::TwinSpec::for_scene(robot, &scene).unwrap();
+        let spec = sim_physics::TwinSpec::for_scene(robot, &scene).unwrap();
         let tel = p.acq.telemetry.as_ref().unwrap();
         let on_grid = |t: f64, rate: f64| {
             let n = (t + spec.settle_s) * rate;
@@ -119,9 +119,10 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     );
 }
 
-/// `twin bench twin --json` reports the acquisition's wall time as the arm's simulation
-/// plus the replay of the sensors, estimator and echoes over its recording (no speed is
-/// pinned here: figures live in BENCHMARKS.md).
+/// `twin bench twin --json` times the arm's simulation and the replay of the sensors,
+/// estimator and echoes over its recording apart, and the whole (planning included) on its
+/// own clock, so the parts fit inside the whole (no speed is pinned here: figures live in
+/// BENCHMARKS.md).
 #[test]
 fn bench_twin_splits_the_arm_from_the_replay() {
     let dir = tempfile::tempdir().unwrap();
@@ -134,7 +135,7 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     let b: Value = serde_json::from_slice(&out.stdout).unwrap();
     let f = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("{k} in {b}"));
     assert!(f("arm_s") > 0.0 && f("replay_s") > 0.0);
-    assert!((f("wall_s") - f("arm_s") - f("replay_s")).abs() <= 1e-12 * f("wall_s"));
+    assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
     assert!(b["pulses"].as_u64().unwrap() > 0);
     assert_eq!(f("physics_hz"), 1000.0);
 }

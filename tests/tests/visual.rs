@@ -217,23 +217,23 @@ fn no_rrd_writes_none_and_a_bad_url_is_refused() {
 
 #[test]
 fn twin_telemetry_samples_the_sensor_models() {
-    let scene = sim::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap();
-    let opts = sim::ExecuteOptions {
+    let scene = sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap();
+    let opts = sim_physics::SimOptions {
         seed: None,
-        rig: sim::RigKind::Twin,
+        rig: sim_physics::RigKind::Twin,
         progress: false,
         arm_cache: None,
     };
-    let p = sim::execute(&scene, &opts).unwrap();
+    let p = sim_physics::execute(&scene, &opts).unwrap();
     let tel = p
         .acq
         .telemetry
         .as_ref()
         .expect("the twin records telemetry");
-    assert_eq!(tel.rate_hz, sim::twin::TELEMETRY_HZ);
+    assert_eq!(tel.rate_hz, sim_physics::TELEMETRY_HZ);
     assert_eq!(tel.joint_names.len(), 6);
     let robot = &p.robot.as_ref().unwrap().robot;
-    let spec = sim::twin::TwinSpec::for_scene(robot, &scene).unwrap();
+    let spec = sim_physics::TwinSpec::for_scene(robot, &scene).unwrap();
     // Samples every 1/100 s from the start of the settle on, the first 1/100 s in.
     let dt = 1.0 / tel.rate_hz;
     for w in tel.samples.windows(2) {
@@ -246,13 +246,13 @@ fn twin_telemetry_samples_the_sensor_models() {
     assert!((tel.samples[0].t_s + spec.settle_s - dt).abs() < 1e-12);
     for s in &tel.samples {
         for j in 0..6 {
-            // The drive pulses to round(q_cmd / step) every physics step (sim::stepper).
+            // The drive pulses to round(q_cmd / step) every physics step (sim_physics::stepper).
             let step = spec.steppers[j].step_angle_joint_rad();
             let e = s.steps[j] as f64 * step - s.q_cmd_rad[j];
             assert!(e.abs() <= 0.5 * step * (1.0 + 1e-9), "joint {j}: {e} rad");
             // Encoders read at the same instant (their 100 Hz clock starts with the
             // settle too), with no noise or latency by default: the count is
-            // round(q CPR / 2π) of the true angle (sim::sensors::encoder).
+            // round(q CPR / 2π) of the true angle (sim_core::sensors::encoder).
             let cpr = spec.encoders[j].counts_per_rev;
             // (The encoder interpolates its history, exact to a few ulps.)
             let c = s.q_rad[j] * cpr / std::f64::consts::TAU;
@@ -271,7 +271,7 @@ fn twin_telemetry_samples_the_sensor_models() {
     let rest: Vec<_> = tel.samples.iter().filter(|s| s.t_s < -0.1).collect();
     // (The IMU samples at 200 Hz from the start of the settle: twice before the first.)
     assert!(rest.iter().all(|s| s.imu.is_some()));
-    let g = sim::sensors::imu::STANDARD_GRAVITY_MPS2;
+    let g = sim_core::sensors::imu::STANDARD_GRAVITY_MPS2;
     let mean: f64 = rest
         .iter()
         .map(|s| s.imu.unwrap().accel_B.norm())
@@ -280,10 +280,10 @@ fn twin_telemetry_samples_the_sensor_models() {
     assert!((mean - g).abs() < 0.5, "|a| at rest {mean} m/s²");
 
     // The ideal rig has no arm model, so no telemetry.
-    let ideal = sim::execute(
+    let ideal = sim_physics::execute(
         &scene,
-        &sim::ExecuteOptions {
-            rig: sim::RigKind::Ideal,
+        &sim_physics::SimOptions {
+            rig: sim_physics::RigKind::Ideal,
             ..opts
         },
     )

@@ -68,7 +68,7 @@ fn point_behind_the_wall(algorithm: &str) {
 #[test]
 fn bad_walls_are_refused() {
     use std::path::Path;
-    let parse = |t: &str| sim::Scene::parse(Path::new("w.toml"), t);
+    let parse = |t: &str| sim_core::Scene::parse(Path::new("w.toml"), t);
     let e = parse(&wall_scene("").replace("permittivity = 4.0", "permittivity = 0.5")).unwrap_err();
     assert_eq!(e.key.as_deref(), Some("objects[0].permittivity"));
     let e = parse(&wall_scene("loss_tangent = -0.1")).unwrap_err();
@@ -82,7 +82,7 @@ fn a_plastic_shell_is_seen_through_its_front_wall() {
     // The suitcase's lid (3 mm polycarbonate) delays and attenuates the rays to what is
     // inside; its face echo stays the box's, so the derived wall does not reflect.
     let text = std::fs::read_to_string(common::repo().join("scenes/suitcase.toml")).unwrap();
-    let s = sim::Scene::parse(std::path::Path::new("suitcase.toml"), &text).unwrap();
+    let s = sim_core::Scene::parse(std::path::Path::new("suitcase.toml"), &text).unwrap();
     let walls = s.walls();
     assert_eq!(walls.len(), 1);
     let w = &walls[0];
@@ -90,7 +90,7 @@ fn a_plastic_shell_is_seen_through_its_front_wall() {
     assert!(!w.reflects);
     assert!((w.thickness_m - 0.003).abs() < 1e-12);
     assert!((w.x_front_m - 0.73).abs() < 1e-12);
-    let slab = sim::imaging_slab(&s).unwrap();
+    let slab = sim_core::imaging_slab(&s).unwrap();
     assert!((slab.relative_permittivity - 2.8).abs() < 1e-12);
 }
 
@@ -111,13 +111,13 @@ wall_thickness_m = 0.003
 
 "#;
     let text = wall_scene("").replacen("[[objects]]", &format!("{shell}[[objects]]"), 1);
-    let scene = sim::Scene::parse(Path::new("w.toml"), &text).unwrap();
+    let scene = sim_core::Scene::parse(Path::new("w.toml"), &text).unwrap();
     assert_eq!(
         scene.walls().len(),
         2,
         "the wall and the shell's front wall"
     );
-    let slab = sim::imaging_slab(&scene).unwrap();
+    let slab = sim_core::imaging_slab(&scene).unwrap();
     assert_eq!(slab.thickness_m, 0.05);
     assert_eq!(slab.relative_permittivity, 4.0);
 }

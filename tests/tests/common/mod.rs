@@ -79,15 +79,13 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 /// Plan, acquire with the ideal rig, image and evaluate a scene given as TOML.
-pub fn image_scene(toml: &str) -> (radar_model::metrics::Metrics, planner::Plan, sim::Scene) {
-    let scene = sim::Scene::parse(std::path::Path::new("test.toml"), toml).unwrap();
-    let p = sim::execute(
+pub fn image_scene(toml: &str) -> (radar_model::metrics::Metrics, planner::Plan, sim_core::Scene) {
+    let scene = sim_core::Scene::parse(std::path::Path::new("test.toml"), toml).unwrap();
+    let p = sim_physics::execute(
         &scene,
-        &sim::ExecuteOptions {
-            seed: None,
-            rig: sim::RigKind::Ideal,
-            progress: false,
-            arm_cache: None,
+        &sim_physics::SimOptions {
+            rig: sim_physics::RigKind::Ideal,
+            ..Default::default()
         },
     )
     .unwrap();

@@ -1,0 +1,799 @@
+//! `twin`: plan, simulate and image robotic UWB radar scans.
+
+mod bench;
+mod progress;
+mod rigs;
+mod robot_cmd;
+mod run;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use rigs::RigArg;
+use run::RunOptions;
+use sim_core::{RcsError, RunError, Scene, SceneError};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Digital twin of a robotic UWB radar scanner (ST Robotics R17 + chirped UWB radar).
+#[derive(Parser)]
+#[command(
+    name = "twin",
+    version,
+    about = "Digital twin of a robotic UWB radar scanner: plan, simulate and image SAR scans"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Plan a scene's acquisition and print the paper's figures.
+    Plan {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Plan, acquire through a rig, form the image, and write every output.
+    Run {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Output folder (default: out/NAME, NAME from the scene).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Seed for every random generator (default: the scene's `seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Which rig executes the plan (auto: the physics twin when the scene has a
+        /// [robot], else the ideal rig).
+        #[arg(long, value_enum, default_value = "auto")]
+        rig: RigArg,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+        /// Do not write the Rerun recording `run.rrd` into the output folder.
+        #[arg(long)]
+        no_rrd: bool,
+        /// Spawn a Rerun viewer (`rerun` on PATH) and stream the visual log to it.
+        #[arg(long)]
+        spawn: bool,
+        /// Stream the visual log to a running Rerun viewer, e.g.
+        /// rerun+http://127.0.0.1:9876/proxy.
+        #[arg(long, value_name = "URL")]
+        connect: Option<String>,
+        /// Log the running image (backprojection of the pulses so far) to the visual log
+        /// every N pulses while the scan runs.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        live_image_every: Option<u64>,
+    },
+    /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
+    /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Mc {
+        /// Scene file (TOML).
+        #[arg(required = true)]
+        scene: Option<PathBuf>,
+        /// Runs in the whole study (default: the size of the --vary grid).
+        #[arg(long)]
+        runs: Option<usize>,
+        /// KEY=V1,V2,.. (grid) or KEY=LO..HI (uniform draw per run); KEY is the setting's
+        /// dotted path in the scene file (see --list-keys). Repeatable.
+        #[arg(long, allow_hyphen_values = true)]
+        vary: Vec<String>,
+        /// Study seed S: run i's generators derive from (S, i) (default: the scene's seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Output folder (default: out/mc-NAME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Which rig executes each run.
+        #[arg(long, value_enum, default_value = "auto")]
+        rig: RigArg,
+        /// Run only shard I of N (the runs with index mod N = I), e.g. 3/8.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Continue the study in --out, skipping runs that have a row.
+        #[arg(long)]
+        resume: bool,
+        /// Print every setting a study can vary (`KEY DEFAULT UNIT`) and stop.
+        #[arg(long)]
+        list_keys: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+        #[command(subcommand)]
+        merge: Option<McCommand>,
+    },
+    /// Sensor models on their own.
+    Sensors {
+        #[command(subcommand)]
+        what: SensorsCommand,
+    },
+    /// Measure speed on this machine.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+    /// Figures of the radar model on its own.
+    Radar {
+        #[command(subcommand)]
+        what: RadarCommand,
+    },
+    /// Inspect the robot model.
+    Robot {
+        #[command(subcommand)]
+        what: RobotCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum McCommand {
+    /// Join the shards of a study (folders written with --shard) into one folder.
+    Merge {
+        /// Shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged study's folder (must not hold a study).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum RadarCommand {
+    /// The model's monostatic RCS of a metal sphere over frequency, computed by the same
+    /// scattering code that scenes use.
+    Rcs {
+        /// Sphere radius a (m).
+        #[arg(long, allow_negative_numbers = true)]
+        sphere_radius_m: f64,
+        /// First frequency F1 (Hz).
+        #[arg(long, allow_negative_numbers = true)]
+        f_start_hz: f64,
+        /// Last frequency F2 (Hz), above F1.
+        #[arg(long, allow_negative_numbers = true)]
+        f_stop_hz: f64,
+        /// Number of frequencies N (≥ 2), evenly spaced from F1 to F2.
+        #[arg(long)]
+        points: usize,
+        /// Print JSON `{"frequency_hz": [..], "rcs_m2": [..]}` instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum SensorsCommand {
+    /// Record a stationary, level IMU as CSV (t_s, ax, ay, az, gx, gy, gz in m/s² and
+    /// rad/s) and print the noise settings used, so its Allan deviation can be checked.
+    Imu {
+        /// Length of the record (s).
+        #[arg(long)]
+        duration_s: f64,
+        /// Output rate (Hz); default: the settings' rate.
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Seed of the IMU's generator.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// CSV file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Take the noise settings from this scene's [sensors.imu] (default: ADIS16448 class).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum RobotCommand {
+    /// Forward kinematics: every link frame relative to the URDF's root link.
+    Fk {
+        /// URDF file.
+        #[arg(long, default_value = "robots/r17/r17.urdf")]
+        urdf: PathBuf,
+        /// Actuated joint values q1,...,qn (rad or m), in tree order from the base.
+        #[arg(long, allow_hyphen_values = true, value_parser = robot_cmd::parse_joints)]
+        joints: std::vec::Vec<f64>,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Real-time factor of the physics twin on a scene's scan.
+    Twin {
+        /// Scene file (TOML) with a [robot].
+        scene: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Cost of the visual log: a run of the scene, then its files and its `run.rrd`, timed.
+    Visual {
+        /// Scene file (TOML).
+        scene: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Imaging throughput on synthetic data: backprojection (voxel-pulse updates per
+    /// second) or range migration (`--algorithm rma`: output voxels per second on an
+    /// NY x NZ aperture lattice given by --aperture).
+    Imaging {
+        /// "backprojection" or "rma".
+        #[arg(long, default_value = "backprojection")]
+        algorithm: String,
+        /// Aperture lattice NY,NZ for rma.
+        #[arg(long, default_value = "60,60")]
+        aperture: String,
+        /// Grid size NX,NY,NZ.
+        #[arg(long, default_value = "100,100,60", value_parser = parse_voxels)]
+        voxels: [usize; 3],
+        /// Pulses.
+        #[arg(long, default_value_t = 2000)]
+        pulses: usize,
+        /// Raw samples per pulse.
+        #[arg(long, default_value_t = 1024)]
+        bins: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// A run's error for the exit-code logic: a scene error stays a [`sim::SceneError`]
+/// (exit code 2, it names the file, line and key), the rest as they are.
+fn run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Scene(e) => e.into(),
+        e => e.into(),
+    }
+}
+
+fn parse_voxels(s: &str) -> Result<[usize; 3], String> {
+    let v: Vec<usize> = s
+        .split(',')
+        .map(|t| t.trim().parse::<usize>().map_err(|e| format!("{t:?}: {e}")))
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [a, b, c] if *a > 0 && *b > 0 && *c > 0 => Ok([*a, *b, *c]),
+        _ => Err(format!(
+            "expected three positive integers NX,NY,NZ, got {s:?}"
+        )),
+    }
+}
+
+/// Write a line to stdout. A closed pipe (`twin plan ... | head`) ends the output quietly
+/// instead of panicking the way `println!` does.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        write_stdout(&format!($($arg)*))?
+    };
+}
+
+fn write_stdout(line: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{line}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(ClosedPipe.into()),
+        r => Ok(r?),
+    }
+}
+
+/// stdout was closed by the reader: stop quietly with success.
+#[derive(Debug, thiserror::Error)]
+#[error("stdout closed")]
+struct ClosedPipe;
+
+/// A bad command-line value that clap's parser cannot catch (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct BadArgs(String);
+
+/// True if `e` is a scene error (bad input: it names the file, line and key).
+fn is_scene_error(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<SceneError>().is_some()
+        || matches!(e.downcast_ref::<RunError>(), Some(RunError::Scene(_)))
+}
+
+/// Bad input: exit code 2 (as clap uses for bad arguments).
+const EXIT_BAD_INPUT: u8 = 2;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<ClosedPipe>().is_some() => ExitCode::SUCCESS,
+        Err(e) => {
+            let bad_input = e.downcast_ref::<SceneError>().is_some()
+                || e.downcast_ref::<BadArgs>().is_some()
+                || matches!(e.downcast_ref::<RunError>(), Some(RunError::Scene(_)))
+                || e.downcast_ref::<RcsError>()
+                    .is_some_and(RcsError::is_bad_input)
+                || e.downcast_ref::<robot_cmd::RobotCmdError>().is_some()
+                || e.downcast_ref::<sim_mc::McError>()
+                    .is_some_and(sim_mc::McError::is_bad_input);
+            eprintln!("error: {e:#}");
+            ExitCode::from(if bad_input { EXIT_BAD_INPUT } else { 1 })
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Plan { scene, json } => {
+            let scene = Scene::load(&scene)?;
+            let (plan, robot) = sim_core::plan_scene_with_robot(&scene)?;
+            if json {
+                outln!("{}", sim_core::pretty(&plan));
+            } else {
+                print_plan(&scene, &plan)?;
+                match &robot {
+                    Some(r) => {
+                        let t = &r.trajectory;
+                        outln!(
+                            "  robot                    feasible: peak joint speed {:.0} % and acceleration {:.0} % of the limits",
+                            100.0 * t.peak_velocity_fraction,
+                            100.0 * t.peak_acceleration_fraction
+                        );
+                        if let Some((d, a, b)) = &t.min_clearance {
+                            outln!("  closest approach         {:.1} mm, {a} to {b}", d * 1e3);
+                        }
+                    }
+                    None => outln!(
+                        "  robot                    none in the scene: not checked against an arm"
+                    ),
+                }
+            }
+            Ok(())
+        }
+        Command::Run {
+            scene,
+            out,
+            seed,
+            rig,
+            quiet,
+            no_rrd,
+            spawn,
+            connect,
+            live_image_every,
+        } => {
+            let scene = Scene::load(&scene)?;
+            if live_image_every.is_some() && no_rrd && !spawn && connect.is_none() {
+                return Err(BadArgs(
+                    "--live-image-every logs to the visual log: drop --no-rrd or add --spawn or --connect"
+                        .into(),
+                )
+                .into());
+            }
+            let opts = RunOptions {
+                out_dir: out,
+                seed,
+                rig,
+                live_image_every: live_image_every.map(|n| n as usize),
+                progress: !quiet && std::io::stderr().is_terminal(),
+                visual: sim_viz::visual::VisualSinks {
+                    file: !no_rrd,
+                    spawn,
+                    connect,
+                },
+            };
+            let summary = match run::run(&scene, &opts) {
+                Ok(s) => s,
+                // Scene errors already name the file, line and key.
+                Err(e) if is_scene_error(&e) => return Err(e),
+                Err(e) => return Err(e.context(format!("twin run {}", scene.file.display()))),
+            };
+            let m = &summary.metrics;
+            outln!(
+                "wrote {} ({} pulses, {} rig)",
+                summary.out_dir.display(),
+                summary.plan.pulses,
+                summary.rig
+            );
+            if opts.visual.file {
+                outln!(
+                    "  visual log {} (open with `rerun`)",
+                    summary.out_dir.join(sim_viz::visual::RRD_FILE).display()
+                );
+            }
+            for o in &m.objects {
+                outln!(
+                    "  {:<12} peak error {:>7} mm  {}",
+                    o.name,
+                    o.position_error_m
+                        .map_or("-".into(), |e| format!("{:.1}", e * 1e3)),
+                    if o.within_quarter_cell { "ok" } else { "OFF" }
+                );
+            }
+            for p in &m.pairs {
+                outln!(
+                    "  {:<12} ~ {:<12} {:>5.1} cm apart, dip {:>6} dB  {}",
+                    p.a,
+                    p.b,
+                    p.separation_m * 100.0,
+                    p.dip_db.map_or("-".into(), |d| format!("{d:.1}")),
+                    if p.resolved {
+                        "resolved"
+                    } else {
+                        "NOT resolved"
+                    }
+                );
+            }
+            outln!("  entropy {:.3}", m.entropy);
+            if let Some(p) = &summary.pose.pose_error {
+                outln!(
+                    "  pose error (estimate - truth) RMS {:.3} mm, max per axis {:.3?} mm",
+                    p.rms_3d_m * 1e3,
+                    p.max_m.map(|v| v * 1e3)
+                );
+            }
+            if let Some(p) = &summary.pose.tracking_error {
+                outln!(
+                    "  tracking error (truth - plan) RMS {:.3} mm, max per axis {:.3?} mm",
+                    p.rms_3d_m * 1e3,
+                    p.max_m.map(|v| v * 1e3)
+                );
+            }
+            Ok(())
+        }
+        Command::Mc {
+            scene,
+            runs,
+            vary,
+            seed,
+            out,
+            rig,
+            shard,
+            resume,
+            list_keys,
+            quiet,
+            merge,
+        } => {
+            if let Some(McCommand::Merge { dirs, out }) = merge {
+                let r = sim_mc::merge(&dirs, &out)?;
+                outln!(
+                    "merged {} folders into {}: {} rows ({} failed), {} runs missing",
+                    dirs.len(),
+                    r.out.display(),
+                    r.rows,
+                    r.failed,
+                    r.missing
+                );
+                return Ok(());
+            }
+            let Some(scene) = scene else {
+                return Err(BadArgs("twin mc needs a scene file".into()).into());
+            };
+            if list_keys {
+                Scene::load(&scene)?;
+                for k in sim_mc::keys::vary_keys() {
+                    outln!("{} {:?} {}", k.key, k.default, k.unit);
+                }
+                return Ok(());
+            }
+            let shard = shard.as_deref().map(sim_mc::parse_shard).transpose()?;
+            let out = match out {
+                Some(o) => o,
+                None => PathBuf::from("out").join(format!("mc-{}", Scene::load(&scene)?.spec.name)),
+            };
+            let bars = progress::Bars::new(!quiet && std::io::stderr().is_terminal());
+            let r = sim_mc::run_study(&sim_mc::StudyOptions {
+                scene,
+                runs,
+                vary,
+                seed,
+                rig: rig.kind(),
+                shard,
+                out,
+                resume,
+                progress: &bars,
+            })?;
+            outln!(
+                "wrote {}: {} rows ({} run now, {} failed), {} runs of this shard missing",
+                r.out.display(),
+                r.rows,
+                r.ran,
+                r.failed,
+                r.missing
+            );
+            if r.shared_arms > 0 {
+                outln!(
+                    "  arms simulated once and shared between runs: {}",
+                    r.shared_arms
+                );
+            }
+            Ok(())
+        }
+        Command::Sensors {
+            what:
+                SensorsCommand::Imu {
+                    duration_s,
+                    rate_hz,
+                    seed,
+                    out,
+                    scene,
+                },
+        } => {
+            let mut spec = match scene {
+                Some(p) => Scene::load(&p)?.imu_spec()?,
+                None => sim_core::sensors::imu::ImuSpec::adis16448(),
+            };
+            if let Some(r) = rate_hz {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(BadArgs(format!("--rate-hz must be > 0 (got {r})")).into());
+                }
+                spec.rate_hz = r;
+            }
+            if !(duration_s.is_finite() && duration_s > 0.0 && duration_s * spec.rate_hz <= 1e8) {
+                return Err(BadArgs(format!(
+                    "--duration-s must be > 0 and give at most 1e8 samples (got {duration_s} s at {} Hz)",
+                    spec.rate_hz
+                ))
+                .into());
+            }
+            let csv = sim_core::sensors::imu::stationary_csv(&spec, duration_s, seed);
+            std::fs::write(&out, csv).with_context(|| format!("writing {}", out.display()))?;
+            outln!("{}", sim_core::pretty(&spec));
+            Ok(())
+        }
+        Command::Radar {
+            what:
+                RadarCommand::Rcs {
+                    sphere_radius_m,
+                    f_start_hz,
+                    f_stop_hz,
+                    points,
+                    json,
+                },
+        } => {
+            let r = sim_core::sphere_rcs(sphere_radius_m, f_start_hz, f_stop_hz, points)?;
+            if json {
+                outln!("{}", sim_core::pretty(&r));
+            } else {
+                print_sphere_rcs(sphere_radius_m, &r)?;
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what: BenchCommand::Twin { scene, json },
+        } => {
+            let scene = Scene::load(&scene)?;
+            let b = bench::twin(&scene).map_err(run_error)?;
+            if json {
+                outln!("{}", sim_core::pretty(&b));
+            } else {
+                outln!(
+                    "physics twin: {:.1}x real time ({:.1} s simulated in {:.2} s, {} pulses, physics {} Hz, {} threads)",
+                    b.real_time_factor,
+                    b.simulated_s,
+                    b.wall_s,
+                    b.pulses,
+                    b.physics_hz,
+                    b.threads
+                );
+                outln!(
+                    "  arm (rapier, drives) {:.2} s; sensors, estimator and echoes over its recording {:.2} s",
+                    b.arm_s,
+                    b.replay_s
+                );
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what: BenchCommand::Visual { scene, json },
+        } => {
+            let scene = Scene::load(&scene)?;
+            let b = bench::visual(&scene)?;
+            if json {
+                outln!("{}", sim_core::pretty(&b));
+            } else {
+                outln!(
+                    "visual log: {:.2} s on a run of {:.2} s + {:.2} s files ({:.1} %), run.rrd {:.1} MB ({} pulses, {} rig)",
+                    b.visual_s,
+                    b.execute_s,
+                    b.outputs_s,
+                    100.0 * b.overhead,
+                    b.rrd_bytes as f64 / 1e6,
+                    b.pulses,
+                    b.rig
+                );
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what:
+                BenchCommand::Imaging {
+                    algorithm,
+                    aperture,
+                    voxels,
+                    pulses,
+                    bins,
+                    json,
+                },
+        } => {
+            if algorithm == "rma" {
+                let ap: Vec<usize> = aperture
+                    .split(',')
+                    .map(|t| t.trim().parse::<usize>())
+                    .collect::<Result<_, _>>()
+                    .map_err(|e| BadArgs(format!("--aperture {aperture:?}: {e}")))?;
+                let [ny, nz] = ap[..] else {
+                    return Err(BadArgs(format!("--aperture takes NY,NZ, got {aperture:?}")).into());
+                };
+                if ny < 2 || nz < 2 || bins < 2 {
+                    return Err(
+                        BadArgs("--aperture needs at least 2 x 2 and --bins >= 2".into()).into(),
+                    );
+                }
+                let b = bench::imaging_rma([ny, nz], bins)?;
+                if json {
+                    outln!("{}", sim_core::pretty(&b));
+                } else {
+                    outln!(
+                        "range migration: {:.3} M voxel/s on {} threads ({} x {} aperture, {} samples, output {:?}, {:.2} s)",
+                        b.voxels_per_s / 1e6,
+                        b.threads,
+                        ny,
+                        nz,
+                        bins,
+                        b.shape,
+                        b.seconds
+                    );
+                }
+                return Ok(());
+            }
+            if algorithm != "backprojection" {
+                return Err(BadArgs(format!(
+                    "--algorithm must be backprojection or rma, got {algorithm:?}"
+                ))
+                .into());
+            }
+            anyhow::ensure!(
+                pulses > 0 && bins >= 2,
+                "--pulses must be > 0 and --bins >= 2"
+            );
+            let b = bench::imaging(voxels, pulses, bins)?;
+            if json {
+                outln!("{}", sim_core::pretty(&b));
+            } else {
+                outln!(
+                    "backprojection: {:.3} G voxel-pulse/s on {} threads ({} x {} x {} voxels, {} pulses, {} samples, {:.2} s)",
+                    b.pixel_pulse_per_s / 1e9,
+                    b.threads,
+                    voxels[0],
+                    voxels[1],
+                    voxels[2],
+                    pulses,
+                    bins,
+                    b.seconds
+                );
+            }
+            Ok(())
+        }
+        Command::Robot { what } => robot(what),
+    }
+}
+
+fn robot(what: RobotCommand) -> anyhow::Result<()> {
+    match what {
+        RobotCommand::Fk { urdf, joints, json } => {
+            let r = robot_cmd::fk(&urdf, &joints)?;
+            if json {
+                println!("{}", sim_core::pretty(&r.json()));
+            } else {
+                print!("{}", r.table());
+            }
+            Ok(())
+        }
+    }
+}
+
+fn print_sphere_rcs(radius_m: f64, r: &sim_core::SphereRcs) -> anyhow::Result<()> {
+    let pa2 = std::f64::consts::PI * radius_m * radius_m;
+    outln!(
+        "monostatic RCS of a metal sphere, a = {:.2} mm (πa² = {pa2:.4e} m²), twin's scattering model",
+        radius_m * 1e3
+    );
+    outln!(
+        "  {:>10}  {:>8}  {:>12}  {:>10}",
+        "f (GHz)",
+        "ka",
+        "σ (m²)",
+        "σ/πa² (dB)"
+    );
+    for (f, s) in r.frequency_hz.iter().zip(&r.rcs_m2) {
+        let ka = std::f64::consts::TAU * f * radius_m / radar_model::SPEED_OF_LIGHT_MPS;
+        outln!(
+            "  {:>10.4}  {:>8.3}  {:>12.4e}  {:>10.3}",
+            f / 1e9,
+            ka,
+            s,
+            10.0 * (s / pa2).log10()
+        );
+    }
+    Ok(())
+}
+
+fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
+    let cm = |v: f64| v * 100.0;
+    let mm = |v: f64| v * 1000.0;
+    outln!(
+        "{} plan for scene \"{}\" ({})",
+        p.mode,
+        scene.spec.name,
+        scene.file.display()
+    );
+    outln!("  pairs are [horizontal (world y), vertical (world z)]");
+    outln!(
+        "  range resolution         {:8.2} cm         c/2B",
+        cm(p.range_resolution_m)
+    );
+    outln!(
+        "  cross-range resolution   {:8.2} x {:.2} cm  coarser of beam λc/2Θ ({:.2} x {:.2}) and aperture Rλc/2l ({:.2} x {:.2})",
+        cm(p.cross_range_resolution_m[0]),
+        cm(p.cross_range_resolution_m[1]),
+        cm(p.cross_range_resolution_beam_m[0]),
+        cm(p.cross_range_resolution_beam_m[1]),
+        cm(p.cross_range_resolution_aperture_m[0]),
+        cm(p.cross_range_resolution_aperture_m[1]),
+    );
+    outln!(
+        "  scan extension per side  {:8.2} x {:.2} cm  R tan(Θ/2)",
+        cm(p.scan_extension_m[0]),
+        cm(p.scan_extension_m[1])
+    );
+    outln!(
+        "  Nyquist sample spacing   {:8.2} x {:.2} mm  λmin = {:.2} mm",
+        mm(p.sample_spacing_m[0]),
+        mm(p.sample_spacing_m[1]),
+        mm(p.wavelength_min_m)
+    );
+    outln!(
+        "  planned spacing          {:8.2} x {:.2} mm  v/PRF x slice pitch",
+        mm(p.pulse_spacing_m[0]),
+        mm(p.pulse_spacing_m[1])
+    );
+    outln!(
+        "  v_max                    {:8.4} m/s        Δx · PRF",
+        p.v_max_mps
+    );
+    outln!(
+        "  speed                    {:8.4} m/s        ramps {:.2} s at {:.4} m/s²",
+        p.speed_mps,
+        p.accel_time_s,
+        p.accel_mps2
+    );
+    outln!(
+        "  aperture                 {:8.3} x {:.3} m   at constant speed",
+        p.aperture_m[0],
+        p.aperture_m[1]
+    );
+    outln!("  standoff R               {:8.3} m", p.standoff_m);
+    outln!(
+        "  slices x pulses          {:8} x {} = {} pulses at {} Hz",
+        p.slices,
+        p.segments.first().map_or(0, |s| s.pulses),
+        p.pulses,
+        p.prf_hz
+    );
+    outln!(
+        "  scan time                {:8.1} s = {:.1} min  ({:.1} s per slice)",
+        p.scan_time_s,
+        p.scan_time_s / 60.0,
+        p.segment_time_s
+    );
+    outln!(
+        "  observation time         {:8.1} s = {:.1} min  with moves between slices; lower bound {:.1} s",
+        p.observation_time_s,
+        p.observation_time_s / 60.0,
+        p.observation_time_lower_bound_s
+    );
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! Why a run fails.
+
+use crate::output::OutputError;
+use crate::rig::RigError;
+use crate::scene::SceneError;
+use radar_model::RadarError;
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scene is invalid (exit code 2).
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// The rig failed.
+    #[error("acquisition failed: {0}")]
+    Rig(#[from] RigError),
+    /// Imaging failed.
+    #[error("imaging failed: {0}")]
+    Radar(#[from] RadarError),
+    /// Writing the outputs failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// The metrics could not be computed.
+    #[error("image metrics failed: {0}")]
+    Metrics(String),
+}

@@ -1,0 +1,56 @@
+//! # sim-core
+//!
+//! The twin's core, with no physics engine, viewer, table format or command line in its
+//! dependency tree: scene files ([`Scene`]), one named generator per purpose
+//! ([`named_rng`]), the streaming [`Rig`] seam with the [`IdealRig`], the sensor models and
+//! the pose estimator shared by the physics twin and the real arm, and the run pipeline's
+//! computing part (scene → plan → rig → acquisition → image → metrics → numeric files).
+//!
+//! Data flows one way through the modules: `scene` → `plan` → `rig` → `imaging` →
+//! `execute` → `files`.
+#![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
+
+mod error;
+pub mod estimation;
+mod execute;
+mod files;
+mod imaging;
+pub mod npy;
+mod output;
+mod plan;
+mod progress;
+mod rcs;
+mod rig;
+mod rng;
+mod scene;
+pub mod sensors;
+
+pub use error::RunError;
+pub use execute::{
+    ErrorStats, ExecuteOptions, LiveImage, PoseReport, RunProducts, execute_planned,
+    inject_phase_center_error, phase_center_error, pose_report,
+};
+pub use files::{image_json, pretty, stage_outputs, write_outputs};
+pub use imaging::{
+    FormedImage, RunningImage, form_image, form_image_rma, form_scene_image, image_grids,
+    image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
+};
+pub use output::{MARKER, OutputError, Staging};
+pub use plan::{
+    RobotPlan, echo_model, horn, plan_scene, plan_scene_with_robot, robot_plan, stripmap_request,
+    world_beamwidths_rad,
+};
+pub use progress::{NoProgress, Progress};
+pub use rcs::{RcsError, SphereRcs, sphere_rcs};
+pub use rig::{
+    Acquisition, Ending, IdealRig, Pulse, PulsePose, PulseRecord, PulseStream, PulseTruth, Rig,
+    RigError, SYNTH_CHUNK, StreamEnd, Synth, SynthStream, Telemetry, TelemetrySample, acquire,
+    antennas, record,
+};
+pub use rng::named_rng;
+pub use scene::{
+    AcquisitionSection, Algorithm, BUILTIN_R17_URDF, BoxObject, ErrorsSection, ImagingSection,
+    ImuSection, LinkObject, MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind, ObjectSection,
+    ObjectTable, PointObject, Polarisation, RadarSection, Scene, SceneError, SceneFile,
+    SensorsSection, SphereObject, TargetSection, TwinSection, VolumeSection,
+};

@@ -1,0 +1,341 @@
+//! Scene → plan: the planner's request, the robot's check, the radar model of a scene.
+
+use crate::scene::{Scene, SceneError};
+use planner::{Plan, PlanError, SarSpec, StripmapRequest, Vec3, plan_stripmap};
+use radar_model::{EchoModel, HornPattern, NoiseSpec, RadarScene, Scatterer, Waveform, SPEED_OF_LIGHT_MPS};
+
+/// The planner request of a scene.
+pub fn stripmap_request(scene: &Scene) -> StripmapRequest {
+    let s = &scene.spec;
+    StripmapRequest {
+        sar: SarSpec {
+            center_frequency_hz: s.radar.center_frequency_hz,
+            bandwidth_hz: s.radar.bandwidth_hz,
+            prf_hz: s.radar.prf_hz,
+            beamwidth_rad: world_beamwidths_rad(scene),
+        },
+        target_center_W: s.target.center_m.into(),
+        target_size_m: s.target.size_m,
+        standoff_m: s.acquisition.standoff_m,
+        speed_mps: s.acquisition.speed_mps,
+        accel_time_s: s.acquisition.accel_time_s,
+        aperture_m: s.acquisition.aperture_m,
+        permittivity: s.acquisition.permittivity.unwrap_or(1.0),
+        head_roll_rad: s.radar.polarisation.head_roll_rad(),
+    }
+}
+
+/// The beamwidths along world y and world z (rad). `beamwidth_deg` is given with the head
+/// upright; a head rolled by 90° (H transmit) swaps them.
+pub fn world_beamwidths_rad(scene: &Scene) -> [f64; 2] {
+    let b = scene.spec.radar.beamwidth_deg;
+    let roll = scene.spec.radar.polarisation.head_roll_rad();
+    if roll.sin().abs() > 0.5 {
+        [b[1].to_radians(), b[0].to_radians()]
+    } else {
+        [b[0].to_radians(), b[1].to_radians()]
+    }
+}
+
+/// The horn pattern of the scene (beamwidths as given, in the head frame).
+pub fn horn(scene: &Scene) -> HornPattern {
+    HornPattern {
+        beamwidth_h_rad: scene.spec.radar.beamwidth_deg[0].to_radians(),
+        beamwidth_v_rad: scene.spec.radar.beamwidth_deg[1].to_radians(),
+    }
+}
+
+/// The 8 corners of an axis-aligned box (m).
+fn box_corners(center: &Vec3, size: &Vec3) -> impl Iterator<Item = Vec3> {
+    let (c, s) = (*center, *size);
+    (0..8).map(move |k| {
+        let h = |bit: usize| if k & bit != 0 { 0.5 } else { -0.5 };
+        c + s.component_mul(&Vec3::new(h(1), h(2), h(4)))
+    })
+}
+
+/// Plan the scene's acquisition and check it against the scene: every object in front of
+/// the radar and inside the half-power beam of at least one pulse.
+///
+/// This checks the radar side only; [`plan_scene_with_robot`] adds the arm.
+pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
+    let plan = plan_stripmap(&stripmap_request(scene)).map_err(|e| match &e {
+        PlanError::SpeedAboveMax { .. } => scene.error("acquisition.speed_mps", e.to_string()),
+        PlanError::TooLarge { .. } => scene.error(
+            "acquisition",
+            format!("{e}: check prf_hz, the frequencies and the aperture"),
+        ),
+        PlanError::OutOfRange { name, .. } => {
+            let key = match *name {
+                "standoff_m" | "accel_time_s" | "permittivity" => format!("acquisition.{name}"),
+                n if n.starts_with("aperture_m") => format!("acquisition.{n}"),
+                n if n.starts_with("target") => format!("target.{}", &n[7..]),
+                n => format!("radar.{n}"),
+            };
+            scene.error(&key, e.to_string())
+        }
+    })?;
+    let pattern = horn(scene);
+    let R_WH = plan.R_WH();
+    let boresight = R_WH * Vec3::x();
+    let all: Vec<(String, Scatterer)> = scene.scatterers();
+    let radar_scene = RadarScene {
+        objects: all.iter().map(|(_, o)| o.clone()).collect(),
+        ..Default::default()
+    };
+    for (key, o) in &all {
+        // The key that places the object, for the error's line.
+        let place = match o {
+            Scatterer::Link { .. } => format!("{key}.from_m"),
+            _ => format!("{key}.center_m"),
+        };
+        let mut probes = vec![o.anchor()];
+        match o {
+            Scatterer::Link { from_W, to_W, .. } => probes.extend([*from_W, *to_W]),
+            Scatterer::Box {
+                center_W, size_m, ..
+            } => {
+                probes.extend(box_corners(center_W, size_m));
+            }
+            _ => {}
+        }
+        let in_front = plan
+            .pulse_list
+            .iter()
+            .any(|p| probes.iter().any(|q| (q - p.p_WH).dot(&boresight) > 0.0));
+        if !in_front {
+            return Err(scene.error(
+                &place,
+                format!(
+                    "`{}` sits behind the radar (the aperture plane is x = {:.3} m, looking along +x)",
+                    o.name(),
+                    plan.segments.first().map_or(0.0, |s| s.start_m[0])
+                ),
+            ));
+        }
+        let in_beam = |p_WH: &Vec3, q: &Vec3| {
+            let d_H = R_WH.inverse_transform_vector(&(q - p_WH).normalize());
+            pattern.in_half_power_beam(&d_H)
+        };
+        let lit = plan
+            .pulse_list
+            .iter()
+            .any(|p| probes.iter().any(|q| in_beam(&p.p_WH, q)));
+        if !lit {
+            return Err(scene.error(
+                &place,
+                format!(
+                    "`{}` is inside the half-power beam of no pulse of the scan; move it into the target area or widen the aperture",
+                    o.name()
+                ),
+            ));
+        }
+        // Point-like objects must also be in sight: not hidden inside or behind an opaque
+        // box for every pulse. Their reference point (a sphere's front) is what the radar
+        // sees.
+        let seen = match o.reference_seen_from(&(o.anchor() - boresight * plan.standoff_m)) {
+            Some(radar_model::Reference::Point(p)) => vec![p],
+            Some(radar_model::Reference::Segment(a, b)) => vec![a, b, 0.5 * (a + b)],
+            None => Vec::new(),
+        };
+        if !seen.is_empty()
+            && !plan.pulse_list.iter().any(|p| {
+                seen.iter()
+                    .any(|q| in_beam(&p.p_WH, q) && radar_scene.line_of_sight(&p.p_WH, q))
+            })
+        {
+            return Err(scene.error(
+                &place,
+                format!(
+                    "`{}` is hidden from every pulse by an opaque box (absorber or metal) in front of it",
+                    o.name()
+                ),
+            ));
+        }
+    }
+    Ok(plan)
+}
+
+/// [`plan_scene`] and, when the scene has a `[robot]`, the robot's check of the plan.
+pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>), SceneError> {
+    let plan = plan_scene(scene)?;
+    let robot = robot_plan(scene, &plan)?;
+    Ok((plan, robot))
+}
+
+/// The robot side of a plan: the arm model, where it stands, and the joint trajectory that
+/// executes the plan.
+#[derive(Debug, Clone)]
+pub struct RobotPlan {
+    /// The arm.
+    pub robot: planner::Robot,
+    /// Where it stands and the settings of the check.
+    pub config: planner::FeasibilityConfig,
+    /// The checked joint trajectory (shared: every run of a study reads the same one).
+    pub trajectory: std::sync::Arc<planner::JointTrajectory>,
+    /// Everything the arm must not touch.
+    pub obstacles: Vec<planner::Obstacle>,
+}
+
+/// Check the plan against the scene's robot (`[robot]`): reachable, inside joint limits
+/// and speeds, collision-free with a margin. `None` when the scene has no robot.
+pub fn robot_plan(scene: &Scene, plan: &Plan) -> Result<Option<RobotPlan>, SceneError> {
+    let Some(urdf) = scene.urdf() else {
+        return Ok(None);
+    };
+    let (origin, text) = urdf?;
+    let Some(r) = scene.spec.robot.as_ref() else {
+        return Ok(None);
+    };
+    let robot = planner::Robot::from_urdf_str(&text)
+        .map_err(|e| scene.error("robot.urdf", format!("{origin}: {e}")))?;
+    let mut obstacles: Vec<planner::Obstacle> = Vec::new();
+    for (_, o) in scene.scatterers() {
+        match &o {
+            Scatterer::Sphere {
+                name,
+                center_W,
+                radius_m,
+            } => obstacles.push(planner::Obstacle::sphere(
+                name,
+                (*center_W).into(),
+                *radius_m,
+            )),
+            Scatterer::Link {
+                name,
+                from_W,
+                to_W,
+                radius_m,
+            } => obstacles.push(planner::Obstacle::capsule(
+                name,
+                (*from_W).into(),
+                (*to_W).into(),
+                *radius_m,
+            )),
+            Scatterer::Box {
+                name,
+                center_W,
+                size_m,
+                ..
+            } => obstacles.push(planner::Obstacle::cuboid(
+                name,
+                (*center_W).into(),
+                (*size_m).into(),
+            )),
+            Scatterer::Point { .. } => {}
+        }
+    }
+    for o in &scene.spec.obstacles {
+        obstacles.push(planner::Obstacle::cuboid(&o.name, o.center_m, o.size_m));
+    }
+    for w in scene.walls() {
+        let t = w.thickness_m;
+        obstacles.push(planner::Obstacle::cuboid(
+            &w.name,
+            [w.x_front_m + 0.5 * t, w.center_yz_m[0], w.center_yz_m[1]],
+            [t, w.size_yz_m[0], w.size_yz_m[1]],
+        ));
+    }
+    let config = planner::FeasibilityConfig {
+        X_WB: nalgebra::Isometry3::new(
+            Vec3::from(r.base_m),
+            Vec3::z() * r.base_yaw_deg.to_radians(),
+        ),
+        safety_margin_m: r.safety_margin_m.unwrap_or(0.01),
+        allowed_contacts: r
+            .allowed_contacts
+            .iter()
+            .map(|[a, b]| (a.clone(), b.clone()))
+            .collect(),
+        ..planner::FeasibilityConfig::default()
+    };
+    let trajectory = planner::check_plan(&robot, plan, &obstacles, &config).map_err(|e| {
+        scene.error(
+            "robot",
+            format!("the {} cannot execute this plan: {e}", robot_name(&origin)),
+        )
+    })?;
+    Ok(Some(RobotPlan {
+        robot,
+        config,
+        trajectory: std::sync::Arc::new(trajectory),
+        obstacles,
+    }))
+}
+
+fn robot_name(origin: &str) -> String {
+    format!("robot ({origin})")
+}
+
+/// The radar forward model of the scene for this plan: the sample count covers the
+/// farthest object from the farthest aperture point twice over unless the scene sets it.
+pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
+    let r = &scene.spec.radar;
+    let objects: Vec<Scatterer> = scene.scatterers().into_iter().map(|(_, o)| o).collect();
+    let mut far: Vec<Vec3> = Vec::new();
+    for o in &objects {
+        match o {
+            Scatterer::Point { p_W, .. } => far.push(*p_W),
+            Scatterer::Sphere {
+                center_W, radius_m, ..
+            } => far.push(center_W + Vec3::repeat(*radius_m)),
+            Scatterer::Link { from_W, to_W, .. } => far.extend([*from_W, *to_W]),
+            Scatterer::Box {
+                center_W, size_m, ..
+            } => {
+                far.extend(box_corners(center_W, size_m));
+            }
+        }
+    }
+    let ends: Vec<Vec3> = plan
+        .segments
+        .iter()
+        .flat_map(|s| [Vec3::from(s.start_m), Vec3::from(s.end_m)])
+        .collect();
+    let d_max = far
+        .iter()
+        .flat_map(|q| ends.iter().map(move |e| (q - e).norm()))
+        .fold(0.0, f64::max);
+    // A wall adds (n − 1) d of optical path each way for what lies behind it.
+    let wall_extra: f64 = scene
+        .walls()
+        .iter()
+        .map(|w| 2.0 * (w.material.index().re - 1.0) * w.thickness_m)
+        .sum();
+    let tau_max = (2.0 * d_max + r.tx_rx_offset_m + wall_extra) / SPEED_OF_LIGHT_MPS;
+    let needed = Waveform::samples_for_delay(r.bandwidth_hz, tau_max);
+    let samples = match r.samples {
+        Some(n) => {
+            let w = Waveform::new(r.center_frequency_hz, r.bandwidth_hz, n)
+                .map_err(|e| scene.error("radar.samples", e.to_string()))?;
+            if w.unambiguous_delay_s() < tau_max {
+                return Err(scene.error(
+                    "radar.samples",
+                    format!(
+                        "{n} samples leave {:.3} m unambiguous, the scene reaches {:.3} m: use at least {needed}",
+                        w.unambiguous_range_m(),
+                        0.5 * tau_max * SPEED_OF_LIGHT_MPS
+                    ),
+                ));
+            }
+            n
+        }
+        None => needed,
+    };
+    let waveform = Waveform::new(r.center_frequency_hz, r.bandwidth_hz, samples)
+        .map_err(|e| scene.error("radar", e.to_string()))?;
+    let pattern = horn(scene);
+    let mut model = EchoModel {
+        waveform,
+        tx_pattern: pattern,
+        rx_pattern: pattern,
+        scene: RadarScene {
+            objects,
+            walls: scene.walls(),
+        },
+        noise: None,
+    };
+    let a_ref = model.reference_amplitude(plan.standoff_m);
+    model.noise = Some(NoiseSpec::from_snr_db(r.snr_db, a_ref, samples));
+    Ok(model)
+}

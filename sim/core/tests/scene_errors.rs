@@ -1,0 +1,335 @@
+//! Pins the scene-file contract: every kind of bad input is refused with an error that
+//! names the file, the line:column, the key and the reason.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use sim_core::{Scene, SceneError};
+use std::path::Path;
+
+const GOOD: &str = include_str!("../../../scenes/suitcase.toml");
+
+fn parse(text: &str) -> Result<Scene, SceneError> {
+    Scene::parse(Path::new("scenes/bad.toml"), text)
+}
+
+/// Parse, plan and check: the path `twin plan` and `twin run` take.
+fn check(text: &str) -> Result<(), SceneError> {
+    let s = parse(text)?;
+    sim_core::plan_scene(&s)?;
+    Ok(())
+}
+
+fn expect_err(text: &str, key: Option<&str>, line: Option<usize>, reason: &str) -> SceneError {
+    let e = check(text).expect_err("must be refused");
+    let msg = e.to_string();
+    assert!(msg.starts_with("scenes/bad.toml:"), "{msg}");
+    assert_eq!(e.key.as_deref(), key, "{msg}");
+    if let Some(l) = line {
+        assert_eq!(e.line_col.map(|p| p.0), Some(l), "{msg}");
+    }
+    assert!(msg.contains(reason), "{msg}");
+    e
+}
+
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+#[test]
+fn the_shipped_scenes_are_valid() {
+    check(GOOD).unwrap();
+    check(include_str!("../../../scenes/paper.toml")).unwrap();
+    check(include_str!("../../../scenes/through_wall.toml")).unwrap();
+}
+
+#[test]
+fn syntax_error_names_the_line() {
+    let text = GOOD.replace("name = \"suitcase\"", "name = \"suitcase");
+    let e = expect_err(
+        &text,
+        None,
+        Some(line_of(GOOD, "name = \"suitcase\"")),
+        "TOML syntax error",
+    );
+    assert!(e.line_col.is_some());
+}
+
+#[test]
+fn unknown_key_is_refused() {
+    let text = GOOD.replace("snr_db = 50.0", "snr_db = 50.0\nsnr = 3");
+    expect_err(
+        &text,
+        Some("radar.snr"),
+        Some(line_of(&text, "snr = 3")),
+        "unknown field `snr`",
+    );
+}
+
+#[test]
+fn top_level_key_after_a_table_gets_a_hint() {
+    let text = format!("{GOOD}\nseed = 3\n");
+    expect_err(
+        &text,
+        Some("imaging.seed"),
+        None,
+        "must come before the first [table]",
+    );
+}
+
+#[test]
+fn wrong_type_is_refused() {
+    let text = GOOD.replace("prf_hz = 12.0", "prf_hz = \"fast\"");
+    expect_err(
+        &text,
+        Some("radar.prf_hz"),
+        Some(line_of(&text, "prf_hz")),
+        "invalid type",
+    );
+}
+
+#[test]
+fn negative_and_zero_sizes_are_refused() {
+    let text = GOOD.replace("size_m = [0.40, 0.30]", "size_m = [-0.40, 0.30]");
+    expect_err(
+        &text,
+        Some("target.size_m[0]"),
+        Some(line_of(&text, "[-0.40, 0.30]")),
+        "must be > 0",
+    );
+    let text = GOOD.replacen("radius_m = 0.025", "radius_m = 0.0", 1);
+    expect_err(
+        &text,
+        Some("objects[2].radius_m"),
+        Some(line_of(&text, "radius_m = 0.0")),
+        "must be > 0",
+    );
+    let text = GOOD.replace("standoff_m = 0.5", "standoff_m = -0.5");
+    expect_err(&text, Some("acquisition.standoff_m"), None, "must be > 0");
+}
+
+#[test]
+fn nan_is_refused() {
+    let text = GOOD.replace("snr_db = 50.0", "snr_db = nan");
+    expect_err(
+        &text,
+        Some("radar.snr_db"),
+        Some(line_of(&text, "snr_db = nan")),
+        "finite",
+    );
+    let text = GOOD.replace(
+        "center_m = [0.85, 0.16, 0.33]",
+        "center_m = [0.85, nan, 0.33]",
+    );
+    expect_err(&text, Some("objects[4].center_m[1]"), None, "finite");
+}
+
+#[test]
+fn objects_no_pulse_illuminates_are_refused() {
+    let text = GOOD.replace(
+        "center_m = [0.85, 0.16, 0.33]",
+        "center_m = [0.85, 1.5, 0.33]",
+    );
+    expect_err(
+        &text,
+        Some("objects[4].center_m"),
+        Some(line_of(&text, "[0.85, 1.5, 0.33]")),
+        "inside the half-power beam of no pulse",
+    );
+}
+
+#[test]
+fn objects_behind_the_radar_are_refused() {
+    let text = GOOD.replace(
+        "center_m = [0.85, 0.16, 0.33]",
+        "center_m = [0.10, 0.0, 0.40]",
+    );
+    expect_err(&text, Some("objects[4].center_m"), None, "behind the radar");
+}
+
+#[test]
+fn speed_above_v_max_is_refused() {
+    let text = GOOD.replace("accel_time_s = 2.0", "accel_time_s = 2.0\nspeed_mps = 0.2");
+    expect_err(
+        &text,
+        Some("acquisition.speed_mps"),
+        Some(line_of(&text, "speed_mps = 0.2")),
+        "above v_max",
+    );
+}
+
+#[test]
+fn materials_and_their_keys_must_agree() {
+    let text = GOOD.replace("reflectivity_db = -30.0", "reflectivity_db = 3.0");
+    expect_err(
+        &text,
+        Some("objects[1].reflectivity_db"),
+        None,
+        "at most 0 dB",
+    );
+    let text = GOOD.replacen("material = \"metal\"", "material = \"plastic\"", 1);
+    expect_err(
+        &text,
+        Some("objects[2].material"),
+        None,
+        "only metal spheres",
+    );
+    let text = GOOD.replace(
+        "material = \"absorber\"",
+        "material = \"absorber\"\npermittivity = 3.0",
+    );
+    expect_err(
+        &text,
+        Some("objects[1].permittivity"),
+        None,
+        "only plastic and dielectric",
+    );
+    let text = GOOD.replace("material = \"absorber\"", "material = \"unobtainium\"");
+    expect_err(&text, Some("objects[1].material"), None, "unknown variant");
+}
+
+#[test]
+fn too_few_samples_are_refused() {
+    let text = GOOD.replace("snr_db = 50.0", "snr_db = 50.0\nsamples = 16");
+    let s = parse(&text).unwrap();
+    let plan = sim_core::plan_scene(&s).unwrap();
+    let e = sim_core::echo_model(&s, &plan).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("radar.samples"));
+    assert!(e.to_string().contains("unambiguous"), "{e}");
+}
+
+#[test]
+fn uneven_slice_offsets_are_refused() {
+    let text = GOOD.replace(
+        "slice_offsets_m = [0.0]",
+        "slice_offsets_m = [0.0, 0.01, 0.05]",
+    );
+    expect_err(&text, Some("imaging.slice_offsets_m"), None, "equal steps");
+}
+
+#[test]
+fn object_keys_must_fit_the_kind() {
+    let text = GOOD.replacen("radius_m = 0.025", "radius_m = 0.025\nrcs_m2 = 1.0", 1);
+    expect_err(
+        &text,
+        Some("objects[2].rcs_m2"),
+        Some(line_of(&text, "rcs_m2 = 1.0")),
+        "a sphere takes no `rcs_m2`",
+    );
+    let text = GOOD.replacen("radius_m = 0.025\n", "", 1);
+    expect_err(&text, Some("objects[2]"), None, "a sphere needs `radius_m`");
+    let text = GOOD.replacen("kind = \"sphere\"", "kind = \"cube\"", 1);
+    expect_err(
+        &text,
+        Some("objects[2].kind"),
+        None,
+        "unknown variant `cube`",
+    );
+}
+
+#[test]
+fn arrays_must_have_exactly_their_length() {
+    let text = GOOD.replace(
+        "center_m = [0.845, 0.0, 0.40]",
+        "center_m = [0.845, 0.0, 0.40, 9.0]",
+    );
+    expect_err(
+        &text,
+        Some("target.center_m"),
+        Some(line_of(&text, "0.40, 9.0]")),
+        "invalid length 4, expected an array of 3 numbers",
+    );
+    let text = GOOD.replace(
+        "beamwidth_deg = [20.0, 20.0]",
+        "beamwidth_deg = [20.0, 20.0, 3.0]",
+    );
+    expect_err(&text, Some("radar.beamwidth_deg"), None, "invalid length 3");
+    let text = GOOD.replace("size_m = [0.40, 0.30]", "size_m = [0.40]");
+    expect_err(&text, Some("target.size_m"), None, "invalid length 1");
+}
+
+#[test]
+fn absurd_values_are_refused_not_run_out_of_memory() {
+    let text = GOOD.replace("prf_hz = 12.0", "prf_hz = 1e300");
+    expect_err(&text, Some("acquisition"), None, "more than the limit");
+    let text = GOOD.replace("center_frequency_hz = 8.0e9", "center_frequency_hz = 1e300");
+    expect_err(&text, Some("acquisition"), None, "slices");
+}
+
+#[test]
+fn hidden_objects_are_refused() {
+    // sphere3 moved inside the absorber slab: no pulse can see it.
+    let text = GOOD.replace(
+        "center_m = [0.85, 0.16, 0.33]",
+        "center_m = [0.97, 0.10, 0.33]",
+    );
+    expect_err(
+        &text,
+        Some("objects[4].center_m"),
+        Some(line_of(&text, "[0.97, 0.10, 0.33]")),
+        "hidden from every pulse",
+    );
+}
+
+#[test]
+fn a_rolled_head_swaps_the_beamwidths_in_the_plan() {
+    // H transmit rolls the head 90°: the horizontal beam in the world is the horn's vertical.
+    let text = GOOD
+        .replace(
+            "beamwidth_deg = [20.0, 20.0]",
+            "beamwidth_deg = [20.0, 30.0]",
+        )
+        .replace("polarisation = \"VV\"", "polarisation = \"HH\"");
+    let s = parse(&text).unwrap();
+    let p = sim_core::plan_scene(&s).unwrap();
+    let ext = |deg: f64| 0.5 * (0.5 * deg.to_radians()).tan();
+    assert!((p.scan_extension_m[0] - ext(30.0)).abs() < 1e-12);
+    assert!((p.scan_extension_m[1] - ext(20.0)).abs() < 1e-12);
+}
+
+#[test]
+fn plans_the_arm_cannot_execute_are_refused() {
+    // planner/tests/feasibility.rs: with its base at the origin the R17 runs out of elbow
+    // range on the suitcase scan.
+    let text = GOOD.replace("base_m = [-0.27, 0.0, 0.19]", "base_m = [0.0, 0.0, 0.0]");
+    let s = parse(&text).unwrap();
+    let e = sim_core::plan_scene_with_robot(&s).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("robot"), "{e}");
+    assert!(e.to_string().contains("cannot execute this plan"), "{e}");
+    // The shipped placement works, and a URDF that does not exist is a located error.
+    let s = parse(GOOD).unwrap();
+    assert!(sim_core::plan_scene_with_robot(&s).unwrap().1.is_some());
+    let text = GOOD.replace(
+        "base_yaw_deg = 0.0",
+        "base_yaw_deg = 0.0\nurdf = \"missing.urdf\"",
+    );
+    let s = parse(&text).unwrap();
+    let e = sim_core::plan_scene_with_robot(&s).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("robot.urdf"));
+}
+
+#[test]
+fn twin_and_encoder_settings_are_checked() {
+    let text = format!("{GOOD}\n[twin]\nphysics_hz = 10.0\n");
+    expect_err(&text, Some("twin.physics_hz"), None, "100..=100000");
+    // Sensor rates are capped at the fastest physics rate: each read-out costs work.
+    let text = format!("{GOOD}\n[sensors.encoders]\nrate_hz = 1e9\n");
+    expect_err(
+        &text,
+        Some("sensors.encoders.rate_hz"),
+        None,
+        "at most 100000 Hz",
+    );
+    let text = format!("{GOOD}\n[sensors.imu]\nrate_hz = 1e9\n");
+    expect_err(
+        &text,
+        Some("sensors.imu.rate_hz"),
+        None,
+        "at most 100000 Hz",
+    );
+    let text = format!("{GOOD}\n[sensors.encoders]\ncounts_per_rev = -5.0\n");
+    expect_err(
+        &text,
+        Some("sensors.encoders.counts_per_rev"),
+        None,
+        "must be finite and > 0",
+    );
+}

@@ -1,0 +1,513 @@
+//! The twin's physics as a pure function: [`ArmInput`] in, [`ArmRecording`] out.
+//!
+//! The R17's controller is open loop (step pulses from the planned joint trajectory), so the
+//! true motion of the arm depends on the arm, its drives, the physics rate and the
+//! trajectory, and on nothing the sensors, the estimator or the radar do. The twin therefore
+//! runs in two phases: [`simulate`] steps rapier and records the true state after every
+//! physics step; the rig then replays the sensors, the estimator and the pulses over that
+//! record. Everything [`simulate`] reads is in its [`ArmInput`], so two equal inputs give
+//! bit-identical recordings, and a Monte-Carlo study whose runs vary only sensor or
+//! estimator settings simulates the arm once ([`ArmCache`]).
+
+use crate::arm::{ArmError, ArmModel, ArmSim, JointDrive};
+use crate::stepper::{Stepper, StepperSpec};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// Rate of the twin's [`Telemetry`](sim_core::Telemetry) (Hz): 100 Hz resolves the arm's motion (its joint
+/// trajectory is planned on a coarser grid) and the encoders' default rate, at about
+/// 100 × (6 × 4 + 6) numbers per simulated second.
+pub const TELEMETRY_HZ: f64 = 100.0;
+
+/// Where a named link sits: on which simulated body, and its pose in that body's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyFrame {
+    /// Body index in the [`ArmSim`](crate::arm::ArmSim) (0 = base).
+    pub body: usize,
+    /// Pose of the link in the body frame.
+    pub X_ML: Isometry3<f64>,
+}
+
+/// The joint trajectory's angles at time `t` (s), linear between its samples (rad).
+pub(crate) fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
+    let s = &traj.samples;
+    if s.is_empty() {
+        return Vec::new();
+    }
+    let x = (t / traj.time_step_s).clamp(0.0, (s.len() - 1) as f64);
+    let i = (x.floor() as usize).min(s.len().saturating_sub(2));
+    let a = x - i as f64;
+    let (q0, q1) = (&s[i].q, &s[(i + 1).min(s.len() - 1)].q);
+    q0.iter().zip(q1).map(|(u, v)| u + a * (v - u)).collect()
+}
+
+
+/// Everything the arm's simulation depends on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmInput {
+    /// The simulated (true) arm: link lengths and payload as the run draws them.
+    pub model: ArmModel,
+    /// Where the head link sits on the simulated bodies.
+    pub head: BodyFrame,
+    /// Where the IMU link sits on the simulated bodies.
+    pub imu: BodyFrame,
+    /// One drive per joint.
+    pub steppers: Vec<StepperSpec>,
+    /// Physics rate (Hz).
+    pub physics_hz: f64,
+    /// Settling time before t = 0 (s).
+    pub settle_s: f64,
+    /// Simulated time after t = 0 (s).
+    pub t_end_s: f64,
+    /// The joint command: the plan's checked trajectory (compared by value).
+    pub trajectory: Arc<planner::JointTrajectory>,
+}
+
+impl ArmInput {
+    /// Physics step (s).
+    pub fn dt_s(&self) -> f64 {
+        1.0 / self.physics_hz
+    }
+
+    /// Number of physics steps from `−settle_s` to `t_end_s`.
+    pub fn steps(&self) -> usize {
+        ((self.t_end_s + self.settle_s) * self.physics_hz).ceil() as usize
+    }
+
+    /// Telemetry decimation: one sample at the end of every this many steps (at
+    /// `−settle_s + m · telemetry_every · dt`, m ≥ 1).
+    pub fn telemetry_every(&self) -> usize {
+        (self.physics_hz / TELEMETRY_HZ).round().max(1.0) as usize
+    }
+
+    /// Start time of step `k` (s).
+    pub fn t_start_of_step(&self, k: usize) -> f64 {
+        -self.settle_s + k as f64 * self.dt_s()
+    }
+
+    /// End time of step `k` (s).
+    pub fn t_end_of_step(&self, k: usize) -> f64 {
+        self.t_start_of_step(k) + self.dt_s()
+    }
+}
+
+/// The true motion of the IMU point I: attitude `R_WI` and velocity `v_WI` (m/s, in W).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct ImuPointState {
+    pub(crate) R_WI: UnitQuaternion<f64>,
+    pub(crate) v_WI: Vector3<f64>,
+}
+
+impl ImuPointState {
+    /// The state a fraction `a` ∈ [0, 1] of the way to `to` (linear in v, geodesic in R).
+    pub(crate) fn lerp(&self, to: &Self, a: f64) -> Self {
+        Self {
+            R_WI: self.R_WI.slerp(&to.R_WI, a),
+            v_WI: self.v_WI.lerp(&to.v_WI, a),
+        }
+    }
+}
+
+/// The true head: pose `X_WH` and the velocity of its origin `v_WH` (m/s, in W).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct HeadState {
+    pub(crate) X_WH: Isometry3<f64>,
+    pub(crate) v_WH: Vector3<f64>,
+}
+
+impl HeadState {
+    /// The pose a fraction `a` ∈ [0, 1] of a step of `dt_s` (s) toward `to`: the position
+    /// by cubic Hermite interpolation of both ends' positions and velocities, so vibration
+    /// between physics steps is not flattened as a straight line would (the velocities are
+    /// rapier's semi-implicit Euler ones, consistent with the positions to O(dt)), the
+    /// attitude by geodesic interpolation.
+    pub(crate) fn interpolate(&self, to: &Self, a: f64, dt_s: f64) -> Isometry3<f64> {
+        let (p0, p1) = (self.X_WH.translation.vector, to.X_WH.translation.vector);
+        let (a2, a3) = (a * a, a * a * a);
+        let p = p0 * (2.0 * a3 - 3.0 * a2 + 1.0)
+            + self.v_WH * (dt_s * (a3 - 2.0 * a2 + a))
+            + p1 * (3.0 * a2 - 2.0 * a3)
+            + to.v_WH * (dt_s * (a3 - a2));
+        let R = self.X_WH.rotation.slerp(&to.X_WH.rotation, a);
+        Isometry3::from_parts(p.into(), R)
+    }
+}
+
+/// The true state of the arm over a run. Step `k` (0-based) ends at
+/// [`ArmInput::t_end_of_step`]`(k)`; index 0 of `imu` and `head` is the state at
+/// `−settle_s`, index `k + 1` the state after step `k`.
+///
+/// Memory: `steps × (n + 17)` f64 plus the telemetry, about 63 MB for the suitcase scan
+/// (343.6 s at 1 kHz, 6 joints).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArmRecording {
+    /// Pose of the IMU at `−settle_s`.
+    pub(crate) X_WI0: Isometry3<f64>,
+    /// Joints.
+    pub(crate) n: usize,
+    /// Joint angles after each step (rad), `steps × n`, row-major.
+    pub(crate) q: Vec<f64>,
+    /// The IMU point, `steps + 1`.
+    pub(crate) imu: Vec<ImuPointState>,
+    /// The head, `steps + 1`.
+    pub(crate) head: Vec<HeadState>,
+    /// Telemetry decimation: a sample after steps `k` with `(k + 1) % telemetry_every == 0`
+    /// ([`ArmRecording::telemetry_after`]).
+    pub(crate) telemetry_every: usize,
+    /// Commanded joint angles at the telemetry steps (rad), row-major.
+    pub(crate) tel_q_cmd: Vec<f64>,
+    /// Drive step counts at the telemetry steps, row-major.
+    pub(crate) tel_steps: Vec<i64>,
+}
+
+impl ArmRecording {
+    /// Joint angles after step `k` (rad).
+    pub(crate) fn q(&self, k: usize) -> &[f64] {
+        &self.q[k * self.n..(k + 1) * self.n]
+    }
+
+    /// Steps simulated.
+    pub fn steps(&self) -> usize {
+        self.head.len().saturating_sub(1)
+    }
+
+    /// The telemetry recorded after step `k`, if that step is one: the commanded joint
+    /// angles (rad) and the drives' step counts.
+    pub(crate) fn telemetry_after(&self, k: usize) -> Option<(&[f64], &[i64])> {
+        if !is_telemetry_step(k, self.telemetry_every) {
+            return None;
+        }
+        let j = ((k + 1) / self.telemetry_every - 1) * self.n;
+        Some((
+            self.tel_q_cmd.get(j..j + self.n)?,
+            self.tel_steps.get(j..j + self.n)?,
+        ))
+    }
+}
+
+/// Why the arm's simulation stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArmRunError {
+    /// rapier refused the arm or its state went non-finite.
+    #[error(transparent)]
+    Arm(#[from] ArmError),
+    /// A simulated body the rig reads is missing.
+    #[error("the simulated arm has no body {body}")]
+    MissingBody {
+        /// Body index.
+        body: usize,
+    },
+    /// The trajectory's joints do not match the drives.
+    #[error("the trajectory has {trajectory} joints for {drives} drives")]
+    Joints {
+        /// Joints in the trajectory.
+        trajectory: usize,
+        /// Drives.
+        drives: usize,
+    },
+}
+
+/// True if telemetry is recorded after step `k`: every `every`-th step end.
+fn is_telemetry_step(k: usize, every: usize) -> bool {
+    (k + 1).is_multiple_of(every)
+}
+
+/// A failed arm simulation is the rig's physics error.
+impl From<ArmRunError> for sim_core::RigError {
+    fn from(e: ArmRunError) -> Self {
+        Self::Physics {
+            reason: e.to_string(),
+        }
+    }
+}
+
+/// The pose in W of the link that `f` places on a body, and the velocity of its origin
+/// (m/s, in W): `v_WLo = v_WMo + ω_WM × p_MoLo`.
+fn link_motion(arm: &ArmSim, f: &BodyFrame) -> Result<(Isometry3<f64>, Vector3<f64>), ArmRunError> {
+    let missing = || ArmRunError::MissingBody { body: f.body };
+    let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
+    let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
+    let X_WL = X_WM * f.X_ML;
+    let p_MoLo_W = X_WL.translation.vector - X_WM.translation.vector;
+    Ok((X_WL, v_WMo + w_WM.cross(&p_MoLo_W)))
+}
+
+fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
+    let (X_WI, v_WI) = link_motion(arm, f)?;
+    Ok(ImuPointState {
+        R_WI: X_WI.rotation,
+        v_WI,
+    })
+}
+
+fn head_state(arm: &ArmSim, f: &BodyFrame) -> Result<HeadState, ArmRunError> {
+    let (X_WH, v_WH) = link_motion(arm, f)?;
+    Ok(HeadState { X_WH, v_WH })
+}
+
+/// Simulate the arm: every physics step the controller turns the joint command
+/// `q_cmd(t_end of the step)` into step pulses, the drives turn (count, q, q̇) into the
+/// torque law, and rapier advances. `progress(t_s)` is called with the simulated time now
+/// and then (for display).
+pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording, ArmRunError> {
+    let n = input.steppers.len();
+    let q_start = interp_q(&input.trajectory, 0.0);
+    if q_start.len() != n {
+        return Err(ArmRunError::Joints {
+            trajectory: q_start.len(),
+            drives: n,
+        });
+    }
+    let dt = input.dt_s();
+    let mut arm = ArmSim::new(
+        input.model.clone(),
+        &q_start,
+        dt,
+        Vector3::new(0.0, 0.0, -sim_core::sensors::imu::STANDARD_GRAVITY_MPS2),
+    )?;
+    let mut drives: Vec<Stepper> = input
+        .steppers
+        .iter()
+        .zip(&q_start)
+        .map(|(s, q)| Stepper::new(*s, *q))
+        .collect();
+    let steps = input.steps();
+    let tel_every = input.telemetry_every();
+    let (X_WI0, _) = link_motion(&arm, &input.imu)?;
+    let mut rec = ArmRecording {
+        X_WI0,
+        n,
+        q: Vec::with_capacity(steps * n),
+        imu: Vec::with_capacity(steps + 1),
+        head: Vec::with_capacity(steps + 1),
+        telemetry_every: tel_every,
+        tel_q_cmd: Vec::with_capacity((steps / tel_every + 1) * n),
+        tel_steps: Vec::with_capacity((steps / tel_every + 1) * n),
+    };
+    rec.imu.push(imu_state(&arm, &input.imu)?);
+    rec.head.push(head_state(&arm, &input.head)?);
+    let mut cmds: Vec<JointDrive> = Vec::with_capacity(n);
+    let report_every = (input.physics_hz.round() as usize).max(1);
+    for k in 0..steps {
+        let t1 = input.t_end_of_step(k);
+        let q_cmd = interp_q(&input.trajectory, t1.max(0.0));
+        cmds.clear();
+        for (j, d) in drives.iter_mut().enumerate() {
+            d.pulse_toward(q_cmd[j], 1_000_000);
+            cmds.push(d.drive(arm.q()[j], arm.qdot()[j]));
+        }
+        arm.step_drives(&cmds)?;
+        rec.q.extend_from_slice(arm.q());
+        rec.imu.push(imu_state(&arm, &input.imu)?);
+        rec.head.push(head_state(&arm, &input.head)?);
+        if is_telemetry_step(k, tel_every) {
+            rec.tel_q_cmd.extend_from_slice(&q_cmd);
+            rec.tel_steps.extend(drives.iter().map(Stepper::steps));
+        }
+        if k % report_every == 0 {
+            progress(t1);
+        }
+    }
+    Ok(rec)
+}
+
+/// Recordings shared between the runs of a study. A study announces, before its runs
+/// start, each run's [`ArmInput`] ([`ArmCache::for_runs`]); inputs that come up at least
+/// twice are simulated once, by the first run that needs them (the others wait for it), and
+/// dropped after their last run (a run announced but failing before it asks keeps its
+/// entry until the cache goes). An input seen once is not kept. Recordings are a pure
+/// function of their input, so a run's result does not depend on whether it hit the cache,
+/// on the order runs finish, or on the thread count.
+#[derive(Debug, Default)]
+pub struct ArmCache {
+    entries: Mutex<Vec<CacheEntry>>,
+}
+
+type Shared = Arc<OnceLock<Result<Arc<ArmRecording>, ArmRunError>>>;
+
+#[derive(Debug)]
+struct CacheEntry {
+    input: ArmInput,
+    uses_left: usize,
+    cell: Shared,
+}
+
+impl ArmCache {
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Build a cache for runs whose inputs are `inputs` (one per run, in any order):
+    /// inputs that repeat are kept until their last run took them. Inputs are counted as
+    /// they come, so only the distinct ones are held at once.
+    pub fn for_runs(inputs: impl IntoIterator<Item = ArmInput>) -> Self {
+        Self::for_runs_grouped(inputs.into_iter().map(Some)).0
+    }
+
+    /// [`ArmCache::for_runs`] for runs some of which have no input (`None`: they will not
+    /// ask), also returning each run's group: the index of its distinct input, the same
+    /// for runs that share a recording. Running a group's runs one after another keeps
+    /// few recordings alive at once: a recording lives from its group's first run to its
+    /// last (about `steps × (n + 17) × 8` bytes, 63 MB for the suitcase at 1 kHz).
+    pub fn for_runs_grouped(
+        inputs: impl IntoIterator<Item = Option<ArmInput>>,
+    ) -> (Self, Vec<Option<usize>>) {
+        let mut counted: Vec<(ArmInput, usize)> = Vec::new();
+        let mut groups = Vec::new();
+        for input in inputs {
+            let Some(input) = input else {
+                groups.push(None);
+                continue;
+            };
+            match counted.iter().position(|(i, _)| *i == input) {
+                Some(g) => {
+                    counted[g].1 += 1;
+                    groups.push(Some(g));
+                }
+                None => {
+                    groups.push(Some(counted.len()));
+                    counted.push((input, 1));
+                }
+            }
+        }
+        let entries = counted
+            .into_iter()
+            .filter(|(_, c)| *c >= 2)
+            .map(|(input, uses_left)| CacheEntry {
+                input,
+                uses_left,
+                cell: Arc::default(),
+            })
+            .collect();
+        let cache = Self {
+            entries: Mutex::new(entries),
+        };
+        (cache, groups)
+    }
+
+    /// Inputs held (simulated or still to be).
+    pub fn len(&self) -> usize {
+        self.lock().len()
+    }
+
+    /// True if no input is held.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<CacheEntry>> {
+        // A run that panicked while holding the lock left the list consistent (every
+        // change is a single push, decrement or removal).
+        self.entries.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The recording of `input`: shared if the study announced it more than once,
+    /// otherwise simulated here.
+    pub fn recording(
+        &self,
+        input: &ArmInput,
+        progress: &dyn Fn(f64),
+    ) -> Result<Arc<ArmRecording>, ArmRunError> {
+        let cell = {
+            let mut entries = self.lock();
+            match entries.iter().position(|e| e.input == *input) {
+                Some(i) => {
+                    let cell = entries[i].cell.clone();
+                    entries[i].uses_left = entries[i].uses_left.saturating_sub(1);
+                    if entries[i].uses_left == 0 {
+                        entries.swap_remove(i);
+                    }
+                    Some(cell)
+                }
+                None => None,
+            }
+        };
+        match cell {
+            // Other runs needing this input wait here while one simulates it. That cannot
+            // deadlock: `simulate` runs no rayon task (rapier is built without its
+            // `parallel` feature), so a waiting worker never picks up a run that waits on
+            // the same cell.
+            Some(cell) => cell
+                .get_or_init(|| simulate(input, progress).map(Arc::new))
+                .clone(),
+            None => simulate(input, progress).map(Arc::new),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use sim_core::sensors::imu::ImuSpec;
+    use crate::twin::{TwinSpec, arm_model};
+    use planner::{JointSample, JointTrajectory, Robot};
+
+    /// The R17 holding a pose for 20 ms (10 ms settling) at `physics_hz`.
+    fn input(physics_hz: f64) -> ArmInput {
+        let r = Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF).unwrap();
+        let spec = TwinSpec::r17_defaults(&r, ImuSpec::adis16448());
+        let (model, frames) = arm_model(&r, &Isometry3::identity(), &spec.steppers, 0.02).unwrap();
+        let q = vec![0.0, 0.3, 0.6, 0.0, 0.4, 0.0];
+        let sample = |t_s: f64| JointSample {
+            t_s,
+            q: q.clone(),
+            qd: vec![0.0; 6],
+            qdd: vec![0.0; 6],
+        };
+        ArmInput {
+            model,
+            head: frames[r.head.unwrap()],
+            imu: frames[r.links.iter().position(|l| l.name == "imu_link").unwrap()],
+            steppers: spec.steppers,
+            physics_hz,
+            settle_s: 0.01,
+            t_end_s: 0.01,
+            trajectory: Arc::new(JointTrajectory {
+                joint_names: r.actuated_joints().map(|j| j.name.clone()).collect(),
+                time_step_s: 0.01,
+                samples: vec![sample(0.0), sample(0.01)],
+                pulse_q: Vec::new(),
+                peak_velocity_fraction: 0.0,
+                peak_acceleration_fraction: 0.0,
+                min_clearance: None,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_recording_holds_every_step_and_is_a_function_of_its_input() {
+        let a = input(1000.0);
+        let r = simulate(&a, &|_| {}).unwrap();
+        assert_eq!(r.steps(), 20);
+        assert_eq!(r.q.len(), 20 * 6);
+        assert_eq!((r.imu.len(), r.head.len()), (21, 21));
+        assert_eq!(
+            r.tel_q_cmd.len(),
+            2 * 6,
+            "100 Hz telemetry over 20 ms: 10, 20 ms"
+        );
+        assert_eq!(simulate(&a, &|_| {}).unwrap(), r, "bit-identical");
+        // Gravity pulls the held arm a little: the state moves, but finitely.
+        assert!(r.q.iter().all(|v| v.is_finite()));
+        assert_ne!(r.head[0].X_WH, r.head[20].X_WH);
+    }
+
+    #[test]
+    fn the_cache_shares_repeated_inputs_until_their_last_use() {
+        let (a, b) = (input(1000.0), input(2000.0));
+        let cache = ArmCache::for_runs(vec![a.clone(), b.clone(), a.clone()]);
+        assert_eq!(cache.len(), 1, "b comes up once: not kept");
+        let r1 = cache.recording(&a, &|_| {}).unwrap();
+        assert_eq!(cache.len(), 1, "one use of a left");
+        let r2 = cache.recording(&a, &|_| {}).unwrap();
+        assert!(Arc::ptr_eq(&r1, &r2), "simulated once");
+        assert!(cache.is_empty(), "dropped after its last use");
+        let r3 = cache.recording(&a, &|_| {}).unwrap();
+        assert!(!Arc::ptr_eq(&r1, &r3));
+        assert_eq!(*r1, *r3, "an unannounced use simulates the same recording");
+        let rb = cache.recording(&b, &|_| {}).unwrap();
+        assert_eq!(rb.steps(), 40);
+    }
+}

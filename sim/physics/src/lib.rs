@@ -1,0 +1,21 @@
+//! # sim-physics
+//!
+//! The physics twin of the R17 and its radar head: the arm as a rapier multibody
+//! ([`arm`]) driven by stepper motors ([`stepper`]), its simulation as a pure function of
+//! its inputs with a study-wide cache ([`arm_run`]), and the twin rig that replays the
+//! encoders, the IMU and the estimator of `sim-core` over that motion ([`twin`]). [`rigs`]
+//! is the factory that builds a simulated rig (ideal or twin) for a scene, outside the
+//! pipeline, which only ever sees `&mut dyn Rig`.
+//!
+//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `rigs`.
+#![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
+
+pub mod arm;
+pub mod arm_run;
+pub mod rigs;
+pub mod stepper;
+pub mod twin;
+
+pub use arm_run::{ArmCache, ArmInput, ArmRecording, ArmRunError, BodyFrame, TELEMETRY_HZ, simulate};
+pub use rigs::{RigKind, SimOptions, build_rig, execute, execute_planned_on};
+pub use twin::{TwinRig, TwinSpec, arm_input, arm_model, true_robot};

@@ -1,0 +1,771 @@
+//! The physics twin rig: the R17 in rapier driven by stepper motors through the plan's
+//! joint trajectory, read back by joint encoders and the head IMU, and a pose estimator
+//! that tells the imager where the antennas were.
+//!
+//! # Two phases
+//! The controller is open loop (pulses from the plan), so nothing the sensors or the
+//! estimator do acts back on the arm. A run first simulates the arm ([`simulate`], steps
+//! 1–2 every physics step of `dt = 1/physics_hz`, recording the true state after each),
+//! then replays steps 3–5 over the recording. A Monte-Carlo study whose runs share the
+//! arm simulates it once ([`ArmCache`]); the result is bit-identical either way.
+//!
+//! 1. Controller: the joint command `q_cmd(t)` is the checked joint trajectory of the plan
+//!    (IK of the planned head pose, [`planner::check_plan`]) interpolated in time; each
+//!    drive gets the step pulses that bring its count to `q_cmd` (the R17 controller ramps
+//!    Cartesian moves and turns them into pulses the same way).
+//! 2. Drives: [`Stepper::drive`](crate::stepper::Stepper::drive) turns (count, q, q̇)
+//!    into the torque law, solved by rapier
+//!    ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives)) with gravity, rotor
+//!    inertia and damping.
+//! 3. Sensors: encoders record the true joint angles every step. Each sensor keeps its own
+//!    clock, independent of the physics rate: IMU sample n at `t_n = −settle_s + n/rate`,
+//!    encoder read-outs likewise at the encoder rate, taken in time order at the end of the
+//!    physics step `t_n` falls in, from the true state interpolated to `t_n`. The IMU is an
+//!    integrating one (Δv, Δθ, [`interval_motion`]), as MEMS IMUs with decimation filters
+//!    are to first order: it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)`
+//!    and the mean rate `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval
+//!    `T = 1/rate`, so vibration above its Nyquist rate averages out instead of aliasing.
+//!    The estimator ([`PoseEstimator`]) predicts with each IMU sample and fuses forward
+//!    kinematics of each encoder read-out.
+//! 4. Radar: a pulse planned at `t_k` fires at `t_k + δ_k` (trigger jitter, Gaussian);
+//!    the true head pose there (cubic Hermite between the physics steps around it) gives
+//!    the true Tx/Rx and the echo; the estimator's pose at the nominal `t_k` is what the
+//!    rig reports.
+//! 5. Telemetry: every `round(physics_hz / TELEMETRY_HZ)` steps (at
+//!    `t = −settle_s + m / TELEMETRY_HZ`, m ≥ 1, when the physics rate is a multiple of
+//!    100 Hz) the true and commanded joint angles, the drives' step counts, the latest
+//!    encoder counts and the latest IMU sample are kept ([`Telemetry`], for the visual
+//!    log). Recording reads no random stream, so the rest of the run is the same with or
+//!    without it.
+//!
+//! Before the first pulse the arm settles for `settle_s` at the first trajectory sample.
+//! Both phases are single-threaded and seeded by named streams, so a run is
+//! deterministic; echoes are synthesised afterwards in parallel, one noise stream per
+//! pulse.
+
+use crate::arm::{ArmJoint, ArmModel, LinkInertia};
+use crate::arm_run::{self, ArmCache, ArmInput, BodyFrame};
+use crate::stepper::StepperSpec;
+use nalgebra::{Isometry3, Matrix3, Vector3};
+use planner::{HeadGeometry, JointKind, Plan, Robot};
+use radar_model::{EchoModel, standard_normal};
+use sim_core::estimation::{EstimatorSpec, PoseEstimator};
+use sim_core::sensors::encoder::{Encoder, EncoderSpec};
+use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
+use sim_core::{
+    PulsePose, PulseStream, RigError, Rig, RobotPlan, Synth, SynthStream, Telemetry,
+    TelemetrySample, MAX_SENSOR_RATE_HZ, named_rng,
+};
+use std::sync::Arc;
+
+/// Settings of the twin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwinSpec {
+    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
+    pub physics_hz: f64,
+    /// Encoder read-out rate into the estimator (Hz).
+    pub encoder_hz: f64,
+    /// Time the arm settles at the start pose before the first pulse (s).
+    pub settle_s: f64,
+    /// Standard deviation of the radar trigger time (s).
+    pub trigger_jitter_s: f64,
+    /// One drive per actuated joint, in the order of q.
+    pub steppers: Vec<StepperSpec>,
+    /// One encoder per actuated joint.
+    pub encoders: Vec<EncoderSpec>,
+    /// The head IMU.
+    pub imu: ImuSpec,
+    /// Name of the IMU's link in the URDF.
+    pub imu_link: String,
+    /// Dry friction of each joint as a fraction of its effort limit (gears, bearings).
+    pub joint_friction_fraction: f64,
+    /// The estimator.
+    pub estimator: EstimatorSpec,
+    /// Calibration error of the link lengths (m, σ): see [`true_robot`].
+    pub link_length_error_sigma_m: f64,
+    /// Point mass at the head link's origin in the simulated arm only (kg).
+    pub payload_kg: f64,
+}
+
+/// R17 drive figures (facts.md: steps per 90° on one unit; 1.8° motors at 8 microsteps,
+/// so the gear ratio is steps per revolution / 1600). Holding torques are chosen so that the
+/// pull-out at rest, G·T_h, equals the URDF effort limit. Rotor inertias: NEMA 17/23 class.
+fn r17_stepper(steps_per_90deg: f64, effort_nm: f64) -> StepperSpec {
+    let gear = 4.0 * steps_per_90deg / 1600.0;
+    StepperSpec {
+        full_steps_per_rev: 200,
+        microsteps: 8,
+        gear_ratio: gear,
+        holding_torque_nm: effort_nm / gear,
+        corner_speed_radps: 60.0,
+        detent_torque_nm: 0.02 * effort_nm / gear,
+        rotor_inertia_kgm2: if effort_nm / gear > 1.0 {
+            3.0e-5
+        } else {
+            1.0e-5
+        },
+        damping_nms: 2.0e-3,
+    }
+}
+
+impl TwinSpec {
+    /// The defaults for `robot` with the scene's `[sensors]` and `[twin]` settings.
+    pub fn for_scene(robot: &Robot, scene: &sim_core::Scene) -> Result<Self, sim_core::SceneError> {
+        let mut spec = Self::r17_defaults(robot, scene.imu_spec()?);
+        if let Some(e) = scene
+            .spec
+            .sensors
+            .as_ref()
+            .and_then(|s| s.encoders.as_ref())
+        {
+            for enc in &mut spec.encoders {
+                enc.counts_per_rev = e.counts_per_rev.unwrap_or(enc.counts_per_rev);
+                enc.noise_counts = e.noise_counts.unwrap_or(enc.noise_counts);
+                enc.latency_s = e.latency_s.unwrap_or(enc.latency_s);
+            }
+            spec.encoder_hz = e.rate_hz.unwrap_or(spec.encoder_hz);
+        }
+        if let Some(t) = &scene.spec.twin {
+            spec.physics_hz = t.physics_hz.unwrap_or(spec.physics_hz);
+            spec.trigger_jitter_s = t.trigger_jitter_s.unwrap_or(spec.trigger_jitter_s);
+            spec.settle_s = t.settle_s.unwrap_or(spec.settle_s);
+            spec.link_length_error_sigma_m = t
+                .link_length_error_sigma_m
+                .unwrap_or(spec.link_length_error_sigma_m);
+            spec.payload_kg = t.payload_kg.unwrap_or(spec.payload_kg);
+        }
+        Ok(spec)
+    }
+
+    /// Defaults for `robot` (the R17 URDF of this repository): drives from the R17's step
+    /// counts, encoders of 40 000 counts per joint revolution without noise or latency, the
+    /// given IMU, 50 µs trigger jitter.
+    pub fn r17_defaults(robot: &Robot, imu: ImuSpec) -> Self {
+        let steps = [9818.0, 18000.0, 9000.0, 3000.0, 3000.0, 3000.0];
+        let steppers = robot
+            .actuated_joints()
+            .enumerate()
+            .map(|(i, j)| {
+                let effort = j.limits.map_or(10.0, |l| l.effort);
+                r17_stepper(steps.get(i).copied().unwrap_or(3000.0), effort)
+            })
+            .collect();
+        let encoders = robot
+            .actuated_joints()
+            .map(|_| EncoderSpec {
+                counts_per_rev: 40_000.0,
+                noise_counts: 0.0,
+                latency_s: 0.0,
+            })
+            .collect();
+        let estimator = EstimatorSpec {
+            // The filter's process noise covers more than the accelerometer's white noise:
+            // attitude error leaking gravity and the lever-arm terms it neglects. A floor
+            // of 0.02 m/s²/√Hz (5x the ADIS16448's) keeps it from trusting its dead
+            // reckoning over the encoders too much. Suitcase pose error RMS
+            // (`twin run scenes/suitcase.toml`): 0.051 mm at the IMU's own 0.004,
+            // 0.049 mm at 0.02, 0.060 mm at 0.1, 0.071 mm at 0.3.
+            accel_noise_density: imu.accel.noise_density.max(0.02),
+            accel_bias_random_walk: imu.accel.bias_random_walk,
+            // Quantisation of 40 000 counts/rev at ~0.7 m reach: 0.7 · 2π/40000/√12 per
+            // joint, a few joints adding: ~0.06 mm.
+            encoder_position_sigma_m: 6e-5,
+            attitude_time_constant_s: 0.5,
+            gyro_bias_time_constant_s: 50.0,
+        };
+        Self {
+            physics_hz: 1000.0,
+            encoder_hz: 100.0,
+            settle_s: 0.5,
+            trigger_jitter_s: 50e-6,
+            steppers,
+            encoders,
+            imu,
+            imu_link: "imu_link".into(),
+            // Assumed: 2 % of the effort limit, a typical gearbox loss at standstill.
+            joint_friction_fraction: 0.02,
+            estimator,
+            link_length_error_sigma_m: 0.0,
+            payload_kg: 0.0,
+        }
+    }
+}
+
+/// Why a URDF cannot become a twin.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TwinModelError {
+    /// Only serial chains of revolute joints (with fixed branches) are simulated.
+    #[error("joint {joint}: {reason}")]
+    Unsupported {
+        /// The joint.
+        joint: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// A link the twin needs is missing.
+    #[error("the robot has no link named {0:?}")]
+    MissingLink(String),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Mass {
+    m: f64,
+    c: Vector3<f64>,
+    i: Matrix3<f64>,
+}
+
+impl Mass {
+    fn add(self, o: Mass) -> Mass {
+        let m = self.m + o.m;
+        if m <= 0.0 {
+            return self;
+        }
+        let c = (self.c * self.m + o.c * o.m) / m;
+        let shift = |x: &Mass| {
+            let d = x.c - c;
+            x.i + x.m * (Matrix3::identity() * d.norm_squared() - d * d.transpose())
+        };
+        Mass {
+            m,
+            c,
+            i: shift(&self) + shift(&o),
+        }
+    }
+}
+
+/// Build the rapier arm model of `robot` at base pose `X_WB`, lumping links on fixed joints
+/// into their moving body, with the drives' rotor inertia as armature and dry friction of
+/// `friction_fraction` × each joint's effort limit. Returns the model
+/// and where each link sits (indexed like `robot.links`).
+pub fn arm_model(
+    robot: &Robot,
+    X_WB: &Isometry3<f64>,
+    steppers: &[StepperSpec],
+    friction_fraction: f64,
+) -> Result<(ArmModel, Vec<BodyFrame>), TwinModelError> {
+    let mut frames = vec![
+        BodyFrame {
+            body: 0,
+            X_ML: Isometry3::identity()
+        };
+        robot.links.len()
+    ];
+    let zero = Mass {
+        m: 0.0,
+        c: Vector3::zeros(),
+        i: Matrix3::zeros(),
+    };
+    let mut masses = vec![zero];
+    let mut joints: Vec<ArmJoint> = Vec::new();
+    for j in &robot.joints {
+        let pf = frames[j.parent];
+        let X_MJ = pf.X_ML * j.X_PJ;
+        match j.kind {
+            JointKind::Fixed => {
+                frames[j.child] = BodyFrame {
+                    body: pf.body,
+                    X_ML: X_MJ,
+                };
+            }
+            JointKind::Revolute => {
+                if pf.body != joints.len() {
+                    return Err(TwinModelError::Unsupported {
+                        joint: j.name.clone(),
+                        reason: "the twin simulates serial chains only (this joint branches)",
+                    });
+                }
+                let k = joints.len();
+                let armature = steppers.get(k).map_or(0.0, StepperSpec::armature_kgm2);
+                joints.push(ArmJoint {
+                    name: j.name.clone(),
+                    X_PJ: X_MJ,
+                    axis_J: j.axis,
+                    armature_kgm2: armature,
+                    damping_nms: 0.0,
+                    friction_nm: friction_fraction * j.limits.map_or(0.0, |l| l.effort),
+                    child: LinkInertia {
+                        name: robot.links[j.child].name.clone(),
+                        mass_kg: 0.0,
+                        com_L: Vector3::zeros(),
+                        inertia_L: Matrix3::zeros(),
+                    },
+                });
+                masses.push(zero);
+                frames[j.child] = BodyFrame {
+                    body: k + 1,
+                    X_ML: Isometry3::identity(),
+                };
+            }
+            _ => {
+                return Err(TwinModelError::Unsupported {
+                    joint: j.name.clone(),
+                    reason: "only revolute and fixed joints are simulated",
+                });
+            }
+        }
+    }
+    for (l, link) in robot.links.iter().enumerate() {
+        let f = frames[l];
+        let r = f.X_ML.rotation.to_rotation_matrix().into_inner();
+        let add = Mass {
+            m: link.mass_kg,
+            c: (f.X_ML * nalgebra::Point3::from(link.p_LCm)).coords,
+            i: r * link.I_LCm_L * r.transpose(),
+        };
+        masses[f.body] = masses[f.body].add(add);
+    }
+    for (k, j) in joints.iter_mut().enumerate() {
+        let m = masses[k + 1];
+        j.child.mass_kg = m.m.max(1e-6);
+        j.child.com_L = m.c;
+        // A floor on the inertia keeps massless leaf bodies well-posed.
+        j.child.inertia_L = m.i + Matrix3::identity() * 1e-8;
+    }
+    Ok((
+        ArmModel {
+            X_WB: *X_WB,
+            joints,
+        },
+        frames,
+    ))
+}
+
+/// The arm as it really is, when it differs from the nominal `robot` that the planner and
+/// the estimator use:
+///
+/// * **Link lengths**: every joint origin `p_PJ` (the offset of joint j in its parent
+///   link, m) with a non-zero length becomes `p_PJ + δ_j p_PJ / |p_PJ|`, δ_j ~ N(0, σ²)
+///   with σ = `link_length_error_sigma_m`, drawn from `named_rng(seed, "link-calibration",
+///   j)` (j the URDF joint index). The rotations stay nominal. This is a length
+///   calibration error of each link (a pure translation error of a joint origin along its
+///   own offset); an error of a few tenths of a millimetre per joint is typical of an
+///   uncalibrated arm.
+/// * **Payload**: a point mass m = `payload_kg` at the head link's origin, lumped into the
+///   head link: mass `m_h + m`, centre of mass `(m_h c_h + m · 0) / (m_h + m)`, inertia
+///   about the new centre by the parallel-axis theorem (the point mass has none of its
+///   own).
+///
+/// With both zero it returns `robot` unchanged.
+pub fn true_robot(robot: &Robot, spec: &TwinSpec, seed: u64) -> Robot {
+    let mut r = robot.clone();
+    let sigma = spec.link_length_error_sigma_m;
+    if sigma > 0.0 {
+        for (j, joint) in r.joints.iter_mut().enumerate() {
+            let mut rng = named_rng(seed, "link-calibration", j as u64);
+            let t = joint.X_PJ.translation.vector;
+            let len = t.norm();
+            if len > 0.0 {
+                let d = sigma * standard_normal(&mut rng);
+                joint.X_PJ.translation.vector = t * ((len + d) / len);
+            }
+        }
+    }
+    let m = spec.payload_kg;
+    if m > 0.0
+        && let Some(h) = r.head
+        && let Some(link) = r.links.get_mut(h)
+    {
+        let total = link.mass_kg + m;
+        let c_new = link.p_LCm * (link.mass_kg / total);
+        let shift = |mass: f64, d: Vector3<f64>| {
+            mass * (Matrix3::identity() * d.norm_squared() - d * d.transpose())
+        };
+        link.I_LCm_L = link.I_LCm_L + shift(link.mass_kg, link.p_LCm - c_new) + shift(m, -c_new);
+        link.p_LCm = c_new;
+        link.mass_kg = total;
+    }
+    r
+}
+
+/// The physics twin.
+#[derive(Debug, Clone)]
+pub struct TwinRig {
+    /// The radar forward model.
+    pub radar: EchoModel,
+    /// Phase centres on the head.
+    pub head: HeadGeometry,
+    /// Rx horn turned 90° from Tx.
+    pub cross_polarised: bool,
+    /// Run seed.
+    pub seed: u64,
+    /// The arm and the checked trajectory.
+    pub robot: RobotPlan,
+    /// Twin settings.
+    pub spec: TwinSpec,
+    /// Recordings of the arm shared with other runs (a Monte-Carlo study), if any.
+    pub arm_cache: Option<Arc<ArmCache>>,
+}
+
+/// The rig's physics error.
+fn physics(reason: String) -> RigError {
+    RigError::Physics { reason }
+}
+
+/// The head link and the IMU link of `robot` (indices into `robot.links`).
+fn head_and_imu(robot: &Robot, spec: &TwinSpec) -> Result<(usize, usize), RigError> {
+    let head_link = robot
+        .head
+        .ok_or_else(|| physics("the robot has no head link".into()))?;
+    let imu_idx = robot
+        .links
+        .iter()
+        .position(|l| l.name == spec.imu_link)
+        .ok_or_else(|| physics(format!("no IMU link {:?}", spec.imu_link)))?;
+    Ok((head_link, imu_idx))
+}
+
+/// What the twin's arm simulation of `plan` depends on, for a run seeded `seed`: the true
+/// arm ([`true_robot`]), its drives, the physics rate, the settling time and the checked
+/// trajectory.
+pub fn arm_input(
+    rp: &RobotPlan,
+    spec: &TwinSpec,
+    seed: u64,
+    plan: &Plan,
+) -> Result<ArmInput, RigError> {
+    let real = true_robot(&rp.robot, spec, seed);
+    let (model, frames) = arm_model(
+        &real,
+        &rp.config.X_WB,
+        &spec.steppers,
+        spec.joint_friction_fraction,
+    )
+    .map_err(|e| physics(e.to_string()))?;
+    let (head_link, imu_idx) = head_and_imu(&rp.robot, spec)?;
+    let frame = |i: usize| {
+        frames
+            .get(i)
+            .copied()
+            .ok_or_else(|| physics(format!("link {i} has no simulated body")))
+    };
+    Ok(ArmInput {
+        model,
+        head: frame(head_link)?,
+        imu: frame(imu_idx)?,
+        steppers: spec.steppers.clone(),
+        physics_hz: spec.physics_hz,
+        settle_s: spec.settle_s,
+        t_end_s: plan.observation_time_s + 0.1,
+        trajectory: rp.trajectory.clone(),
+    })
+}
+
+/// A sensor's sample clock: sample n (n ≥ 1) is at `t_start_s + n · period_s`.
+#[derive(Debug, Clone, Copy)]
+struct SensorClock {
+    /// Time of sample 0 (s): the start of the settle.
+    t_start_s: f64,
+    /// Sample period (s).
+    period_s: f64,
+    /// Slack (s) for a sample time that equals a physics step's end up to rounding:
+    /// 1e-6 of a step, far above the rounding of times of a few hundred seconds (~1e-13 s)
+    /// and far below any step.
+    slack_s: f64,
+}
+
+impl SensorClock {
+    fn new(t_start_s: f64, rate_hz: f64, physics_dt_s: f64) -> Self {
+        Self {
+            t_start_s,
+            period_s: 1.0 / rate_hz,
+            slack_s: 1e-6 * physics_dt_s,
+        }
+    }
+
+    /// Time of sample `n` (s).
+    fn time(&self, n: u64) -> f64 {
+        self.t_start_s + n as f64 * self.period_s
+    }
+
+    /// True if sample `n` falls at or before `t_s`.
+    fn due(&self, n: u64, t_s: f64) -> bool {
+        self.time(n) <= t_s + self.slack_s
+    }
+}
+
+struct TruePulse {
+    t_s: f64,
+    X_WH: Isometry3<f64>,
+    est_X_WH: Isometry3<f64>,
+}
+
+impl Rig for TwinRig {
+    fn name(&self) -> &str {
+        "twin"
+    }
+
+    fn start<'a>(
+        &'a mut self,
+        plan: &'a Plan,
+        progress: &'a (dyn Fn(usize, usize) + Sync),
+    ) -> Result<Box<dyn PulseStream + 'a>, RigError> {
+        let (poses, telemetry) = self.replay(plan, progress)?;
+        let synth = Synth {
+            radar: &self.radar,
+            head: &self.head,
+            cross_polarised: self.cross_polarised,
+            seed: self.seed,
+        };
+        Ok(Box::new(SynthStream::new(synth, poses, Some(telemetry), progress)))
+    }
+}
+
+impl TwinRig {
+    /// Both phases for `plan`: the arm's true motion (simulated, or shared from the
+    /// cache), then the sensors and the estimator over it. Returns every pulse's true and
+    /// estimated head pose and the telemetry; the echoes are the stream's to synthesise.
+    /// The arm is open loop, so simulating it to the end of the plan before the first pulse
+    /// is delivered changes nothing a pulse records.
+    fn replay(
+        &self,
+        plan: &Plan,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<(Vec<PulsePose>, Telemetry), RigError> {
+        let n_pulses = plan.pulse_list.len();
+        if n_pulses == 0 {
+            return Err(RigError::EmptyPlan);
+        }
+        let spec = &self.spec;
+        let rp = &self.robot;
+        let robot = &rp.robot;
+        let input = arm_input(rp, spec, self.seed, plan)?;
+        // Phase 1: the true motion (shared with other runs of a study when it can be).
+        let pulses_by = |t: f64| plan.pulse_list.partition_point(|p| p.t_s <= t);
+        let on_time = |t: f64| progress(pulses_by(t), n_pulses);
+        let rec = match &self.arm_cache {
+            Some(cache) => cache.recording(&input, &on_time),
+            None => arm_run::simulate(&input, &on_time).map(Arc::new),
+        }?;
+        // Phase 2: sensors, estimator and pulses over the recording. The estimator's
+        // kinematics and the head offset from the IMU (X_IH) stay nominal.
+        let (_, nominal_frames) = arm_model(
+            robot,
+            &rp.config.X_WB,
+            &spec.steppers,
+            spec.joint_friction_fraction,
+        )
+        .map_err(|e| physics(e.to_string()))?;
+        let (head_link, imu_idx) = head_and_imu(robot, spec)?;
+        let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
+        let dt = input.dt_s();
+        let mut encoders: Vec<Encoder> = spec.encoders.iter().map(|e| Encoder::new(*e)).collect();
+        let mut rng_imu = named_rng(self.seed, "imu", 0);
+        let mut rng_enc = named_rng(self.seed, "encoder", 0);
+        let mut rng_jit = named_rng(self.seed, "trigger-jitter", 0);
+        let mut imu = Imu::new(spec.imu.clone(), &mut rng_imu);
+        let X_WI0 = rec.X_WI0;
+        let mut est = PoseEstimator::new(
+            spec.estimator,
+            -spec.settle_s,
+            X_WI0.translation.vector,
+            X_WI0.rotation,
+            1e-3,
+            0.1,
+        );
+        // Sensor clocks: the IMU samples at t = -settle_s + n / rate_hz, the encoders are
+        // read at t = -settle_s + n / encoder_hz, whatever the physics rate; a sample is
+        // taken at the end of the physics step its time falls in, from the true state
+        // interpolated to its time.
+        for (name, rate) in [("IMU", spec.imu.rate_hz), ("encoder", spec.encoder_hz)] {
+            if !(rate.is_finite() && rate > 0.0 && rate <= MAX_SENSOR_RATE_HZ) {
+                return Err(physics(format!(
+                    "the {name} rate must be > 0 and at most {} Hz (got {rate})",
+                    MAX_SENSOR_RATE_HZ
+                )));
+            }
+        }
+        let imu_clock = SensorClock::new(-spec.settle_s, spec.imu.rate_hz, dt);
+        let enc_clock = SensorClock::new(-spec.settle_s, spec.encoder_hz, dt);
+        let (mut n_imu, mut n_enc) = (1u64, 1u64);
+        let triggers: Vec<f64> = plan
+            .pulse_list
+            .iter()
+            .map(|p| p.t_s + spec.trigger_jitter_s * standard_normal(&mut rng_jit))
+            .collect();
+        let steps = rec.steps();
+        let tel_every = rec.telemetry_every;
+        let mut telemetry = Telemetry {
+            rate_hz: spec.physics_hz / tel_every as f64,
+            joint_names: rp.trajectory.joint_names.clone(),
+            samples: Vec::with_capacity(steps / tel_every),
+        };
+        let mut last_counts: Vec<Option<i64>> = vec![None; encoders.len()];
+        let mut last_imu = None;
+        let mut next = 0usize;
+        let mut truth: Vec<Option<TruePulse>> = (0..n_pulses).map(|_| None).collect();
+        // The IMU's previous sample instant: it reports the mean over (t_{n-1}, t_n].
+        let mut imu_from = rec.imu[0];
+        for k in 0..steps {
+            let (t0, t1) = (input.t_start_of_step(k), input.t_end_of_step(k));
+            let q = rec.q(k);
+            for (e, qj) in encoders.iter_mut().zip(q) {
+                e.record(t1, *qj);
+            }
+            let (imu_t0, imu_t1) = (&rec.imu[k], &rec.imu[k + 1]);
+            // Sensor samples due in (t0, t1], in time order (the IMU first on a tie).
+            loop {
+                let (t_i, t_e) = (imu_clock.time(n_imu), enc_clock.time(n_enc));
+                let imu_due = imu_clock.due(n_imu, t1);
+                let enc_due = enc_clock.due(n_enc, t1);
+                if imu_due && (!enc_due || t_i <= t_e + imu_clock.slack_s) {
+                    // An integrating IMU: the mean specific force and rate over its sample
+                    // interval T, from the velocity change Δv_WI and the attitude change.
+                    let a = ((t_i - t0) / dt).clamp(0.0, 1.0);
+                    let at = imu_t0.lerp(imu_t1, a);
+                    let (a_W, w_I) = interval_motion(
+                        &imu_from.R_WI,
+                        &imu_from.v_WI,
+                        &at.R_WI,
+                        &at.v_WI,
+                        imu_clock.period_s,
+                    );
+                    imu_from = at;
+                    let s = imu.sample(t_i, &a_W, &at.R_WI, &w_I, &mut rng_imu);
+                    est.predict(&s);
+                    last_imu = Some(s);
+                    n_imu += 1;
+                } else if enc_due {
+                    // Read in joint order: the noise stream is drawn in the same order.
+                    let counts: Vec<Option<i64>> =
+                        encoders.iter().map(|e| e.read(t_e, &mut rng_enc)).collect();
+                    let q_enc: Vec<f64> = encoders
+                        .iter()
+                        .zip(&counts)
+                        .map(|(e, c)| c.map_or(f64::NAN, |c| e.to_rad(c)))
+                        .collect();
+                    last_counts = counts;
+                    let fk = robot.fk(&q_enc).map_err(|e| physics(e.to_string()))?;
+                    let X_WIe = rp.config.X_WB * fk[imu_idx];
+                    est.update_encoders(
+                        &X_WIe.translation.vector,
+                        &X_WIe.rotation,
+                        enc_clock.period_s,
+                    );
+                    if !est.is_finite() {
+                        return Err(physics(format!(
+                            "the pose estimate went non-finite at t = {t_e} s"
+                        )));
+                    }
+                    n_enc += 1;
+                } else {
+                    break;
+                }
+            }
+            // Pulses whose true trigger falls in (t0, t1]: interpolate the true pose.
+            let (head_t0, head_t1) = (&rec.head[k], &rec.head[k + 1]);
+            while next < n_pulses && triggers[next] <= t1 {
+                let a = ((triggers[next] - t0) / dt).clamp(0.0, 1.0);
+                let X = head_t0.interpolate(head_t1, a, dt);
+                let (p_WI, R_WI) = est.pose_at(plan.pulse_list[next].t_s);
+                let est_X_WH = Isometry3::from_parts(p_WI.into(), R_WI) * X_IH;
+                truth[next] = Some(TruePulse {
+                    t_s: triggers[next],
+                    X_WH: X,
+                    est_X_WH,
+                });
+                next += 1;
+            }
+            if let Some((q_cmd, drive_steps)) = rec.telemetry_after(k) {
+                telemetry.samples.push(TelemetrySample {
+                    t_s: t1,
+                    q_rad: q.to_vec(),
+                    q_cmd_rad: q_cmd.to_vec(),
+                    steps: drive_steps.to_vec(),
+                    encoder_counts: last_counts.clone(),
+                    imu: last_imu,
+                });
+            }
+        }
+        drop(rec);
+        let truth: Vec<TruePulse> = truth
+            .into_iter()
+            .enumerate()
+            .map(|(i, t)| t.ok_or_else(|| physics(format!("pulse {i} never fired"))))
+            .collect::<Result<_, _>>()?;
+        let poses: Vec<PulsePose> = truth
+            .iter()
+            .zip(&plan.pulse_list)
+            .map(|(tp, p)| PulsePose {
+                t_fired_s: tp.t_s,
+                t_stamp_s: p.t_s,
+                X_true: tp.X_WH,
+                X_measured: tp.est_X_WH,
+            })
+            .collect();
+        Ok((poses, telemetry))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+
+    fn r17() -> (Robot, TwinSpec) {
+        let r = Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF).unwrap();
+        let s = TwinSpec::r17_defaults(&r, ImuSpec::adis16448());
+        (r, s)
+    }
+
+    #[test]
+    fn without_errors_the_true_arm_is_the_nominal_one() {
+        let (r, s) = r17();
+        assert_eq!(true_robot(&r, &s, 3), r);
+    }
+
+    #[test]
+    fn link_length_errors_move_joint_origins_along_their_offsets() {
+        let (r, mut s) = r17();
+        s.link_length_error_sigma_m = 1e-3;
+        let t = true_robot(&r, &s, 3);
+        assert_eq!(t, true_robot(&r, &s, 3), "same seed, same arm");
+        assert_ne!(t, true_robot(&r, &s, 4), "another seed, another arm");
+        let mut deltas = Vec::new();
+        for (a, b) in r.joints.iter().zip(&t.joints) {
+            assert_eq!(a.X_PJ.rotation, b.X_PJ.rotation, "{}", a.name);
+            let (pa, pb) = (a.X_PJ.translation.vector, b.X_PJ.translation.vector);
+            if pa.norm() == 0.0 {
+                assert_eq!(pb, pa);
+                continue;
+            }
+            // Parallel to the nominal offset (eps-scaled), length changed by δ.
+            assert!(
+                pa.cross(&pb).norm() <= 1e-12 * pa.norm() * pb.norm(),
+                "{}",
+                a.name
+            );
+            deltas.push(pb.norm() - pa.norm());
+        }
+        assert!(deltas.len() >= 5);
+        // δ ~ N(0, (1 mm)²): every one within 5 σ, and not all zero.
+        assert!(deltas.iter().all(|d| d.abs() < 5e-3), "{deltas:?}");
+        assert!(deltas.iter().any(|d| d.abs() > 1e-6), "{deltas:?}");
+    }
+
+    #[test]
+    fn a_payload_lumps_into_the_head_by_the_parallel_axis_theorem() {
+        let (r, mut s) = r17();
+        s.payload_kg = 0.7;
+        let t = true_robot(&r, &s, 0);
+        let h = r.head.unwrap();
+        let (a, b) = (&r.links[h], &t.links[h]);
+        let m = a.mass_kg + 0.7;
+        assert!((b.mass_kg - m).abs() <= 1e-12 * m);
+        let c = a.p_LCm * a.mass_kg / m;
+        assert!((b.p_LCm - c).norm() <= 1e-12);
+        // Inertia about the head origin O, two ways: the original body about O (the
+        // payload at O adds nothing there) vs the lumped body shifted from its centre.
+        let about_o = |i: &Matrix3<f64>, mass: f64, com: &Vector3<f64>| {
+            i + mass * (Matrix3::identity() * com.norm_squared() - com * com.transpose())
+        };
+        let want = about_o(&a.I_LCm_L, a.mass_kg, &a.p_LCm);
+        let got = about_o(&b.I_LCm_L, b.mass_kg, &b.p_LCm);
+        assert!((want - got).norm() <= 1e-12 * want.norm().max(1e-9));
+        // Other links are untouched.
+        for (l, (x, y)) in r.links.iter().zip(&t.links).enumerate() {
+            if l != h {
+                assert_eq!(x, y);
+            }
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! Image PNGs: the image in dB with axes in metres, a colour bar and object markers.
+
+use crate::raster::{self, Heatmap, RasterError};
+use planner::Vec3;
+use radar_model::{GridAxis, Image, WorldAxis};
+use sim_core::{RunProducts, Scene, Staging};
+use std::path::Path;
+
+/// PNG markers: (horizontal m, vertical m, label).
+type Markers = Vec<(f64, f64, String)>;
+
+/// Dynamic range shown in image PNGs (dB).
+pub const PNG_DYNAMIC_RANGE_DB: f32 = 30.0;
+
+fn to_db(v: &[f32], max: f32) -> Vec<f32> {
+    v.iter()
+        .map(|x| 20.0 * (x.max(f32::MIN_POSITIVE) / max).log10())
+        .collect()
+}
+
+/// A projection of a 3-D image: max over `drop` (array axis index), keeping the other two
+/// in order.
+fn max_projection(image: &Image, drop: usize) -> (Vec<f32>, [usize; 2]) {
+    let g = &image.grid;
+    let keep: Vec<usize> = (0..3).filter(|&k| k != drop).collect();
+    let shape = g.shape();
+    let (r, c) = (shape[keep[0]], shape[keep[1]]);
+    let mut out = vec![0f32; r * c];
+    for (k, v) in image.values.iter().enumerate() {
+        let idx = g.unravel(k);
+        let o = idx[keep[0]] * c + idx[keep[1]];
+        out[o] = out[o].max(*v);
+    }
+    (out, [keep[0], keep[1]])
+}
+
+/// Render an image as PNG: a 2-D image as it is; a 3-D one as maximum projections.
+pub fn write_image_png(
+    image: &Image,
+    markers: &[(Vec3, String)],
+    title: &str,
+    path: &Path,
+) -> Result<(), RasterError> {
+    let g = &image.grid;
+    let max = image.max().max(f32::MIN_POSITIVE);
+    let range = (-PNG_DYNAMIC_RANGE_DB, 0.0);
+    let label = |a: &GridAxis| format!("{} [m]", a.world.name());
+    let extent = |a: &GridAxis| (a.coord(0), a.coord(a.len.saturating_sub(1)));
+    let mk = |hw: WorldAxis, vw: WorldAxis| -> Markers {
+        markers
+            .iter()
+            .map(|(p, n)| (p[hw.index()], p[vw.index()], n.clone()))
+            .collect()
+    };
+    if g.axes.len() == 2 {
+        let (v_ax, h_ax) = (&g.axes[0], &g.axes[1]);
+        let db = to_db(&image.values, max);
+        let m = mk(h_ax.world, v_ax.world);
+        let (hl, vl) = (label(h_ax), label(v_ax));
+        return raster::save_png(
+            &[Heatmap {
+                values_db: &db,
+                rows: v_ax.len,
+                cols: h_ax.len,
+                h_range_m: extent(h_ax),
+                v_range_m: extent(v_ax),
+                h_label: &hl,
+                v_label: &vl,
+                title,
+                db_range: range,
+                markers: &m,
+            }],
+            path,
+        );
+    }
+    // 3-D: project along the slowest axis and along the middle one.
+    let views: Vec<(Vec<f32>, [usize; 2], String)> = [0usize, 1]
+        .iter()
+        .filter(|_| g.axes.len() == 3)
+        .map(|&drop| {
+            let (v, keep) = max_projection(image, drop);
+            let t = format!("{title}: max over {}", g.axes[drop].world.name());
+            (to_db(&v, max), keep, t)
+        })
+        .collect();
+    let labels: Vec<(String, String, Markers)> = views
+        .iter()
+        .map(|(_, keep, _)| {
+            let (va, ha) = (&g.axes[keep[0]], &g.axes[keep[1]]);
+            (label(ha), label(va), mk(ha.world, va.world))
+        })
+        .collect();
+    let panels: Vec<Heatmap<'_>> = views
+        .iter()
+        .zip(&labels)
+        .map(|((db, keep, t), (hl, vl, m))| {
+            let (va, ha) = (&g.axes[keep[0]], &g.axes[keep[1]]);
+            Heatmap {
+                values_db: db,
+                rows: va.len,
+                cols: ha.len,
+                h_range_m: extent(ha),
+                v_range_m: extent(va),
+                h_label: hl,
+                v_label: vl,
+                title: t,
+                db_range: range,
+                markers: m,
+            }
+        })
+        .collect();
+    raster::save_png(&panels, path)
+}
+
+/// Why a PNG could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("rendering {file}: {source}")]
+pub struct PngError {
+    /// The file.
+    pub file: String,
+    /// The cause.
+    pub source: RasterError,
+}
+
+/// `image.png` (and `slices.png`) of a run into a staging folder: each image in dB over
+/// [`PNG_DYNAMIC_RANGE_DB`], the scene's objects marked where they should image.
+pub fn stage_pngs(scene: &Scene, products: &RunProducts, staging: &Staging) -> Result<(), PngError> {
+    let markers: Vec<(Vec3, String)> = products
+        .objects
+        .iter()
+        .map(|o| {
+            let p = match o.reference {
+                radar_model::Reference::Point(p) => p,
+                radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
+            };
+            (p, o.name.clone())
+        })
+        .collect();
+    let name = &scene.spec.name;
+    let title = format!("{name} ({PNG_DYNAMIC_RANGE_DB} dB)");
+    let png = |stem: &str, image: &Image, title: &str| {
+        let file = format!("{stem}.png");
+        write_image_png(image, &markers, title, &staging.path(&file))
+            .map_err(|source| PngError { file, source })
+    };
+    png("image", &products.formed.image, &title)?;
+    if let Some(si) = &products.slices {
+        png("slices", si, &format!("{name} slices"))?;
+    }
+    Ok(())
+}
