@@ -2,8 +2,11 @@
 //! study table and summary) are bit-identical to the checked-in fingerprints in
 //! `tests/golden/outputs.json`, per instruction set of the imager.
 //!
-//! The fingerprints were taken before the crates were restructured (issue 11), so a
-//! refactor that moves code must keep every bit. A change that *means* to change outputs
+//! The fingerprints pin the outputs as they were before the crates were restructured
+//! (issue 11), so a refactor that moves code must keep every bit. (The .npy files' headers
+//! changed once, with the move to the `npyz` crate, from numpy's shape spelling `(4360, 64)`
+//! to npyz's `(4360, 64, )`, the same Python tuple; their data bytes were checked identical
+//! to the pre-restructure binary's with numpy before the fingerprints were re-taken.) A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
 //! `TWIN_BLESS=1 cargo test --release -p twin-tests --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ
@@ -85,8 +88,10 @@ fn strip_key(v: &mut serde_json::Value, key: &str) {
     }
 }
 
+/// `twin run` from the repository root (files record the scene path as given).
 fn run(scene: &Path, out: &Path, extra: &[&str]) {
     let o = twin()
+        .current_dir(repo())
         .arg("run")
         .arg(scene)
         .arg("--out")
@@ -103,17 +108,17 @@ fn outputs_match_their_fingerprints() {
     let root = repo();
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let suitcase = root.join("scenes/suitcase.toml");
+    let suitcase = Path::new("scenes/suitcase.toml");
     let mut got = BTreeMap::new();
 
-    run(&suitcase, &t.join("ideal"), &["--rig", "ideal"]);
+    run(suitcase, &t.join("ideal"), &["--rig", "ideal"]);
     run_files("suitcase-ideal", &t.join("ideal"), &mut got);
-    run(&suitcase, &t.join("twin"), &["--rig", "twin", "--seed", "11"]);
+    run(suitcase, &t.join("twin"), &["--rig", "twin", "--seed", "11"]);
     run_files("suitcase-twin", &t.join("twin"), &mut got);
-    run(&root.join("scenes/through_wall.toml"), &t.join("wall"), &[]);
+    run(Path::new("scenes/through_wall.toml"), &t.join("wall"), &[]);
     run_files("through-wall", &t.join("wall"), &mut got);
     // Range migration and two slices, from the suitcase with its imaging changed.
-    let text = std::fs::read_to_string(&suitcase).unwrap();
+    let text = std::fs::read_to_string(root.join(suitcase)).unwrap();
     let rma = text
         .replace(
             "algorithm = \"backprojection\"",
@@ -127,8 +132,9 @@ fn outputs_match_their_fingerprints() {
     run_files("suitcase-rma", &t.join("rma"), &mut got);
 
     let o = twin()
+        .current_dir(&root)
         .args(["mc"])
-        .arg(&suitcase)
+        .arg(suitcase)
         .args(["--runs", "4", "--seed", "5", "--quiet", "--out"])
         .arg(t.join("mc"))
         .args([

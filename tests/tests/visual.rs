@@ -219,10 +219,8 @@ fn no_rrd_writes_none_and_a_bad_url_is_refused() {
 fn twin_telemetry_samples_the_sensor_models() {
     let scene = sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap();
     let opts = sim_physics::SimOptions {
-        seed: None,
         rig: sim_physics::RigKind::Twin,
-        progress: false,
-        arm_cache: None,
+        ..Default::default()
     };
     let p = sim_physics::execute(&scene, &opts).unwrap();
     let tel = p

@@ -1,8 +1,9 @@
 //! What a study varies and measures: the `--vary` settings, the table's columns, the errors.
 
-use crate::keys::{self, KeyError};
+use crate::keys;
 use crate::table::{Kind, Schema, TableError};
-use serde::{Deserialize, Serialize};
+use sim_core::{RunError, SceneError};
+use std::path::PathBuf;
 
 /// Why a study could not run (a failed *run* is a row, not an error).
 #[derive(Debug, thiserror::Error)]

@@ -73,7 +73,7 @@ fn rig_name(r: RigKind) -> &'static str {
 }
 
 /// Options of [`run_study`].
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct StudyOptions<'a> {
     /// The scene file.
     pub scene: PathBuf,

@@ -1,7 +1,7 @@
 //! Line plots with percentile bands, as PNG, drawn with plotters on its bitmap backend: one
 //! curve per series (median line with point markers, the p10–p90 band shaded in the series'
 //! colour), "nice" axis ticks with labels and grid lines, axis titles, a title and a legend.
-//! Text is DejaVu Sans ([`crate::raster`]'s text), so titles may hold é, ∞, σ, µ.
+//! Text is DejaVu Sans (the text of [`crate::raster`]), so titles may hold é, ∞, σ, µ.
 //!
 //! Geometry: a 960 x 600 px plot (wider if the title or a legend line needs it), the legend
 //! rows below; the data range is padded by 5 % on each side (a degenerate range is widened to
@@ -10,21 +10,22 @@
 //! draws its interval as a 3 px vertical bar (visible where points share an x).
 //!
 //! Point labels (e.g. the setting a point stands for) are written in the series' colour on a
-//! light box. Each is placed by [`crate::raster::place_label`]: inside the plot area, clear
+//! light box. Each is placed by `raster::place_label`: inside the plot area, clear
 //! of every other label and every point marker, as close to its point as that allows and
 //! preferring places that cover no curve; one placed away from its point gets a thin leader
 //! line to it. A label that finds no free place at all is left out rather than drawn over
-//! another ([`point_labels`] reports which).
+//! another.
 
 use crate::raster::{
-    Area, Rect, TEXT_PX, canvas, draw_error, fill, frame, nice_ticks, place_label,
-    px,
+    Area, Rect, TEXT_PX, canvas, draw_error, fill, frame, nice_ticks, place_label, px,
     text::{self, FontError, TextError, TextStyle},
 };
 use image::RgbImage;
 use plotters::coord::CoordTranslate;
 use plotters::coord::types::RangedCoordf64;
-use plotters::prelude::{BLACK, Cartesian2d, Color, LineSeries, PathElement, Polygon, RGBColor};
+use plotters::prelude::{
+    BLACK, Cartesian2d, Color, LineSeries, PathElement, Polygon, RGBColor, Rectangle, WHITE,
+};
 use std::path::{Path, PathBuf};
 
 /// One curve: per point x, the median of y and its 10th and 90th percentiles.
@@ -231,12 +232,7 @@ fn geometry(plot: &LinePlot<'_>) -> Result<Geometry, PlotError> {
         .max(legend_w + left + RIGHT)
         .max(text::width(plot.title, TEXT_PX)? + 20);
     let height = PLOT_H + legend.len() as i64 * (line_h + 6) + 20;
-    let area = Rect {
-        x: left,
-        y: TOP,
-        w: width - left - RIGHT,
-        h: PLOT_H - TOP - BOTTOM,
-    };
+    let area = Rect::new(left, TOP, width - left - RIGHT, PLOT_H - TOP - BOTTOM);
     let coord = Coord::new(
         x0..x1,
         y0..y1,
@@ -308,12 +304,7 @@ fn point_labels(plot: &LinePlot<'_>, g: &Geometry) -> Result<Vec<(PlacedLabel, b
         }
     }
     let covered = |r: Rect| samples.iter().filter(|&&(x, y)| r.contains(x, y)).count() as f64;
-    let bounds = Rect {
-        x: g.area.x + 2,
-        y: g.area.y + 2,
-        w: g.area.w - 4,
-        h: g.area.h - 4,
-    };
+    let bounds = Rect::new(g.area.x + 2, g.area.y + 2, g.area.w - 4, g.area.h - 4);
     let style = TextStyle::new(LABEL_PX, BLACK);
     let mut out = Vec::new();
     for (si, (s, pts)) in plot.series.iter().zip(&points).enumerate() {
@@ -324,12 +315,7 @@ fn point_labels(plot: &LinePlot<'_>, g: &Geometry) -> Result<Vec<(PlacedLabel, b
             let (w, h) = text::measure(label, style)?;
             let size = (w + 2 * LABEL_PAD, h + 2 * LABEL_PAD);
             let found = place_label(bounds, (x, y), size, 6, &taken, |r| 4.0 * covered(r));
-            let rect = found.unwrap_or(Rect {
-                x: x + 6,
-                y: y - size.1 / 2,
-                w: size.0,
-                h: size.1,
-            });
+            let rect = found.unwrap_or(Rect::new(x + 6, y - size.1 / 2, size.0, size.1));
             if found.is_some() {
                 taken.push(rect);
             }
@@ -371,16 +357,16 @@ fn draw(
     // Grid lines, ticks and tick labels.
     for t in &nice_ticks(g.x_range.0, g.x_range.1) {
         let (x, _) = g.to_px(t.value, g.y_range.0);
-        fill(root, Rect { x, y: area.y, w: 1, h: area.h }, GRID)?;
-        fill(root, Rect { x, y: area.bottom(), w: 1, h: 6 }, BLACK)?;
+        fill(root, Rect::new(x, area.y, 1, area.h), GRID)?;
+        fill(root, Rect::new(x, area.bottom(), 1, 6), BLACK)?;
         let tw = text::width(&t.label, TEXT_PX)?;
         text::draw(root, &t.label, black, x - tw / 2, area.bottom() + 9)?;
     }
     let mut widest = 0;
     for t in &nice_ticks(g.y_range.0, g.y_range.1) {
         let (_, y) = g.to_px(g.x_range.0, t.value);
-        fill(root, Rect { x: area.x, y, w: area.w, h: 1 }, GRID)?;
-        fill(root, Rect { x: area.x - 6, y, w: 6, h: 1 }, BLACK)?;
+        fill(root, Rect::new(area.x, y, area.w, 1), GRID)?;
+        fill(root, Rect::new(area.x - 6, y, 6, 1), BLACK)?;
         let tw = text::width(&t.label, TEXT_PX)?;
         widest = widest.max(tw);
         text::draw(root, &t.label, black, area.x - 10 - tw, y - g.line_h / 2)?;
@@ -392,7 +378,11 @@ fn draw(
         for k in (0..s.x.len()).filter(|&k| ok(k)) {
             let (xa, la) = g.to_px(s.x[k], s.p10[k]);
             let (_, ha) = g.to_px(s.x[k], s.p90[k]);
-            fill(root, Rect { x: xa - 1, y: ha.min(la), w: 3, h: (la - ha).abs() + 1 }, light(colour(i)))?;
+            fill(
+                root,
+                Rect::new(xa - 1, ha.min(la), 3, (la - ha).abs() + 1),
+                light(colour(i)),
+            )?;
             if k + 1 < s.x.len() && ok(k + 1) {
                 let quad = vec![
                     (s.x[k], s.p10[k]),
@@ -435,11 +425,8 @@ fn draw(
             root.draw(&PathElement::new(path, c.mix(0.7).stroke_width(1)))
                 .map_err(draw_error)?;
         }
-        root.draw(&plotters::prelude::Rectangle::new(
-            r.corners(),
-            plotters::prelude::WHITE.mix(0.8).filled(),
-        ))
-        .map_err(draw_error)?;
+        root.draw(&Rectangle::new(r.corners(), WHITE.mix(0.8).filled()))
+            .map_err(draw_error)?;
         let label = &plot.series[l.series].point_labels[l.point];
         text::draw(
             root,
@@ -453,18 +440,30 @@ fn draw(
     let tw = text::width(plot.title, TEXT_PX)?;
     text::draw(root, plot.title, black, (g.width - tw) / 2, 14)?;
     let xw = text::width(plot.x_label, TEXT_PX)?;
-    text::draw(root, plot.x_label, black, area.x + (area.w - xw) / 2, area.bottom() + 40)?;
+    text::draw(
+        root,
+        plot.x_label,
+        black,
+        area.x + (area.w - xw) / 2,
+        area.bottom() + 40,
+    )?;
     let yw = text::width(plot.y_label, TEXT_PX)?;
     let yx = (area.x - 20 - widest - g.line_h).max(2);
-    text::draw(root, plot.y_label, black.up(), yx, area.y + (area.h - yw) / 2)?;
+    text::draw(
+        root,
+        plot.y_label,
+        black.up(),
+        yx,
+        area.y + (area.h - yw) / 2,
+    )?;
     // Legend below: a swatch of band and line per series.
     let row_h = g.line_h + 6;
     for (i, r) in g.legend.iter().enumerate() {
         let y = PLOT_H + 4 + i as i64 * row_h;
         if i < plot.series.len() {
             let c = colour(i);
-            fill(root, Rect { x: area.x, y: y + 2, w: 28, h: g.line_h - 4 }, light(c))?;
-            fill(root, Rect { x: area.x, y: y + g.line_h / 2 - 1, w: 28, h: 3 }, c)?;
+            fill(root, Rect::new(area.x, y + 2, 28, g.line_h - 4), light(c))?;
+            fill(root, Rect::new(area.x, y + g.line_h / 2 - 1, 28, 3), c)?;
         }
         text::draw(root, r, black, area.x + 36, y)?;
     }
@@ -541,7 +540,9 @@ mod tests {
     fn crowded() -> Vec<Series> {
         let xs = vec![0.0, 0.0, 0.02, 1.0, 1.0, 0.98, 0.5, 0.5, 0.51];
         let ys = vec![0.0, 1.0, 0.02, 0.0, 1.0, 0.99, 1.0, 0.0, 0.01];
-        let labels: Vec<String> = (0..xs.len()).map(|i| format!("{:.2e}", 1e-4 * i as f64)).collect();
+        let labels: Vec<String> = (0..xs.len())
+            .map(|i| format!("{:.2e}", 1e-4 * i as f64))
+            .collect();
         let a = Series {
             label: "errors.phase_center_sigma_m [m]: 0 to 0.001".into(),
             x: xs.clone(),
@@ -567,17 +568,35 @@ mod tests {
         let g = geometry(&p).unwrap();
         let labels = point_labels(&p, &g).unwrap();
         assert_eq!(labels.len(), 18);
-        let placed: Vec<&PlacedLabel> = labels.iter().filter(|(_, ok)| *ok).map(|(l, _)| l).collect();
-        assert!(placed.len() >= 16, "only {} of 18 labels placed", placed.len());
+        let placed: Vec<&PlacedLabel> = labels
+            .iter()
+            .filter(|(_, ok)| *ok)
+            .map(|(l, _)| l)
+            .collect();
+        assert!(
+            placed.len() >= 16,
+            "only {} of 18 labels placed",
+            placed.len()
+        );
         let markers: Vec<Rect> = s
             .iter()
             .flat_map(|s| median_points(&g, s))
             .map(|(_, x, y)| Rect::around(x, y, MARKER_HALF))
             .collect();
         for (i, l) in placed.iter().enumerate() {
-            assert!(l.rect.inside(g.area), "label {:?} leaves the frame {:?}", l.rect, g.area);
+            assert!(
+                l.rect.inside(g.area),
+                "label {:?} leaves the frame {:?}",
+                l.rect,
+                g.area
+            );
             for o in &placed[i + 1..] {
-                assert!(!l.rect.intersects(o.rect), "{:?} and {:?} overlap", l.rect, o.rect);
+                assert!(
+                    !l.rect.intersects(o.rect),
+                    "{:?} and {:?} overlap",
+                    l.rect,
+                    o.rect
+                );
             }
             for m in &markers {
                 assert!(!l.rect.intersects(*m), "{:?} covers a marker {m:?}", l.rect);
@@ -585,8 +604,14 @@ mod tests {
         }
         // A label's box holds its text: measured at the label size, plus padding.
         let (w, h) = text::measure("0.00e0", TextStyle::new(LABEL_PX, BLACK)).unwrap();
-        let first = placed.iter().find(|l| l.series == 0 && l.point == 0).unwrap();
-        assert_eq!((first.rect.w, first.rect.h), (w + 2 * LABEL_PAD, h + 2 * LABEL_PAD));
+        let first = placed
+            .iter()
+            .find(|l| l.series == 0 && l.point == 0)
+            .unwrap();
+        assert_eq!(
+            (first.rect.w, first.rect.h),
+            (w + 2 * LABEL_PAD, h + 2 * LABEL_PAD)
+        );
     }
 
     #[test]
@@ -607,14 +632,13 @@ mod tests {
     #[test]
     fn a_non_ascii_title_renders() {
         let s = [series()];
-        let with = |title: &'static str| {
-            render(&LinePlot {
-                title,
-                ..plot(&s)
-            })
-            .unwrap()
-        };
-        let (empty, greek, ascii) = (with(""), with("σ_φ = 5 µm, é, ∞"), with("s_f = 5 um, e, 8"));
+        let with = |title: &'static str| render(&LinePlot { title, ..plot(&s) }).unwrap();
+        // Only non-ASCII; and the same count of characters the font lacks (its .notdef box).
+        let (empty, greek, missing) = (
+            with(""),
+            with("é ∞ σ µ"),
+            with("\u{E000} \u{E001} \u{E002} \u{E003}"),
+        );
         let band = |img: &RgbImage| -> Vec<[u8; 3]> {
             (0..TOP as u32 - 5)
                 .flat_map(|y| (0..img.width()).map(move |x| (x, y)))
@@ -622,9 +646,13 @@ mod tests {
                 .collect()
         };
         assert!(band(&empty).iter().all(|p| *p == [255, 255, 255]));
-        let inked = band(&greek).iter().filter(|p| **p != [255, 255, 255]).count();
-        assert!(inked > 100, "{inked}");
-        assert_ne!(band(&greek), band(&ascii));
+        let inked = band(&greek)
+            .iter()
+            .filter(|p| **p != [255, 255, 255])
+            .count();
+        assert!(inked > 50, "{inked}");
+        assert_ne!(band(&greek), band(&missing));
+        assert_eq!(greek.dimensions(), empty.dimensions());
     }
 
     #[test]

@@ -124,7 +124,11 @@ pub struct PngError {
 
 /// `image.png` (and `slices.png`) of a run into a staging folder: each image in dB over
 /// [`PNG_DYNAMIC_RANGE_DB`], the scene's objects marked where they should image.
-pub fn stage_pngs(scene: &Scene, products: &RunProducts, staging: &Staging) -> Result<(), PngError> {
+pub fn stage_pngs(
+    scene: &Scene,
+    products: &RunProducts,
+    staging: &Staging,
+) -> Result<(), PngError> {
     let markers: Vec<(Vec3, String)> = products
         .objects
         .iter()

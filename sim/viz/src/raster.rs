@@ -1,7 +1,7 @@
 //! SAR image panels as PNG, drawn with plotters on its bitmap backend: heatmaps in dB with
 //! axes in metres, "nice" tick labels, a shared colour bar, titles and object markers; and
 //! what the line plots ([`crate::plot`]) share with them: the colour map, the ticks, the
-//! text ([`text`]: a TrueType font) and the collision-avoiding placement of labels.
+//! text (module `text`: a TrueType font) and the collision-avoiding placement of labels.
 //!
 //! Geometry: each panel keeps its true aspect ratio (metres per pixel are equal horizontally
 //! and vertically), the larger plot dimension is [`TARGET_PLOT_PX`] pixels, larger vertical
@@ -11,18 +11,18 @@
 //! colour range); NaN samples are drawn grey. The colour map is matplotlib's viridis (256
 //! entries). Markers are white open circles with a centre cross, outlined in black, drawn
 //! clipped to the plot; their labels (white with a black halo) are placed inside the plot
-//! where they cover no other label or marker ([`place_label`]).
+//! where they cover no other label or marker (`place_label`).
 
 pub(crate) mod text;
 
 use image::{Rgb, RgbImage};
 use plotters::coord::Shift;
 use plotters::prelude::{
-    BLACK, BitMapBackend, BitMapElement, Circle, Color, DrawingArea, IntoDrawingArea,
-    PathElement, RGBColor, Rectangle, WHITE,
+    BLACK, BitMapBackend, BitMapElement, Circle, Color, DrawingArea, IntoDrawingArea, PathElement,
+    RGBColor, Rectangle, WHITE,
 };
 use std::path::{Path, PathBuf};
-use text::{Dir, TextStyle};
+use text::TextStyle;
 
 /// Size in pixels of the larger plot dimension of each panel (the other follows the aspect).
 pub const TARGET_PLOT_PX: u32 = 600;
@@ -247,6 +247,10 @@ pub(crate) struct Rect {
 }
 
 impl Rect {
+    pub(crate) const fn new(x: i64, y: i64, w: i64, h: i64) -> Self {
+        Self { x, y, w, h }
+    }
+
     pub(crate) fn right(self) -> i64 {
         self.x.saturating_add(self.w)
     }
@@ -328,13 +332,13 @@ pub(crate) fn place_label(
             (cx - d * 7 / 10 - w, cy + d * 7 / 10),
         ];
         for (order, (x, y)) in candidates.into_iter().enumerate() {
-            let r = Rect {
-                x: x.min(bounds.right() - w).max(bounds.x),
-                y: y.min(bounds.bottom() - h).max(bounds.y),
+            let r = Rect::new(
+                x.min(bounds.right() - w).max(bounds.x),
+                y.min(bounds.bottom() - h).max(bounds.y),
                 w,
                 h,
-            };
-            if taken.iter().any(|t| t.intersects(r)) {
+            );
+            if !r.inside(bounds) || taken.iter().any(|t| t.intersects(r)) {
                 continue;
             }
             let dx = (cx - cx.clamp(r.x, r.right() - 1)) as f64;
@@ -558,12 +562,7 @@ fn layout(panels: &[Heatmap<'_>]) -> Result<Layout, RasterError> {
             left = left.max(half_excess);
             right = right.max(half_excess);
         }
-        let plot = Rect {
-            x: x.saturating_add(left),
-            y: top,
-            w: plot_w,
-            h: plot_h,
-        };
+        let plot = Rect::new(x.saturating_add(left), top, plot_w, plot_h);
         out_panels.push(PanelLayout {
             v_label_x: plot.x - axis_left - v_label_w,
             plot,
@@ -586,12 +585,7 @@ fn layout(panels: &[Heatmap<'_>]) -> Result<Layout, RasterError> {
             let (lo, hi) = panel.db_range;
             let ticks = nice_ticks(f64::from(lo), f64::from(hi));
             let bar_h = group_plot_h.max(MIN_BAR_H);
-            let rect = Rect {
-                x: x.saturating_add(PAD),
-                y: top,
-                w: BAR_W,
-                h: bar_h,
-            };
+            let rect = Rect::new(x.saturating_add(PAD), top, BAR_W, bar_h);
             let label_w = max_label_width(&ticks)?.max(text_w("dB")? / 2);
             x = rect
                 .right()
@@ -778,12 +772,7 @@ pub(crate) fn fill(area: &Area<'_>, r: Rect, color: RGBColor) -> Result<(), Stri
 
 /// A 1-px frame just outside `r`.
 pub(crate) fn frame(area: &Area<'_>, r: Rect, color: RGBColor) -> Result<(), String> {
-    let outer = Rect {
-        x: r.x - 1,
-        y: r.y - 1,
-        w: r.w + 2,
-        h: r.h + 2,
-    };
+    let outer = Rect::new(r.x - 1, r.y - 1, r.w + 2, r.h + 2);
     area.draw(&Rectangle::new(outer.corners(), color.stroke_width(1)))
         .map_err(draw_error)
 }
@@ -801,10 +790,7 @@ fn blit(
             bytes.extend_from_slice(&f(x, y).0);
         }
     }
-    let size = (
-        u32::try_from(w).unwrap_or(0),
-        u32::try_from(h).unwrap_or(0),
-    );
+    let size = (u32::try_from(w).unwrap_or(0), u32::try_from(h).unwrap_or(0));
     let element = BitMapElement::with_owned_buffer((px(x0), px(y0)), size, bytes)
         .ok_or_else(|| "bitmap of the wrong size".to_owned())?;
     area.draw(&element).map_err(draw_error)
@@ -852,11 +838,17 @@ fn draw_panel(root: &Area<'_>, panel: &Heatmap<'_>, lay: &PanelLayout) -> Result
     let mut last_right = i64::MIN;
     for tick in &lay.h_ticks {
         let tx = plot.x + world_to_px(h, tick.value, plot.w, true);
-        fill(root, Rect { x: tx, y: plot.bottom() + 1, w: 1, h: TICK_LEN }, BLACK)?;
+        fill(root, Rect::new(tx, plot.bottom() + 1, 1, TICK_LEN), BLACK)?;
         let tw = text_w(&tick.label)?;
         let lx = tx - tw / 2;
         if lx > last_right.saturating_add(6) {
-            text::draw(root, &tick.label, black, lx, plot.bottom() + 1 + TICK_LEN + TICK_GAP)?;
+            text::draw(
+                root,
+                &tick.label,
+                black,
+                lx,
+                plot.bottom() + 1 + TICK_LEN + TICK_GAP,
+            )?;
             last_right = lx + tw;
         }
     }
@@ -864,7 +856,11 @@ fn draw_panel(root: &Area<'_>, panel: &Heatmap<'_>, lay: &PanelLayout) -> Result
     let mut last_top = i64::MAX;
     for tick in &lay.v_ticks {
         let ty = plot.y + world_to_px(v, tick.value, plot.h, false);
-        fill(root, Rect { x: plot.x - 1 - TICK_LEN, y: ty, w: TICK_LEN, h: 1 }, BLACK)?;
+        fill(
+            root,
+            Rect::new(plot.x - 1 - TICK_LEN, ty, TICK_LEN, 1),
+            BLACK,
+        )?;
         let tw = text_w(&tick.label)?;
         let ly = ty - line_h / 2;
         if ly + line_h + 2 < last_top {
@@ -889,8 +885,16 @@ fn draw_panel(root: &Area<'_>, panel: &Heatmap<'_>, lay: &PanelLayout) -> Result
 
 /// Markers of a panel, on a canvas the size of its plot (coordinates relative to the plot):
 /// symbols first, then labels where they cover no other label or symbol.
-fn draw_markers(area: &Area<'_>, panel: &Heatmap<'_>, lay: &PanelLayout) -> Result<(), RasterError> {
-    let local = Rect { x: 0, y: 0, ..lay.plot };
+fn draw_markers(
+    area: &Area<'_>,
+    panel: &Heatmap<'_>,
+    lay: &PanelLayout,
+) -> Result<(), RasterError> {
+    let local = Rect {
+        x: 0,
+        y: 0,
+        ..lay.plot
+    };
     let centres: Vec<((i64, i64), &str)> = panel
         .markers
         .iter()
@@ -985,10 +989,16 @@ fn draw_colour_bar(root: &Area<'_>, bar: &BarLayout) -> Result<(), RasterError> 
     let mut last_top = i64::MAX;
     for tick in &bar.ticks {
         let ty = r.y + world_to_px(&axis, tick.value, r.h, false);
-        fill(root, Rect { x: r.right() + 1, y: ty, w: TICK_LEN, h: 1 }, BLACK)?;
+        fill(root, Rect::new(r.right() + 1, ty, TICK_LEN, 1), BLACK)?;
         let ly = ty - line_h / 2;
         if ly + line_h + 2 < last_top {
-            text::draw(root, &tick.label, black, r.right() + 1 + TICK_LEN + TICK_GAP, ly)?;
+            text::draw(
+                root,
+                &tick.label,
+                black,
+                r.right() + 1 + TICK_LEN + TICK_GAP,
+                ly,
+            )?;
             last_top = ly;
         }
     }
@@ -1063,7 +1073,6 @@ const VIRIDIS: [[u8; 3]; 256] = [
     [246, 230, 32], [248, 230, 33], [251, 231, 35], [253, 231, 37],
 ];
 
-
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -1121,12 +1130,13 @@ mod tests {
         };
         let lay = layout(&[titled]).unwrap();
         let plot = lay.panels[0].plot;
-        let band = Rect {
-            x: 0,
-            y: 0,
-            w: lay.width,
-            h: plot.y - 1,
-        };
+        // The title line (tick labels at the top of the plot reach a little above it).
+        let band = Rect::new(
+            0,
+            0,
+            lay.width,
+            plot.y - text::line_height(TEXT_PX).unwrap() / 2 - 2,
+        );
         let (a, b) = (render(&[titled]).unwrap(), render(&[untitled]).unwrap());
         assert_eq!(a.dimensions(), b.dimensions());
         assert!(non_white(&a, band) > 100, "no title ink");
@@ -1136,23 +1146,17 @@ mod tests {
             ..band
         };
         assert_eq!(non_white(&b, left_of_bar), 0);
-        // A title of unknown glyphs (boxes) would still differ; so check that the accented
-        // and Greek letters differ from their ASCII look-alikes.
-        let ascii = Heatmap {
-            title: "Ecran 8: s = 5 um",
+        // Not the font's .notdef boxes: real glyphs.
+        let missing = Heatmap {
+            title: "\u{E000}cran \u{E001}: \u{E002} = 5 \u{E003}m",
             ..titled
         };
-        assert_ne!(render(&[ascii]).unwrap().as_raw(), a.as_raw());
+        assert_ne!(render(&[missing]).unwrap().as_raw(), a.as_raw());
     }
 
     #[test]
     fn marker_labels_stay_inside_the_plot_and_apart() {
-        let plot = Rect {
-            x: 0,
-            y: 0,
-            w: 300,
-            h: 200,
-        };
+        let plot = Rect::new(0, 0, 300, 200);
         // Markers at the corners, at the edges and in a tight cluster.
         let pts = [
             (1, 1),
@@ -1175,7 +1179,11 @@ mod tests {
             .collect();
         let boxes = marker_label_boxes(plot, &centres).unwrap();
         let placed: Vec<Rect> = boxes.iter().flatten().copied().collect();
-        assert!(placed.len() >= 7, "only {} of 9 labels placed", placed.len());
+        assert!(
+            placed.len() >= 7,
+            "only {} of 9 labels placed",
+            placed.len()
+        );
         for (i, r) in placed.iter().enumerate() {
             assert!(r.inside(plot), "label {r:?} leaves the plot {plot:?}");
             for o in &placed[i + 1..] {
@@ -1190,18 +1198,27 @@ mod tests {
 
     #[test]
     fn neighbouring_labels_do_not_overlap() {
-        let plot = Rect {
-            x: 0,
-            y: 0,
-            w: 600,
-            h: 400,
-        };
-        let centres = [((200, 200), "sphere1"), ((240, 200), "sphere2")];
+        let plot = Rect::new(0, 0, 600, 400);
+        // Two markers 40 px apart (the label of the first cannot go right), and a lone one.
+        let centres = [
+            ((200, 200), "sphere1"),
+            ((240, 200), "sphere2"),
+            ((400, 300), "plate"),
+        ];
         let b = marker_label_boxes(plot, &centres).unwrap();
-        let (a, b) = (b[0].unwrap(), b[1].unwrap());
+        let (a, b, c) = (b[0].unwrap(), b[1].unwrap(), b[2].unwrap());
         assert!(!a.intersects(b), "{a:?} and {b:?} overlap");
-        // The first label is right of its marker, as close as the symbol allows.
-        assert!(a.x > 200 && a.x < 200 + 2 * MARKER_REACH + 8, "{a:?}");
+        for r in [a, b, c] {
+            for ((x, y), _) in centres {
+                assert!(
+                    !r.intersects(Rect::around(x, y, MARKER_REACH)),
+                    "{r:?} on ({x}, {y})"
+                );
+            }
+        }
+        // The lone label is right of its marker, as close as the symbol allows, centred.
+        assert_eq!(c.x, 400 + MARKER_REACH + 4, "{c:?}");
+        assert!((c.y + c.h / 2 - 300).abs() <= 1, "{c:?}");
     }
 
     #[test]
@@ -1233,11 +1250,17 @@ mod tests {
                     && i64::from(y) >= plot.y - 6
                     && i64::from(y) < plot.y;
                 if near {
-                    assert!(c == [255, 255, 255] || c == [0, 0, 0], "spill at ({x}, {y}): {c:?}");
+                    assert!(
+                        c == [255, 255, 255] || c == [0, 0, 0],
+                        "spill at ({x}, {y}): {c:?}"
+                    );
                 }
             }
         }
-        assert!(white_inside > 100, "markers and labels drawn: {white_inside}");
+        assert!(
+            white_inside > 100,
+            "markers and labels drawn: {white_inside}"
+        );
     }
 
     #[test]

@@ -247,7 +247,10 @@ mod tests {
             for text in ["Éjpy∞σµ|", "fjord_(x) [m]", "0.25", "AV Wa Té"] {
                 let (w, h) = measure(text, style).unwrap();
                 let (x0, y0, x1, y1) = ink(text, style).expect("ink");
-                assert!(x0 >= 20 && y0 >= 30, "{text:?} {dir:?}: ink starts before the box");
+                assert!(
+                    x0 >= 20 && y0 >= 30,
+                    "{text:?} {dir:?}: ink starts before the box"
+                );
                 assert!(
                     x1 < 20 + w && y1 < 30 + h,
                     "{text:?} {dir:?}: ink ({x1}, {y1}) past the box {w} x {h}"
@@ -257,7 +260,10 @@ mod tests {
                     Dir::Right => (x1 - x0 + 1, w),
                     Dir::Up => (y1 - y0 + 1, h),
                 };
-                assert!(box_along - ink_along <= 6, "{text:?}: {box_along} vs {ink_along}");
+                assert!(
+                    box_along - ink_along <= 6,
+                    "{text:?}: {box_along} vs {ink_along}"
+                );
             }
         }
     }
@@ -268,10 +274,16 @@ mod tests {
         let b = width("pose error pose error", 17.0).unwrap();
         assert!((b - 2 * a).abs() <= 8, "{a} {b}");
         assert_eq!(width("", 17.0).unwrap(), 0);
-        // é, ∞, σ, µ have real glyphs: each draws ink of its own.
-        for c in ["é", "∞", "σ", "µ"] {
-            assert!(ink(c, TextStyle::new(20.0, BLACK)).is_some(), "{c}");
+        // é, ∞, σ, µ have real glyphs (not the font's .notdef box, glyph 0) and draw ink.
+        let font = face().unwrap();
+        for c in ['é', '∞', 'σ', 'µ', 'φ', '±'] {
+            assert_ne!(font.glyph_id(c).0, 0, "{c} missing from the font");
+            assert!(
+                ink(&c.to_string(), TextStyle::new(20.0, BLACK)).is_some(),
+                "{c}"
+            );
         }
+        assert_eq!(font.glyph_id('\u{E000}').0, 0);
         assert!(line_height(17.0).unwrap() >= 17);
     }
 }
