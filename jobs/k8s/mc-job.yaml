@@ -6,10 +6,12 @@
 #   kubectl wait --for=condition=complete job/twin-mc --timeout=4h
 #   kubectl apply -f jobs/k8s/mc-merge-job.yaml    # the merge (twin-mc-merge)
 #
-# The image is any image with `twin` on PATH and the repository's scenes/ in /work (e.g.
-# built FROM rust with `cargo install --path sim`); the PVC `twin-mc` must be
-# ReadWriteMany so every pod sees /out. N in --shard must equal `completions`. A pod that
-# is retried resumes its shard (--resume) without redoing finished runs.
+# The image is the repository's Containerfile (jobs/CONTAINER.md: build, push, and set
+# `image:` below to REGISTRY/twin:VERSION): `twin` on PATH, scenes/ and robots/ in
+# /opt/twin (its WORKDIR), user 10001. The PVC `twin-mc` must be ReadWriteMany so every pod
+# sees /out; fsGroup makes it writable for that user. N in --shard must equal
+# `completions`. A pod that is retried resumes its shard (--resume) without redoing
+# finished runs.
 apiVersion: batch/v1
 kind: Job
 metadata:
@@ -22,10 +24,12 @@ spec:
   template:
     spec:
       restartPolicy: Never
+      securityContext: { runAsNonRoot: true, runAsUser: 10001, runAsGroup: 10001, fsGroup: 10001 }
       containers:
         - name: twin
           image: twin:latest
-          workingDir: /work
+          imagePullPolicy: IfNotPresent
+          workingDir: /opt/twin
           env:
             - name: RAYON_NUM_THREADS
               value: "2"

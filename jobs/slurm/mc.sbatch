@@ -8,7 +8,8 @@
 # Rows do not depend on the shard count or the thread count, so the merged table is the
 # one an unsharded study would write (wall_s aside). A task that is preempted or requeued
 # resumes its shard (--resume) without redoing finished runs. Run from the repository
-# root with `twin` on PATH (cargo install --path sim), or set TWIN.
+# root with `twin` on PATH, or set TWIN (e.g. TWIN=target/release/twin after
+# `cargo build --release --locked --bin twin`).
 #SBATCH --job-name=twin-mc
 #SBATCH --array=0-7
 #SBATCH --cpus-per-task=2

@@ -447,7 +447,10 @@ impl<'a> InverseKinematics<'a> {
                     .iter()
                     .enumerate()
                     .map(|(i, &v)| {
-                        let (lo, hi) = self.robot.limits(i).map_or((-PI, PI), |l| (l.lower, l.upper));
+                        let (lo, hi) = self
+                            .robot
+                            .limits(i)
+                            .map_or((-PI, PI), |l| (l.lower, l.upper));
                         wrap_into(v, seed[i], lo, hi)
                     })
                     .collect();

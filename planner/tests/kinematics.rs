@@ -214,7 +214,9 @@ fn ik_round_trip_on_random_reachable_targets() {
         let seed = random_q(&r, &mut rng);
         let s = InverseKinematics::new(&r).solve(&target, &seed).unwrap();
         assert_eq!(s.method, IkMethod::Analytic, "case {n}");
-        let q = InverseKinematics::new(&r).solve_checked(&target, &seed, &tol).unwrap();
+        let q = InverseKinematics::new(&r)
+            .solve_checked(&target, &seed, &tol)
+            .unwrap();
         r.check_limits(&q).unwrap();
         let Y = r.head_pose(&q).unwrap();
         assert!(
@@ -274,7 +276,9 @@ fn boresight_and_roll_targets() {
         let roll = z_H.dot(&-y0).atan2(z_H.dot(&z0));
         let t = HeadTarget::from_boresight(p, d * 3.0, roll).unwrap();
         assert!(t.R_BH.angle_to(&X.rotation) < 1e-12, "case {n}");
-        let q = InverseKinematics::new(&r).solve_checked(&t, &posture, &tol).unwrap();
+        let q = InverseKinematics::new(&r)
+            .solve_checked(&t, &posture, &tol)
+            .unwrap();
         let Y = r.head_pose(&q).unwrap();
         assert!((Y.translation.vector - p).norm() < 1e-9, "case {n}");
         assert!(Y.rotation.angle_to(&X.rotation) < 1e-9, "case {n}");

@@ -31,9 +31,10 @@ mod waveform;
 
 pub use antenna::{Antenna, HornPattern};
 pub use backprojection::{
-    BackprojectionPulse, RunningBackprojection, Slab, backproject, backproject_reference, backproject_reference_voxels,
-    backproject_reference_voxels_through, backproject_through, backproject_voxels,
-    SIMD_CAP_VAR, backproject_voxels_through, backprojection_simd, poly_sin_cos,
+    BackprojectionPulse, RunningBackprojection, SIMD_CAP_VAR, Slab, backproject,
+    backproject_reference, backproject_reference_voxels, backproject_reference_voxels_through,
+    backproject_through, backproject_voxels, backproject_voxels_through, backprojection_simd,
+    poly_sin_cos,
 };
 pub use echo::{
     EchoModel, NoiseSpec, SPHERE_RAY_MIN_KA, sphere_backscatter_model, sphere_creeping_factor,

@@ -7,10 +7,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use radar_model::{
-    BackprojectionPulse, Complex32, RunningBackprojection, Complex64, Grid, GridAxis, RadarError, RangeCompressor,
-    SPEED_OF_LIGHT_MPS, Slab, Vec3, Waveform, Window, WorldAxis, backproject,
-    backproject_reference, backproject_reference_voxels, backproject_reference_voxels_through,
-    backproject_through, backproject_voxels, poly_sin_cos,
+    BackprojectionPulse, Complex32, Complex64, Grid, GridAxis, RadarError, RangeCompressor,
+    RunningBackprojection, SPEED_OF_LIGHT_MPS, Slab, Vec3, Waveform, Window, WorldAxis,
+    backproject, backproject_reference, backproject_reference_voxels,
+    backproject_reference_voxels_through, backproject_through, backproject_voxels, poly_sin_cos,
 };
 use std::f64::consts::TAU;
 
@@ -325,8 +325,11 @@ fn running_image_in_batches_is_bit_identical_to_all_pulses_at_once() {
                 None => backproject(&rc, &ps, &grid, &|_| {}).unwrap(),
             };
             for batch in [1, 7, 40, ps.len()] {
-                let mut run =
-                    RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, through);
+                let mut run = RunningBackprojection::new(
+                    RangeCompressor::new(wf, Window::Hann, 8),
+                    &grid,
+                    through,
+                );
                 assert_eq!(run.pulses(), 0);
                 assert!(run.image().iter().all(|z| z.norm() == 0.0));
                 for b in ps.chunks(batch) {
@@ -337,8 +340,11 @@ fn running_image_in_batches_is_bit_identical_to_all_pulses_at_once() {
                 assert!(run.image() == whole, "batch {batch}, slab {through:?}");
             }
             // Half the pulses is a different (weaker) image: the comparison above can fail.
-            let mut half =
-                RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, through);
+            let mut half = RunningBackprojection::new(
+                RangeCompressor::new(wf, Window::Hann, 8),
+                &grid,
+                through,
+            );
             half.add(&ps[..ps.len() / 2]).unwrap();
             assert!(half.image() != whole);
         }
@@ -347,7 +353,8 @@ fn running_image_in_batches_is_bit_identical_to_all_pulses_at_once() {
     let acq = acquisition(&wf);
     let ps = pulses(&acq);
     let grid = slice_grid(11, 0.003);
-    let mut run = RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, None);
+    let mut run =
+        RunningBackprojection::new(RangeCompressor::new(wf, Window::Hann, 8), &grid, None);
     run.add(&ps[..3]).unwrap();
     let before = run.image();
     let short = [Complex32::new(1.0, 0.0); 3];

@@ -113,17 +113,18 @@ fn outputs_match_their_fingerprints() {
 
     run(suitcase, &t.join("ideal"), &["--rig", "ideal"]);
     run_files("suitcase-ideal", &t.join("ideal"), &mut got);
-    run(suitcase, &t.join("twin"), &["--rig", "twin", "--seed", "11"]);
+    run(
+        suitcase,
+        &t.join("twin"),
+        &["--rig", "twin", "--seed", "11"],
+    );
     run_files("suitcase-twin", &t.join("twin"), &mut got);
     run(Path::new("scenes/through_wall.toml"), &t.join("wall"), &[]);
     run_files("through-wall", &t.join("wall"), &mut got);
     // Range migration and two slices, from the suitcase with its imaging changed.
     let text = std::fs::read_to_string(root.join(suitcase)).unwrap();
     let rma = text
-        .replace(
-            "algorithm = \"backprojection\"",
-            "algorithm = \"rma\"",
-        )
+        .replace("algorithm = \"backprojection\"", "algorithm = \"rma\"")
         .replace("slice_offsets_m = [0.0]", "slice_offsets_m = [0.0, 0.02]");
     assert_ne!(rma, text, "the suitcase's [imaging] keys moved");
     let rma_scene = t.join("suitcase_rma.toml");

@@ -15,17 +15,38 @@ const CRATES: &[(&str, &str, &[&str])] = &[
     ("radar-model", "radar-model", &[]),
     ("planner", "planner", &[]),
     ("sim/core", "sim-core", &["planner", "radar-model"]),
-    ("sim/physics", "sim-physics", &["sim-core", "planner", "radar-model"]),
-    ("sim/viz", "sim-viz", &["sim-core", "planner", "radar-model"]),
+    (
+        "sim/physics",
+        "sim-physics",
+        &["sim-core", "planner", "radar-model"],
+    ),
+    (
+        "sim/viz",
+        "sim-viz",
+        &["sim-core", "planner", "radar-model"],
+    ),
     (
         "sim/mc",
         "sim-mc",
-        &["sim-core", "sim-physics", "sim-viz", "planner", "radar-model"],
+        &[
+            "sim-core",
+            "sim-physics",
+            "sim-viz",
+            "planner",
+            "radar-model",
+        ],
     ),
     (
         "sim/cli",
         "twin",
-        &["sim-core", "sim-physics", "sim-viz", "sim-mc", "planner", "radar-model"],
+        &[
+            "sim-core",
+            "sim-physics",
+            "sim-viz",
+            "sim-mc",
+            "planner",
+            "radar-model",
+        ],
     ),
 ];
 
@@ -35,9 +56,26 @@ const HEAVY: &[(&str, &[&str])] = &[
     ("rerun", &["sim-viz", "sim-mc", "twin"]),
     ("parquet", &["sim-mc", "twin"]),
     ("clap", &["twin"]),
-    ("indicatif", &["twin"]),
-    ("anyhow", &["twin"]),
+    // The Rerun SDK brings these two along itself; our own direct use is checked apart
+    // (`only_the_binary_names_the_command_line_crates`).
+    ("indicatif", &["sim-viz", "sim-mc", "twin"]),
+    ("anyhow", &["sim-viz", "sim-mc", "twin"]),
 ];
+
+#[test]
+fn only_the_binary_names_the_command_line_crates() {
+    let root = common::repo();
+    for (dir, name, _) in CRATES {
+        let manifest = std::fs::read_to_string(root.join(dir).join("Cargo.toml")).unwrap();
+        for cli in ["clap", "anyhow", "indicatif"] {
+            let direct = manifest.lines().any(|l| {
+                l.trim_start().starts_with(&format!("{cli}.workspace"))
+                    || l.trim_start().starts_with(&format!("{cli} ="))
+            });
+            assert_eq!(direct, *name == "twin", "{dir}/Cargo.toml and {cli}");
+        }
+    }
+}
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     for e in std::fs::read_dir(dir).unwrap() {
@@ -200,8 +238,10 @@ fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>>
 fn module_graph(src: &Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut files = Vec::new();
     rust_files(src, &mut files);
-    let modules: BTreeMap<String, PathBuf> =
-        files.iter().map(|f| (module_of(src, f), f.clone())).collect();
+    let modules: BTreeMap<String, PathBuf> = files
+        .iter()
+        .map(|f| (module_of(src, f), f.clone()))
+        .collect();
     let root = modules
         .get("")
         .map(|f| code(&std::fs::read_to_string(f).unwrap()))
@@ -267,7 +307,10 @@ fn no_file_imports_form_a_cycle() {
     for (dir, _, _) in CRATES {
         let src = root.join(dir).join("src");
         let g = module_graph(&src);
-        assert!(g.len() >= 2 || *dir == "sim/cli", "{dir}: too few modules found");
+        assert!(
+            g.len() >= 2 || *dir == "sim/cli",
+            "{dir}: too few modules found"
+        );
         if let Some(c) = find_cycle(&g) {
             panic!("{dir}: import cycle {}", c.join(" -> "));
         }
@@ -333,7 +376,10 @@ fn crates_depend_only_downward_and_architecture_lists_each() {
             .iter()
             .filter(|r| r.starts_with(&format!("| `{dir}/`")))
             .count();
-        assert_eq!(n, 1, "ARCHITECTURE.md: want one table row for `{dir}/`, found {n}");
+        assert_eq!(
+            n, 1,
+            "ARCHITECTURE.md: want one table row for `{dir}/`, found {n}"
+        );
     }
 }
 
@@ -342,7 +388,16 @@ fn tree(pkg: &str) -> BTreeSet<String> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = std::process::Command::new(cargo)
         .current_dir(common::repo())
-        .args(["tree", "--offline", "-e", "normal", "--prefix", "none", "-p", pkg])
+        .args([
+            "tree",
+            "--offline",
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+            "-p",
+            pkg,
+        ])
         .output()
         .unwrap();
     assert!(
@@ -360,7 +415,10 @@ fn tree(pkg: &str) -> BTreeSet<String> {
 fn heavy_crates_stay_in_their_layers() {
     for (_, name, _) in CRATES {
         let deps = tree(name);
-        assert!(deps.contains(*name), "cargo tree -p {name} does not list {name}");
+        assert!(
+            deps.contains(*name),
+            "cargo tree -p {name} does not list {name}"
+        );
         for (heavy, may) in HEAVY {
             if !may.contains(name) {
                 assert!(
@@ -373,6 +431,9 @@ fn heavy_crates_stay_in_their_layers() {
     // The check is not vacuous: the binary does pull each of them in.
     let cli = tree("twin");
     for (heavy, _) in HEAVY {
-        assert!(cli.contains(*heavy), "twin's tree lacks {heavy}: is the name right?");
+        assert!(
+            cli.contains(*heavy),
+            "twin's tree lacks {heavy}: is the name right?"
+        );
     }
 }

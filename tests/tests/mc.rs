@@ -1,10 +1,11 @@
 //! Pins `twin mc` (Monte-Carlo studies): the phase-centre validation study follows the
 //! coherent-loss law exp(-(4πσ/λc)²) within 1 dB; a study's rows (wall time aside) are the
 //! same with 1 and 2 threads, sharded and merged, and after resuming a cut-off study;
-//! results.parquet holds the CSV's rows (pyarrow as the peer reader); link-length errors
-//! raise the pose error and a payload the tracking error of the twin; runs that share
-//! the arm (only sensor settings vary) simulate it once and give the rows of runs made
-//! alone; a failed run is a row; bad input exits 2 naming the key and the value.
+//! results.parquet holds the CSV's rows (pyarrow as the peer reader, provisioned by
+//! `common::peers` and required); link-length errors raise the pose error and a payload
+//! the tracking error of the twin; runs that share the arm (only sensor settings vary)
+//! simulate it once and give the rows of runs made alone; a failed run is a row; bad input
+//! exits 2 naming the key and the value.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -20,11 +21,7 @@ fn point_scene(dir: &Path) -> PathBuf {
         "mc_point",
         [0.04, 0.04],
         "speed_mps = 0.03",
-        r#"[[objects]]
-kind = "point"
-name = "p"
-center_m = [0.85, 0.0, 0.40]
-rcs_m2 = 0.01"#,
+        common::POINT_AT_CENTER,
         "window = \"hann\"\nvoxel_m = 0.002",
     );
     write(dir, "point.toml", &toml)
@@ -36,11 +33,7 @@ fn robot_scene(dir: &Path) -> PathBuf {
         "mc_robot",
         [0.04, 0.04],
         "",
-        r#"[[objects]]
-kind = "point"
-name = "p"
-center_m = [0.85, 0.0, 0.40]
-rcs_m2 = 0.01"#,
+        common::POINT_AT_CENTER,
         r#"window = "hann"
 voxel_m = 0.002
 
@@ -316,18 +309,13 @@ for i, r in enumerate(rows):
             assert p == v, (k, i, p, v)
 print("ok", len(rows))
 "#;
-    let have_pyarrow = std::process::Command::new("python3")
-        .args(["-c", "import pyarrow"])
-        .status()
-        .is_ok_and(|s| s.success());
-    if have_pyarrow {
-        let o = std::process::Command::new("python3")
+    if let Some(peers) = common::peers::python(&["pyarrow"]) {
+        let o = std::process::Command::new(&peers.python)
             .args(["-c", py, merged.to_str().unwrap()])
             .output()
             .unwrap();
         ok(&o);
-    } else {
-        eprintln!("note: pyarrow not installed; Parquet not cross-checked");
+        assert!(String::from_utf8_lossy(&o.stdout).starts_with("ok "));
     }
 }
 
@@ -390,8 +378,14 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
     let s = scene.to_str().unwrap();
     let shared = |vary: &[&str], runs: usize| -> usize {
         let vary: Vec<String> = vary.iter().map(|v| v.to_string()).collect();
-        let study =
-            sim_mc::Study::new(&scene, &vary, Some(runs), Some(3), sim_physics::RigKind::Auto).unwrap();
+        let study = sim_mc::Study::new(
+            &scene,
+            &vary,
+            Some(runs),
+            Some(3),
+            sim_physics::RigKind::Auto,
+        )
+        .unwrap();
         let pending: Vec<usize> = (0..runs).collect();
         let p = study.prepare(&pending).unwrap();
         p.arm_cache.map_or(0, |c| c.len())
@@ -439,7 +433,8 @@ fn runs_that_share_the_arm_simulate_it_once_and_match_runs_made_alone() {
 fn a_failed_run_is_a_row_with_its_reason() {
     let dir = tempfile::tempdir().unwrap();
     let scene = point_scene(dir.path());
-    let study = sim_mc::Study::new(&scene, &[], Some(1), Some(1), sim_physics::RigKind::Ideal).unwrap();
+    let study =
+        sim_mc::Study::new(&scene, &[], Some(1), Some(1), sim_physics::RigKind::Ideal).unwrap();
     let mut prepared = study.prepare(&[0]).unwrap();
     prepared.plan.pulse_list.clear();
     let row = study.run(0, &prepared);

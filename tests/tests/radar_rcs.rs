@@ -1,7 +1,8 @@
 //! Pins `twin radar rcs` end to end through the real binary: the JSON shape
 //! `{"frequency_hz": [..], "rcs_m2": [..]}`, the optical limit σ → π a² at high ka, the
-//! readable table, bad arguments exiting 2 with a message naming the flag, and (when
-//! python3 with numpy is present) agreement with an independent Mie code.
+//! readable table, bad arguments exiting 2 with a message naming the flag, and agreement
+//! with an independent Mie code in numpy (a required peer, provisioned by
+//! `common::peers`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -184,20 +185,13 @@ print(json.dumps(out))
 "#;
 
 #[test]
-fn agrees_with_an_independent_mie_code_when_numpy_is_present() {
-    let has_numpy = Command::new("python3")
-        .args(["-c", "import numpy"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
-    if !has_numpy {
-        eprintln!("python3 with numpy not found: independent Mie check skipped");
+fn agrees_with_an_independent_mie_code_in_numpy() {
+    let Some(peers) = common::peers::python(&["numpy"]) else {
         return;
-    }
+    };
     for a in [0.02, 0.05, 0.1] {
         let (f, s) = rcs(a, 3e9, 10e9, 71);
-        let mut child = Command::new("python3")
+        let mut child = Command::new(&peers.python)
             .args(["-c", PY_MIE])
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())

@@ -1,7 +1,8 @@
 //! Pins `twin robot fk` end to end: the JSON layout and numbers (against the planner's FK
 //! and a peer library's values), the table form, bad input (a URDF missing a limit, wrong
 //! joint counts, a missing file) exiting 2 with a clear message, and the shipped URDF
-//! passing urdfdom's `check_urdf` where that tool is installed.
+//! passing urdfdom's `check_urdf` (a required peer: Debian's liburdfdom-tools; the test
+//! fails without it unless `TWIN_SKIP_PEERS` names `check_urdf`).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -144,14 +145,17 @@ fn bad_input_exits_2_with_a_clear_message() {
 
 #[test]
 fn check_urdf_accepts_the_shipped_urdf() {
-    let Ok(out) = std::process::Command::new("check_urdf")
+    let Some(check_urdf) = common::peers::program(
+        "check_urdf",
+        "`apt-get install -y liburdfdom-tools` (Debian/Ubuntu; `.ci/run` does it)",
+    ) else {
+        return;
+    };
+    let out = std::process::Command::new(check_urdf)
         .current_dir(repo())
         .arg("robots/r17/r17.urdf")
         .output()
-    else {
-        println!("note: check_urdf (Debian liburdfdom-tools) is not installed; skipped");
-        return;
-    };
+        .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),

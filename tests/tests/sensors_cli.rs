@@ -1,8 +1,8 @@
 //! Pins `twin sensors imu`: it writes the CSV others use to check the IMU noise (columns
 //! t_s, ax..gz), prints the settings, and the Allan deviation an independent peer (Python
-//! allantools, installed by CI and then required) computes from it at τ = 1 s matches the
-//! printed settings: the gyro noise density within 10 %, and every axis the IEEE 952 sum
-//! sqrt(N² + K²/3) within 10 %.
+//! allantools with numpy, provisioned by `common::peers` and required) computes from it
+//! at τ = 1 s matches the printed settings: the gyro noise density within 10 %, and every
+//! axis the IEEE 952 sum sqrt(N² + K²/3) within 10 %.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -51,6 +51,9 @@ fn imu_csv_and_settings() {
     assert!((mean_az - 9.80665).abs() < 0.05, "{mean_az}");
 
     // Peer check with allantools (overlapping ADEV, rate data).
+    let Some(peers) = common::peers::python(&["numpy", "allantools"]) else {
+        return;
+    };
     let script = format!(
         "import numpy as np, allantools as at, json\n\
          d = np.loadtxt({:?}, delimiter=',', skiprows=1)\n\
@@ -61,42 +64,30 @@ fn imu_csv_and_settings() {
          print(json.dumps(out))\n",
         csv.to_str().unwrap()
     );
-    let peer = std::process::Command::new("python3")
+    let p = std::process::Command::new(&peers.python)
         .args(["-c", &script])
-        .output();
-    match peer {
-        Ok(p) if p.status.success() => {
-            let ad: Vec<f64> = serde_json::from_slice(&p.stdout).unwrap();
-            for (i, a) in ad.iter().enumerate() {
-                let t = &spec[if i < 3 { "accel" } else { "gyro" }];
-                let f = |k: &str| t[k].as_f64().unwrap();
-                let k_gm = f("bias_instability") * (2.0 / f("bias_correlation_time_s")).sqrt();
-                let want = (f("noise_density").powi(2)
-                    + (f("bias_random_walk").powi(2) + k_gm * k_gm) / 3.0)
-                    .sqrt();
-                assert!(
-                    (a / want - 1.0).abs() < 0.10,
-                    "allantools axis {i}: {a} vs {want}"
-                );
-                if i >= 3 {
-                    let n = f("noise_density");
-                    assert!(
-                        (a / n - 1.0).abs() < 0.10,
-                        "allantools gyro {i}: {a} vs {n}"
-                    );
-                }
-            }
-        }
-        other => {
-            let why = match other {
-                Ok(p) => String::from_utf8_lossy(&p.stderr).into_owned(),
-                Err(e) => e.to_string(),
-            };
+        .output()
+        .unwrap();
+    common::ok(&p);
+    let ad: Vec<f64> = serde_json::from_slice(&p.stdout).unwrap();
+    assert_eq!(ad.len(), 6, "one Allan deviation per axis");
+    for (i, a) in ad.iter().enumerate() {
+        let t = &spec[if i < 3 { "accel" } else { "gyro" }];
+        let f = |k: &str| t[k].as_f64().unwrap();
+        let k_gm = f("bias_instability") * (2.0 / f("bias_correlation_time_s")).sqrt();
+        let want = (f("noise_density").powi(2)
+            + (f("bias_random_walk").powi(2) + k_gm * k_gm) / 3.0)
+            .sqrt();
+        assert!(
+            (a / want - 1.0).abs() < 0.10,
+            "allantools axis {i}: {a} vs {want}"
+        );
+        if i >= 3 {
+            let n = f("noise_density");
             assert!(
-                std::env::var_os("CI").is_none(),
-                "CI must have numpy and allantools: {why}"
+                (a / n - 1.0).abs() < 0.10,
+                "allantools gyro {i}: {a} vs {n}"
             );
-            eprintln!("note: allantools peer check skipped (not installed): {why}");
         }
     }
 }

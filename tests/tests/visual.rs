@@ -4,8 +4,8 @@
 //! a bad `--connect` URL is refused and leaves no output folder. Also pins the twin's
 //! telemetry against the sensor models it samples.
 //!
-//! The recording checks need the `rerun` CLI of `pip install rerun-sdk==0.36.3` (`.ci/run`
-//! installs it). Without it they fail, unless `TWIN_SKIP_RERUN_CLI=1` says to skip them.
+//! The recording checks need the `rerun` CLI of rerun-sdk 0.36.3, which `common::peers`
+//! provisions. Without it they fail, unless `TWIN_SKIP_PEERS` names `rerun` (or is 1).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -15,25 +15,10 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-/// The `rerun` CLI, or `None` when the environment says to skip (else a failing test with
-/// the instruction).
-fn rerun_cli() -> Option<&'static str> {
-    let ok = Command::new("rerun")
-        .arg("--version")
-        .output()
-        .map(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("0.36.3"))
-        .unwrap_or(false);
-    if ok {
-        return Some("rerun");
-    }
-    if std::env::var("TWIN_SKIP_RERUN_CLI").as_deref() == Ok("1") {
-        eprintln!("skipped: no rerun 0.36.3 CLI and TWIN_SKIP_RERUN_CLI=1");
-        return None;
-    }
-    panic!(
-        "the `rerun` CLI 0.36.3 is needed to check run.rrd: `python3 -m pip install rerun-sdk==0.36.3` \
-         (or set TWIN_SKIP_RERUN_CLI=1 to skip this test)"
-    );
+/// The `rerun` CLI 0.36.3 of the test peers, or `None` when `TWIN_SKIP_PEERS` opts out
+/// (else a failing test saying what is missing).
+fn rerun_cli() -> Option<&'static Path> {
+    common::peers::python(&["rerun"]).map(|p| p.rerun.as_path())
 }
 
 /// Rows per entity path in `rerun rrd print` output (summed over chunks).
@@ -217,7 +202,8 @@ fn no_rrd_writes_none_and_a_bad_url_is_refused() {
 
 #[test]
 fn twin_telemetry_samples_the_sensor_models() {
-    let scene = sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap();
+    let scene =
+        sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap();
     let opts = sim_physics::SimOptions {
         rig: sim_physics::RigKind::Twin,
         ..Default::default()

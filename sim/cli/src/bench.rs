@@ -1,6 +1,5 @@
 //! `twin bench`: speed figures measured on this machine (recorded in BENCHMARKS.md).
 
-use sim_core::named_rng;
 use radar_model::{
     BackprojectionPulse, Complex32, Grid, GridAxis, PlanarAperture, RadarError, RangeCompressor,
     RmaOptions, Vec3, Waveform, Window, WorldAxis, backproject, backprojection_simd,
@@ -8,6 +7,7 @@ use radar_model::{
 };
 use rand_core::Rng;
 use serde::Serialize;
+use sim_core::named_rng;
 use std::time::Instant;
 
 /// `pulses` echoes of `bins` uniform random samples in ±0.5 (I and Q) from the stream

@@ -86,7 +86,11 @@ pub fn execute_planned(
     let name = rig.name().to_string();
     let stream = rig.start(&plan, &on_rig)?;
     let mut live = match opts.live {
-        Some(l) => Some((RunningImage::new(scene, stream.waveform(), &grid)?, l, Vec::new())),
+        Some(l) => Some((
+            RunningImage::new(scene, stream.waveform(), &grid)?,
+            l,
+            Vec::new(),
+        )),
         None => None,
     };
     let mut live_err = None;
@@ -128,7 +132,9 @@ pub fn execute_planned(
 
     let image_on = |g: &Grid, label: &'static str| -> Result<FormedImage, RunError> {
         let n = g.len() as u64;
-        let im = form_scene_image(scene, &acq, &plan, g, &|d| progress.update(label, d as u64, n))?;
+        let im = form_scene_image(scene, &acq, &plan, g, &|d| {
+            progress.update(label, d as u64, n)
+        })?;
         progress.finish(label);
         Ok(im)
     };
@@ -203,7 +209,6 @@ pub struct ErrorStats {
     /// RMS of the error's length (m).
     pub rms_3d_m: f64,
 }
-
 
 impl ErrorStats {
     fn of(errs: &[Vec3]) -> Option<Self> {

@@ -1,15 +1,14 @@
 //! Acquisition → image → metrics: grids, backprojection and range migration of a scene.
 
 use crate::error::RunError;
-use std::f64::consts::TAU;
 use crate::rig::Acquisition;
 use crate::scene::{Algorithm, Scene, SceneError};
 use planner::{Plan, Vec3};
 use radar_model::metrics::{self, MetricObject, Metrics, MetricsConfig};
 use radar_model::{
-    BackprojectionPulse, Grid, GridAxis, Image, RadarError, RangeCompressor,
-    WorldAxis, backproject,
+    BackprojectionPulse, Grid, GridAxis, Image, RadarError, RangeCompressor, WorldAxis, backproject,
 };
+use std::f64::consts::TAU;
 
 /// Voxel edge of the scene (m): as set, else λ_c / 8.
 pub fn voxel_m(scene: &Scene, plan: &Plan) -> f64 {
@@ -402,7 +401,11 @@ pub struct RunningImage {
 
 impl RunningImage {
     /// An empty image of `scene` on `grid` for pulses of `waveform`.
-    pub fn new(scene: &Scene, waveform: radar_model::Waveform, grid: &Grid) -> Result<Self, RunError> {
+    pub fn new(
+        scene: &Scene,
+        waveform: radar_model::Waveform,
+        grid: &Grid,
+    ) -> Result<Self, RunError> {
         let im = &scene.spec.imaging;
         let compressor = RangeCompressor::new(waveform, im.window, im.oversample.unwrap_or(8));
         Ok(Self {

@@ -2,7 +2,9 @@
 
 use crate::scene::{Scene, SceneError};
 use planner::{Plan, PlanError, SarSpec, StripmapRequest, Vec3, plan_stripmap};
-use radar_model::{EchoModel, HornPattern, NoiseSpec, RadarScene, Scatterer, Waveform, SPEED_OF_LIGHT_MPS};
+use radar_model::{
+    EchoModel, HornPattern, NoiseSpec, RadarScene, SPEED_OF_LIGHT_MPS, Scatterer, Waveform,
+};
 
 /// The planner request of a scene.
 pub fn stripmap_request(scene: &Scene) -> StripmapRequest {

@@ -240,7 +240,9 @@ pub fn record(
     while let Some(p) = stream.next_pulse() {
         let go_on = on_pulse(&p);
         match (p.truth, knows_truth) {
-            (Some(t), true) => truth.get_or_insert_with(|| Vec::with_capacity(planned)).push(t),
+            (Some(t), true) => truth
+                .get_or_insert_with(|| Vec::with_capacity(planned))
+                .push(t),
             _ => knows_truth = false,
         }
         pulses.push(p.record);

@@ -53,7 +53,10 @@ fn a_stream_delivers_every_planned_pulse_in_order_and_the_batch_helper_is_its_dr
     let s = scene();
     let (plan, _) = plan_scene_with_robot(&s).unwrap();
     let n = plan.pulse_list.len();
-    assert!(n > sim_core::SYNTH_CHUNK, "{n} pulses: the test must span chunks");
+    assert!(
+        n > sim_core::SYNTH_CHUNK,
+        "{n} pulses: the test must span chunks"
+    );
     let mut rig = IdealRig::for_scene(&s, &plan, 9).unwrap();
     let batch = acquire(&mut rig, &plan, &|_, _| {}).unwrap();
     assert_eq!(batch.pulses.len(), n);
@@ -94,7 +97,10 @@ fn a_stop_keeps_the_pulses_before_it_and_reports_the_stop() {
         assert_eq!(acq.truth.as_ref().map(Vec::len), Some(stop_after));
         assert_eq!(acq.ending, Ending::Stopped);
         assert!(!acq.ending.is_complete());
-        assert_eq!(acq.ending.stop_reason().as_deref(), Some("stopped on request"));
+        assert_eq!(
+            acq.ending.stop_reason().as_deref(),
+            Some("stopped on request")
+        );
     }
     // Stopping after the last pulse is a complete acquisition.
     let stream = rig.start(&plan, &|_, _| {}).unwrap();
@@ -160,7 +166,10 @@ fn the_running_image_ends_bit_identical_to_the_final_image() {
         assert_eq!(*t, plan.pulse_list[c - 1].t_s);
     }
     let (_, _, last) = updates.last().unwrap();
-    assert!(*last == p.formed.image.values, "the last running image is the final image");
+    assert!(
+        *last == p.formed.image.values,
+        "the last running image is the final image"
+    );
     // An earlier one is not (the check can fail).
     assert!(updates[0].2 != p.formed.image.values);
 }

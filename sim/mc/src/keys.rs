@@ -6,8 +6,8 @@
 //! result goes back through [`Scene::parse`], so a run's scene is validated exactly like a
 //! scene file (a negative noise density is refused in the same words).
 
-use sim_core::{BUILTIN_R17_URDF, Scene};
 use sim_core::sensors::imu::ImuSpec;
+use sim_core::{BUILTIN_R17_URDF, Scene};
 use sim_physics::TwinSpec;
 use std::path::Path;
 

@@ -182,4 +182,3 @@ pub(crate) fn vary_arg(v: &Vary) -> String {
         Vary::Range { key, lo, hi } => format!("{key}={lo:?}..{hi:?}"),
     }
 }
-

@@ -4,16 +4,16 @@ use crate::keys::{self, KeyError};
 use crate::spec::{FIGURES, McError, PER_OBJECT, Vary, schema, vary_arg};
 use crate::summary;
 use crate::table::{self, Cell, Kind, Schema, TableError};
+use radar_model::metrics::{self, MetricsInput};
+use rand_core::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use sim_core::{
     FormedImage, IdealRig, Progress, RobotPlan, RunError, Scene, SceneError, acquire,
     form_scene_image, image_grids, metric_objects, metrics_config, named_rng, plan_scene,
     plan_scene_with_robot, pretty,
 };
 use sim_physics::{ArmCache, ArmInput, RigKind, SimOptions, execute_planned_on};
-use radar_model::metrics::{self, MetricsInput};
-use rand_core::Rng;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

@@ -15,8 +15,8 @@
 
 use crate::spec::{FIGURES, McError, Vary, vary_arg};
 use crate::table::{Cell, Kind, Schema};
-use sim_viz::plot::{LinePlot, Series, save_png};
 use serde::Serialize;
+use sim_viz::plot::{LinePlot, Series, save_png};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -275,10 +275,7 @@ pub fn write(
         .filter(|r| status.and_then(|s| r.get(s)) == Some(&Cell::Text("ok".into())))
         .collect();
     let mut columns = BTreeMap::new();
-    for (name, _) in FIGURES
-        .iter()
-        .chain([("wall_s", Kind::Float)].iter())
-    {
+    for (name, _) in FIGURES.iter().chain([("wall_s", Kind::Float)].iter()) {
         let v: Vec<f64> = column(schema, &ok_rows, name)
             .into_iter()
             .flatten()

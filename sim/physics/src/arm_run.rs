@@ -41,7 +41,6 @@ pub(crate) fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
     q0.iter().zip(q1).map(|(u, v)| u + a * (v - u)).collect()
 }
 
-
 /// Everything the arm's simulation depends on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmInput {
@@ -440,9 +439,9 @@ impl ArmCache {
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]
     use super::*;
-    use sim_core::sensors::imu::ImuSpec;
     use crate::twin::{TwinSpec, arm_model};
     use planner::{JointSample, JointTrajectory, Robot};
+    use sim_core::sensors::imu::ImuSpec;
 
     /// The R17 holding a pose for 20 ms (10 ms settling) at `physics_hz`.
     fn input(physics_hz: f64) -> ArmInput {

@@ -16,6 +16,8 @@ pub mod rigs;
 pub mod stepper;
 pub mod twin;
 
-pub use arm_run::{ArmCache, ArmInput, ArmRecording, ArmRunError, BodyFrame, TELEMETRY_HZ, simulate};
+pub use arm_run::{
+    ArmCache, ArmInput, ArmRecording, ArmRunError, BodyFrame, TELEMETRY_HZ, simulate,
+};
 pub use rigs::{RigKind, SimOptions, build_rig, execute, execute_planned_on};
 pub use twin::{TwinRig, TwinSpec, arm_input, arm_model, true_robot};

@@ -113,7 +113,14 @@ pub fn execute_planned_on(
     opts: &SimOptions<'_>,
 ) -> Result<RunProducts, RunError> {
     let seed = opts.seed.unwrap_or_else(|| scene.seed());
-    let mut rig = build_rig(opts.rig, scene, &plan, robot.as_ref(), seed, opts.arm_cache.cloned())?;
+    let mut rig = build_rig(
+        opts.rig,
+        scene,
+        &plan,
+        robot.as_ref(),
+        seed,
+        opts.arm_cache.cloned(),
+    )?;
     execute_planned(
         scene,
         plan,

@@ -53,8 +53,8 @@ use sim_core::estimation::{EstimatorSpec, PoseEstimator};
 use sim_core::sensors::encoder::{Encoder, EncoderSpec};
 use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
 use sim_core::{
-    PulsePose, PulseStream, RigError, Rig, RobotPlan, Synth, SynthStream, Telemetry,
-    TelemetrySample, MAX_SENSOR_RATE_HZ, named_rng,
+    MAX_SENSOR_RATE_HZ, PulsePose, PulseStream, Rig, RigError, RobotPlan, Synth, SynthStream,
+    Telemetry, TelemetrySample, named_rng,
 };
 use std::sync::Arc;
 
@@ -506,7 +506,12 @@ impl Rig for TwinRig {
             cross_polarised: self.cross_polarised,
             seed: self.seed,
         };
-        Ok(Box::new(SynthStream::new(synth, poses, Some(telemetry), progress)))
+        Ok(Box::new(SynthStream::new(
+            synth,
+            poses,
+            Some(telemetry),
+            progress,
+        )))
     }
 }
 

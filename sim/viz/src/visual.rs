@@ -48,7 +48,6 @@
 //! back from the recording.
 
 use crate::raster::colormap;
-use sim_core::{Acquisition, RunProducts, Scene, Telemetry, horn, pretty};
 use nalgebra::{Isometry3, UnitQuaternion};
 use planner::{Geometry, Vec3};
 use radar_model::{Grid, Image, RangeCompressor, SPEED_OF_LIGHT_MPS, Scatterer, metrics};
@@ -61,6 +60,7 @@ use rerun::{
     RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn, Transform3D,
     ViewCoordinates,
 };
+use sim_core::{Acquisition, RunProducts, Scene, Telemetry, horn, pretty};
 use std::path::Path;
 
 /// Name of the recording file in a run's output folder.

@@ -1,7 +1,10 @@
-//! Shared helpers of the end-to-end tests: small scene files and the twin binary.
+//! Shared helpers of the end-to-end tests: small scene files, the twin binary and the
+//! peers that check its outputs (`peers`).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};
+
+pub mod peers;
 
 /// The repository root: from the runtime `CARGO_MANIFEST_DIR`, since a test binary reused
 /// from a shared target directory keeps the build path of the checkout that built it.
@@ -71,6 +74,13 @@ algorithm = "backprojection"
     )
 }
 
+/// One 0.01 m² point scatterer `p` at the target centre of [`scene_toml`].
+pub const POINT_AT_CENTER: &str = r#"[[objects]]
+kind = "point"
+name = "p"
+center_m = [0.85, 0.0, 0.40]
+rcs_m2 = 0.01"#;
+
 /// Write `text` to `dir/name` and return the path.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
@@ -79,7 +89,13 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
 }
 
 /// Plan, acquire with the ideal rig, image and evaluate a scene given as TOML.
-pub fn image_scene(toml: &str) -> (radar_model::metrics::Metrics, planner::Plan, sim_core::Scene) {
+pub fn image_scene(
+    toml: &str,
+) -> (
+    radar_model::metrics::Metrics,
+    planner::Plan,
+    sim_core::Scene,
+) {
     let scene = sim_core::Scene::parse(std::path::Path::new("test.toml"), toml).unwrap();
     let p = sim_physics::execute(
         &scene,
