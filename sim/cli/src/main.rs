@@ -247,7 +247,7 @@ enum BenchCommand {
     },
 }
 
-/// A run's error for the exit-code logic: a scene error stays a [`sim::SceneError`]
+/// A run's error for the exit-code logic: a scene error stays a [`sim_core::SceneError`]
 /// (exit code 2, it names the file, line and key), the rest as they are.
 fn run_error(e: RunError) -> anyhow::Error {
     match e {

@@ -41,7 +41,7 @@ pub use plan::{
     world_beamwidths_rad,
 };
 pub use progress::{NoProgress, Progress};
-pub use rcs::{RcsError, SphereRcs, sphere_rcs};
+pub use rcs::{RCS_MAX_POINTS, RcsError, SphereRcs, sphere_rcs};
 pub use rig::{
     Acquisition, Ending, IdealRig, Pulse, PulsePose, PulseRecord, PulseStream, PulseTruth, Rig,
     RigError, SYNTH_CHUNK, StreamEnd, Synth, SynthStream, Telemetry, TelemetrySample, acquire,

@@ -13,7 +13,7 @@
 //!   so it fits a signed 64-bit column); every generator of the run (radar noise, IMU,
 //!   encoders, trigger jitter, link calibration, phase-centre error) derives from it.
 //! * **Scene**: the scene text with the run's settings set ([`keys::override_scene`]), run
-//!   through [`crate::execute`] with the chosen rig; nothing is written per run.
+//!   through [`sim_physics::execute_planned_on`] with the chosen rig; nothing is written per run.
 //!
 //! A run's row therefore depends on (scene, S, i, the `--vary` list) only: not on the
 //! thread count, the shard, or which runs came before. The one exception is `wall_s`, the
@@ -59,9 +59,9 @@
 //! then costs one acquisition (the twin's sensors, estimator and echo synthesis), one image
 //! and its metrics, in one rayon task (the inner parallel loops share the pool). The
 //! twin's arm is open loop, so its simulation depends only on the arm, its drives, the
-//! physics rate and the plan ([`crate::twin::ArmInput`]): runs that agree on those (every
+//! physics rate and the plan ([`sim_physics::ArmInput`]): runs that agree on those (every
 //! run of a study varying sensor or estimator settings) share one simulation
-//! ([`crate::twin::ArmCache`]), and runs sharing one start together so that few
+//! ([`sim_physics::ArmCache`]), and runs sharing one start together so that few
 //! recordings are alive at once. Rows do not depend on it. Nothing is written per run but
 //! its row.
 

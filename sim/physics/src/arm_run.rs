@@ -22,7 +22,7 @@ pub const TELEMETRY_HZ: f64 = 100.0;
 /// Where a named link sits: on which simulated body, and its pose in that body's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyFrame {
-    /// Body index in the [`ArmSim`](crate::arm::ArmSim) (0 = base).
+    /// Body index in the [`ArmSim`] (0 = base).
     pub body: usize,
     /// Pose of the link in the body frame.
     pub X_ML: Isometry3<f64>,

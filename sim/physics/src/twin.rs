@@ -4,7 +4,7 @@
 //!
 //! # Two phases
 //! The controller is open loop (pulses from the plan), so nothing the sensors or the
-//! estimator do acts back on the arm. A run first simulates the arm ([`simulate`], steps
+//! estimator do acts back on the arm. A run first simulates the arm ([`simulate`](crate::arm_run::simulate), steps
 //! 1–2 every physics step of `dt = 1/physics_hz`, recording the true state after each),
 //! then replays steps 3–5 over the recording. A Monte-Carlo study whose runs share the
 //! arm simulates it once ([`ArmCache`]); the result is bit-identical either way.
@@ -61,7 +61,7 @@ use std::sync::Arc;
 /// Settings of the twin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinSpec {
-    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
+    /// Physics rate (Hz). Memory: the run's [`ArmRecording`](crate::ArmRecording) holds (n + 17) f64 a step.
     pub physics_hz: f64,
     /// Encoder read-out rate into the estimator (Hz).
     pub encoder_hz: f64,
