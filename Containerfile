@@ -17,8 +17,8 @@ ARG RUST_VERSION=1.95
 # ---- build: the release binary, by name (independent of which crate under sim/ holds it)
 FROM docker.io/library/rust:${RUST_VERSION}-bookworm AS build
 WORKDIR /src
-# The whole workspace: every member's manifest must be present (tests/ is a member), and
-# robots/ and scenes/ are compiled in (include_str!).
+# The whole workspace: every member's manifest must be present (the root one is the binary's,
+# with tests/ as its integration tests), and robots/ and scenes/ are compiled in (include_str!).
 COPY Cargo.toml Cargo.lock ./
 COPY planner planner
 COPY radar-model radar-model

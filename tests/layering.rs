@@ -9,8 +9,9 @@ mod common;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// The workspace's library and binary crates: folder, package name, and the workspace
-/// crates it may depend on (its layer and the layers below).
+/// The workspace's library and binary crates: source folder, package name, and the workspace
+/// crates it may depend on (its layer and the layers below). Each library's Cargo.toml sits
+/// in its folder; the binary's is the root one (`manifest`).
 const CRATES: &[(&str, &str, &[&str])] = &[
     ("radar-model", "radar-model", &[]),
     ("planner", "planner", &[]),
@@ -62,11 +63,28 @@ const HEAVY: &[(&str, &[&str])] = &[
     ("anyhow", &["sim-viz", "sim-mc", "twin"]),
 ];
 
+/// The Cargo.toml of the crate whose sources are in `dir`; for the binary only the part that
+/// describes the package (not the `[workspace.*]` tables around it).
+fn manifest(dir: &str) -> String {
+    let root = common::repo();
+    if dir == BINARY_DIR {
+        let text = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+        let start = text.find("[package]").unwrap();
+        let end = text.find("[workspace.package]").unwrap();
+        assert!(start < end, "Cargo.toml: [package] before [workspace.package]");
+        text[start..end].to_string()
+    } else {
+        std::fs::read_to_string(root.join(dir).join("Cargo.toml")).unwrap()
+    }
+}
+
+/// The binary's sources, whose manifest is the root one.
+const BINARY_DIR: &str = "sim/cli";
+
 #[test]
 fn only_the_binary_names_the_command_line_crates() {
-    let root = common::repo();
     for (dir, name, _) in CRATES {
-        let manifest = std::fs::read_to_string(root.join(dir).join("Cargo.toml")).unwrap();
+        let manifest = manifest(dir);
         for cli in ["clap", "anyhow", "indicatif"] {
             let direct = manifest.lines().any(|l| {
                 l.trim_start().starts_with(&format!("{cli}.workspace"))
@@ -308,7 +326,7 @@ fn no_file_imports_form_a_cycle() {
         let src = root.join(dir).join("src");
         let g = module_graph(&src);
         assert!(
-            g.len() >= 2 || *dir == "sim/cli",
+            g.len() >= 2 || *dir == BINARY_DIR,
             "{dir}: too few modules found"
         );
         if let Some(c) = find_cycle(&g) {
@@ -361,10 +379,10 @@ fn crates_depend_only_downward_and_architecture_lists_each() {
     let arch = std::fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
     let rows: Vec<&str> = arch.lines().filter(|l| l.starts_with("| `")).collect();
     for (dir, name, allowed) in CRATES {
-        let manifest = std::fs::read_to_string(root.join(dir).join("Cargo.toml")).unwrap();
+        let manifest = manifest(dir);
         assert!(
             manifest.contains(&format!("name = \"{name}\"")),
-            "{dir}/Cargo.toml is not package {name}"
+            "the Cargo.toml of {dir} is not package {name}"
         );
         for d in workspace_deps(&manifest) {
             assert!(

@@ -514,7 +514,7 @@ fn a_killed_study_resumes_to_the_same_rows() {
     let full = dir.path().join("full");
     ok(&twin().args(args(&full)).output().unwrap());
     let killed = dir.path().join("killed");
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("twin"))
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_twin"))
         .args(args(&killed))
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())

@@ -6,20 +6,20 @@ use std::path::{Path, PathBuf};
 
 pub mod peers;
 
-/// The repository root: from the runtime `CARGO_MANIFEST_DIR`, since a test binary reused
-/// from a shared target directory keeps the build path of the checkout that built it.
+/// The repository root (the root package's folder): from the runtime `CARGO_MANIFEST_DIR`,
+/// since a test binary reused from a shared target directory keeps the build path of the
+/// checkout that built it.
 pub fn repo() -> PathBuf {
-    std::env::var_os("CARGO_MANIFEST_DIR")
-        .map_or_else(
-            || Path::new(env!("CARGO_MANIFEST_DIR")).into(),
-            PathBuf::from,
-        )
-        .join("..")
+    std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(
+        || Path::new(env!("CARGO_MANIFEST_DIR")).into(),
+        PathBuf::from,
+    )
 }
 
-/// The `twin` binary built by this workspace.
+/// The `twin` binary that cargo built for these tests (they are the integration tests of the
+/// package that owns it, so cargo builds it first and sets `CARGO_BIN_EXE_twin`).
 pub fn twin() -> assert_cmd::Command {
-    assert_cmd::Command::new(assert_cmd::cargo::cargo_bin("twin"))
+    assert_cmd::Command::new(env!("CARGO_BIN_EXE_twin"))
 }
 
 /// Assert that a command succeeded, showing its output if not.

@@ -8,7 +8,7 @@
 //! to npyz's `(4360, 64, )`, the same Python tuple; their data bytes were checked identical
 //! to the pre-restructure binary's with numpy before the fingerprints were re-taken.) A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
-//! `TWIN_BLESS=1 cargo test --release -p twin-tests --test golden`, once natively and once
+//! `TWIN_BLESS=1 cargo test --release --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ
 //! in the last bits; the CI machine takes the AVX2 one). PNGs and `run.rrd` are not
 //! fingerprinted (fonts and recording ids); `wall_s`, the one measured column of a study, is

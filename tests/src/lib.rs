@@ -1,1 +1,0 @@
-//! Test-only crate: the end-to-end tests live in tests/tests/.
