@@ -71,7 +71,10 @@ fn manifest(dir: &str) -> String {
         let text = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
         let start = text.find("[package]").unwrap();
         let end = text.find("[workspace.package]").unwrap();
-        assert!(start < end, "Cargo.toml: [package] before [workspace.package]");
+        assert!(
+            start < end,
+            "Cargo.toml: [package] before [workspace.package]"
+        );
         text[start..end].to_string()
     } else {
         std::fs::read_to_string(root.join(dir).join("Cargo.toml")).unwrap()

@@ -212,15 +212,19 @@ fn agrees_with_an_independent_mie_code_in_numpy() {
         for ((f, s), m) in f.iter().zip(&s).zip(&mie) {
             let ka = TAU * f * a / C;
             let err = 10.0 * (s / pa2 / m).log10();
-            // The model's documented accuracy (radar-model/tests/forward_model.rs).
+            // The model's stated accuracy per band (radar_model::echo docs, pinned against
+            // radar_model::mie in radar-model/tests/forward_model.rs); below ka = 2 the
+            // model is the series, so this independent code must agree to round-off.
             let bound = if ka < 2.0 {
                 1e-3
             } else if ka < 3.0 {
-                1.0
+                0.95
+            } else if ka < 5.0 {
+                0.4
             } else if ka < 8.0 {
-                0.5
+                0.19
             } else {
-                0.1
+                0.075
             };
             assert!(err.abs() < bound, "a {a} f {f} ka {ka}: {err} dB");
             worst = worst.max(err.abs());

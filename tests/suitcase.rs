@@ -81,11 +81,15 @@ fn the_5_cm_sphere_pair_depends_on_depth_as_physics_says() {
     };
     let same_depth = at(0.84);
     let design = at(0.85);
-    assert!(same_depth.dip_db.unwrap_or(0.0) < 3.0, "{same_depth:?}");
-    assert!(
-        design.dip_db.unwrap() > same_depth.dip_db.unwrap_or(0.0) + 6.0,
-        "{design:?}"
-    );
+    // Both images show two distinct peaks (a missing dip, `None`, fails here: it would be
+    // a merged pair, not a marginal one). Measured: 1.7 dB at the same depth, 14.4 dB in
+    // the design.
+    let dip = |p: &radar_model::metrics::PairMetrics| {
+        p.dip_db
+            .unwrap_or_else(|| panic!("no two distinct peaks: {p:?}"))
+    };
+    assert!(dip(&same_depth) < 3.0, "{same_depth:?}");
+    assert!(dip(&design) > dip(&same_depth) + 6.0, "{design:?}");
     for x in [0.844, 0.847, 0.853, 0.856] {
         let p = at(x);
         assert!(p.resolved, "sphere2 at x = {x}: {p:?}");

@@ -1,7 +1,8 @@
 //! Pins the physics twin end to end: `twin run scenes/suitcase.toml` runs the R17 in rapier
 //! (the default rig when the scene has a [robot]), still resolves every object with the
 //! default sensor noise, reports a non-zero pose error and the tracking error, and gives
-//! bit-identical outputs with 1 and 2 rayon threads; the sensors sample on their own
+//! bit-identical outputs with 1 and 2 rayon threads; the pose error is the encoders'
+//! quantisation and the tracking error the drives' lag and steps (theory within 20 %); the sensors sample on their own
 //! clocks whatever the physics rate, and the pose error hardly depends on that rate;
 //! `twin bench twin` splits its time into the arm and the replay over its recording.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -38,9 +39,10 @@ fn suitcase_through_the_twin_resolves_and_is_deterministic() {
     }
     let pose = &m["pose"]["pose_error"];
     let rms = pose["rms_3d_m"].as_f64().unwrap();
-    assert!(rms > 0.0 && rms < 0.005, "pose error RMS {rms} m");
+    // Their sizes follow from the sensors and drives (the tests below).
+    assert!(rms > 0.0, "pose error RMS {rms} m");
     let track = m["pose"]["tracking_error"]["rms_3d_m"].as_f64().unwrap();
-    assert!(track > 0.0 && track < 0.005, "tracking error RMS {track} m");
+    assert!(track > 0.0, "tracking error RMS {track} m");
     // The imager was given the estimate, not the truth.
     assert_ne!(
         std::fs::read(outs[0].join("positions.npy")).unwrap(),
@@ -138,4 +140,145 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
     assert!(b["pulses"].as_u64().unwrap() > 0);
     assert_eq!(f("physics_hz"), 1000.0);
+}
+
+/// The suitcase's pose error is the encoders' quantisation carried to the head: each joint
+/// reads its angle rounded to a count of Δ = 2π/40 000 rad, an error uniform on ±Δ/2 of
+/// variance Δ²/12 (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4: valid when the angle
+/// moves over many counts between read-outs, as here), independent across joints; the head
+/// origin (the phase centres' mid-point) moves by the linear rows J_v of the Jacobian, so
+/// E|e|² = (Δ²/12) Σ_j |J_v,j|², averaged over the pulses. The IMU fusion filters the
+/// encoders and cannot be much worse than they are; the band is ±20 %.
+fn check_pose_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
+    let rp = p.robot.as_ref().unwrap();
+    let spec = sim_physics::TwinSpec::for_scene(&rp.robot, scene).unwrap();
+    let mut var = 0.0;
+    for q in &rp.trajectory.pulse_q {
+        let j = rp.robot.jacobian(q).unwrap();
+        for (k, enc) in spec.encoders.iter().enumerate() {
+            let delta = std::f64::consts::TAU / enc.counts_per_rev;
+            var += j.fixed_view::<3, 1>(0, k).norm_squared() * delta * delta / 12.0;
+        }
+    }
+    let theory = (var / rp.trajectory.pulse_q.len() as f64).sqrt();
+    let rms = p.pose.pose_error.as_ref().unwrap().rms_3d_m;
+    eprintln!("pose error RMS {rms:.3e} m, quantisation theory {theory:.3e} m");
+    assert!(
+        (0.8..1.2).contains(&(rms / theory)),
+        "pose error RMS {rms} m vs {theory} m from the encoders' quantisation"
+    );
+}
+
+/// The joint torque gravity exerts on each actuated joint of `robot` at `q` (N·m, the
+/// static part of the RNEA): τ_j = a_j · Σ_l (c_l − p_j) × m_l g over the links l beyond
+/// joint j, with a_j and p_j the joint's axis and origin and c_l the link's centre of mass,
+/// all in the base frame B (gravity along −z of B: the suitcase's base is not tilted).
+fn gravity_torques(robot: &planner::Robot, q: &[f64]) -> Vec<f64> {
+    let x = robot.fk(q).unwrap();
+    let g = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+    let beyond = |l: usize, j: usize| {
+        let mut link = l;
+        while let Some(pj) = robot.links[link].parent_joint {
+            if pj == j {
+                return true;
+            }
+            link = robot.joints[pj].parent;
+        }
+        false
+    };
+    let mut tau = vec![0.0; robot.dof()];
+    for (j, joint) in robot.joints.iter().enumerate() {
+        let Some(i) = joint.dof else { continue };
+        let x_bj = x[joint.parent] * joint.X_PJ;
+        let (p_j, a_j) = (
+            x_bj.translation.vector,
+            x_bj.rotation * joint.axis.into_inner(),
+        );
+        for (l, link) in robot.links.iter().enumerate() {
+            if beyond(l, j) {
+                let c = x[l] * nalgebra::Point3::from(link.p_LCm);
+                tau[i] += a_j.dot(&(c.coords - p_j).cross(&(g * link.mass_kg)));
+            }
+        }
+    }
+    tau
+}
+
+/// The suitcase's tracking error (true − planned head origin) is the drives' lag plus their
+/// step quantisation. A microstepping drive holds the rotor where its torque
+/// T_po sin(N_r δ) balances the load (sim_physics::stepper, the torque law; Kenjo & Sugawara,
+/// *Stepping Motors and their Microprocessor Controls*, 1994, ch. 5): at the joint
+/// G T_po sin(N_r δ_r) = τ, τ = −τ_gravity + τ_friction sign(q̇) + b G² q̇ (the motor
+/// holds the arm against gravity and pushes through dry friction and the rotor's damping),
+/// so the joint lags by δq = asin(τ / (G T_po)) / (N_r G), with T_po = T_h / (1 + G|q̇|/ω_c).
+/// The head then misses the plan by −J_v δq, and by the microstep rounding (variance Δ²/12
+/// a joint, Δ the joint angle of one microstep). Band ±20 %.
+fn check_tracking_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
+    let rp = p.robot.as_ref().unwrap();
+    let spec = sim_physics::TwinSpec::for_scene(&rp.robot, scene).unwrap();
+    let limits: Vec<f64> = (0..rp.robot.dof())
+        .map(|i| rp.robot.limits(i).unwrap().effort)
+        .collect();
+    let pulses = &p.plan.pulse_list;
+    let qs = &rp.trajectory.pulse_q;
+    let (mut lag2, mut quant2) = (0.0, 0.0);
+    for k in 0..qs.len() {
+        // Joint rates from the neighbouring pulse of the same segment.
+        let n = if k + 1 < qs.len() && pulses[k + 1].segment == pulses[k].segment {
+            k + 1
+        } else {
+            k - 1
+        };
+        let dt = pulses[n].t_s - pulses[k].t_s;
+        let tau_g = gravity_torques(&rp.robot, &qs[k]);
+        let jac = rp.robot.jacobian(&qs[k]).unwrap();
+        let mut e = nalgebra::Vector3::zeros();
+        for (i, s) in spec.steppers.iter().enumerate() {
+            let qd = (qs[n][i] - qs[k][i]) / dt;
+            let g = s.gear_ratio;
+            let moving = qd.abs() > 1e-6;
+            let friction = if moving {
+                spec.joint_friction_fraction * limits[i] * qd.signum()
+            } else {
+                0.0
+            };
+            let tau = -tau_g[i] + friction + s.damping_nms * g * g * qd;
+            let t_po = s.pull_out_torque_nm(g * qd);
+            let dq = (tau / (g * t_po)).clamp(-1.0, 1.0).asin() / (s.rotor_teeth() * g);
+            let jv = jac.fixed_view::<3, 1>(0, i);
+            e -= jv * dq;
+            let step = s.step_angle_joint_rad();
+            quant2 += jv.norm_squared() * step * step / 12.0;
+        }
+        lag2 += e.norm_squared();
+    }
+    let theory = ((lag2 + quant2) / qs.len() as f64).sqrt();
+    let rms = p.pose.tracking_error.as_ref().unwrap().rms_3d_m;
+    eprintln!(
+        "tracking error RMS {rms:.3e} m; theory {theory:.3e} m (lag {:.3e}, steps {:.3e})",
+        (lag2 / qs.len() as f64).sqrt(),
+        (quant2 / qs.len() as f64).sqrt()
+    );
+    assert!(
+        (0.8..1.2).contains(&(rms / theory)),
+        "tracking error RMS {rms} m vs {theory} m from the drives' lag and steps"
+    );
+}
+
+/// The suitcase through the twin, in process: its pose and tracking errors are what the
+/// encoders' quantisation and the drives' lag and steps predict (the two checks above).
+#[test]
+fn suitcase_pose_and_tracking_errors_follow_from_the_sensors_and_drives() {
+    let path = repo().join("scenes/suitcase.toml");
+    let scene = sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
+    let p = sim_physics::execute(
+        &scene,
+        &sim_physics::SimOptions {
+            rig: sim_physics::RigKind::Twin,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    check_pose_error(&scene, &p);
+    check_tracking_error(&scene, &p);
 }

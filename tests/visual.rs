@@ -1,7 +1,8 @@
 //! Pins the visual log (issue 5): `twin run` writes `run.rrd` into the output folder that
 //! the Rerun 0.36.3 CLI verifies and that holds the arm, scene, paths, beam, telemetry,
 //! echoes, images and text on the `sim_time` and `pulse` timelines; `--no-rrd` writes none;
-//! a bad `--connect` URL is refused and leaves no output folder. Also pins the twin's
+//! a bad `--connect` URL is refused and leaves no output folder; the recording's content is
+//! the same whatever the thread count (`rerun rrd compare`). Also pins the twin's
 //! telemetry against the sensor models it samples.
 //!
 //! The recording checks need the `rerun` CLI of rerun-sdk 0.36.3, which `common::peers`
@@ -175,6 +176,58 @@ fn run_rrd_verifies_and_holds_every_view() {
     }
     // The blueprint is in the file.
     assert!(text.contains("Blueprint"), "no blueprint store");
+}
+
+/// `rerun rrd compare --unordered a b` (the Rerun CLI's own content comparison: it ignores row
+/// and chunk ids, `log_time` and the order of chunks, which the SDK's batcher decides).
+fn rrd_compare(rerun: &Path, a: &Path, b: &Path) -> std::process::Output {
+    Command::new(rerun)
+        .args(["rrd", "compare", "--unordered"])
+        .arg(a)
+        .arg(b)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn run_rrd_content_does_not_depend_on_the_thread_count() {
+    let Some(rerun) = rerun_cli() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, threads: &str, seed: &str| {
+        let d = dir.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        let scene = write(&d, "small_robot.toml", &small_robot_scene());
+        let out = twin()
+            .current_dir(repo())
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "run",
+                scene.to_str().unwrap(),
+                "--quiet",
+                "--seed",
+                seed,
+                "--out",
+            ])
+            .arg(d.join("out"))
+            .output()
+            .unwrap();
+        common::ok(&out);
+        d.join("out/run.rrd")
+    };
+    let one = run("one", "1", "7");
+    let two = run("two", "2", "7");
+    let same = rrd_compare(rerun, &one, &two);
+    assert!(
+        same.status.success(),
+        "run.rrd differs between 1 and 2 threads:\n{}",
+        String::from_utf8_lossy(&same.stderr)
+    );
+    // The comparison can fail: another seed gives other noise, so other echoes.
+    let other = run("other", "2", "8");
+    assert!(
+        !rrd_compare(rerun, &one, &other).status.success(),
+        "rerun rrd compare found runs with seeds 7 and 8 equal"
+    );
 }
 
 #[test]

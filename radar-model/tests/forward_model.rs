@@ -153,16 +153,20 @@ fn sphere_matches_the_mie_series_from_3_to_10_ghz() {
     // The exact reference is `radar_model::mie` (itself pinned against a 40-digit mpmath
     // evaluation in its unit tests). The model's amplitude goes through the scene code
     // (`sphere_backscatter_model`: EchoModel, one sphere far away, over a 1 m² point).
-    // Bounds: the 1 dB for ka >= 8 and 0.5 dB for ka >= 3; the complex amplitude
-    // (phase included) within 10 % for ka >= 3.
+    // Below ka = 2 the model *is* the series, so that band checks the echo path's scaling
+    // (range, the 1 m² reference), not the series. Above, the model is geometric optics
+    // plus Fock's creeping wave, whose error falls as ka grows; each band's bounds are the
+    // model's stated accuracy (radar_model::echo docs), ~20 % above its worst error over
+    // these radii and 3-10 GHz, so that a change that makes any band worse fails: the
+    // largest |error| in dB and |Δs|/|s| of the complex amplitude (phase included).
     let w = Waveform::new(6.5e9, 7e9, 141).unwrap(); // 3-10 GHz in 50 MHz steps
     let radii = [0.01, 0.015, 0.02, 0.025, 0.05, 0.1];
-    let bands: [(f64, f64, &str); 5] = [
-        (0.0, 2.0, "ka < 2 (Mie itself)"),
-        (2.0, 3.0, "2 <= ka < 3"),
-        (3.0, 5.0, "3 <= ka < 5"),
-        (5.0, 8.0, "5 <= ka < 8"),
-        (8.0, f64::INFINITY, "ka >= 8"),
+    let bands: [(f64, f64, &str, f64, f64); 5] = [
+        (0.0, 2.0, "ka < 2 (the series)", 1e-3, 1e-4),
+        (2.0, 3.0, "2 <= ka < 3", 0.95, 0.115),
+        (3.0, 5.0, "3 <= ka < 5", 0.4, 0.08),
+        (5.0, 8.0, "5 <= ka < 8", 0.19, 0.023),
+        (8.0, f64::INFINITY, "ka >= 8", 0.075, 0.0095),
     ];
     let mut worst = [(0.0f64, 0.0f64, 0.0f64); 5];
     eprintln!("  a (mm)   f (GHz)     ka   Mie σ/πa² (dB)  model (dB)  error (dB)  |Δs|/|s|");
@@ -192,25 +196,21 @@ fn sphere_matches_the_mie_series_from_3_to_10_ghz() {
             }
             let b = bands
                 .iter()
-                .position(|(lo, hi, _)| ka >= *lo && ka < *hi)
+                .position(|(lo, hi, ..)| ka >= *lo && ka < *hi)
                 .unwrap();
             worst[b].0 = worst[b].0.max(err.abs());
             worst[b].1 = worst[b].1.max(cerr);
             worst[b].2 = worst[b].2.max(phase.abs());
-            if ka < 2.0 {
-                assert!(err.abs() < 1e-3, "a {a} f {f}: {err} dB");
-            }
-            if ka >= 2.0 {
-                assert!(err.abs() < 1.0, "a {a} f {f} ka {ka}: {err} dB");
-            }
-            if ka >= 3.0 {
-                assert!(err.abs() < 0.5, "a {a} f {f} ka {ka}: {err} dB");
-                assert!(cerr < 0.1, "a {a} f {f} ka {ka}: |Δs|/|s| = {cerr}");
-            }
+            let (.., name, db_max, c_max) = bands[b];
+            assert!(err.abs() < db_max, "{name}: a {a} f {f} ka {ka}: {err} dB");
+            assert!(
+                cerr < c_max,
+                "{name}: a {a} f {f} ka {ka}: |Δs|/|s| = {cerr}"
+            );
         }
     }
     eprintln!("  worst per band: |error| dB, |Δs|/|s|, |phase error| rad");
-    for ((_, _, name), (db, c, ph)) in bands.iter().zip(worst) {
+    for ((_, _, name, ..), (db, c, ph)) in bands.iter().zip(worst) {
         eprintln!("    {name:<22} {db:6.3} dB  {c:7.4}  {ph:7.4} rad");
     }
 }

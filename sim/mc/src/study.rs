@@ -832,7 +832,16 @@ mod tests {
             assert!((1e-5..2e-5).contains(&r[2].1));
         }
         assert_ne!(v[0][2].1, v[6][2].1, "each run its own draw");
-        assert_eq!(s.settings(3), s.settings(3));
+        // A study built again from the same inputs draws the same settings (the draws come
+        // from the seed and the run index, not from state).
+        let again = Study::new(&p, &vary, None, Some(9), RigKind::Ideal).unwrap();
+        assert_eq!(again.settings(3), v[3]);
+        let other = Study::new(&p, &vary, None, Some(10), RigKind::Ideal).unwrap();
+        assert_ne!(
+            other.settings(3)[2].1,
+            v[3][2].1,
+            "another seed, other draws"
+        );
         assert_ne!(s.run_seed(0), s.run_seed(1));
         assert!(s.run_seed(0) < 1 << 63);
     }
