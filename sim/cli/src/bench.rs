@@ -155,10 +155,7 @@ pub fn twin(scene: &sim_core::Scene) -> Result<TwinBench, sim_core::RunError> {
         .map_err(sim_core::RigError::from)?;
     let arm_s = t_arm.elapsed().as_secs_f64();
     let mut rig = sim_physics::TwinRig {
-        radar: ideal.radar,
-        head: ideal.head,
-        cross_polarised: ideal.cross_polarised,
-        seed: scene.seed(),
+        radar: ideal,
         robot,
         spec,
         arm_cache: Some(cache),

@@ -39,6 +39,24 @@ pub struct RunProducts {
     pub pose: PoseReport,
 }
 
+impl RunProducts {
+    /// Where each object the metrics looked at should image (its reference point, or the
+    /// middle of its reference segment; m, world frame) with its name: the markers that
+    /// the PNGs and the visual log draw.
+    pub fn object_markers(&self) -> Vec<(Vec3, String)> {
+        self.objects
+            .iter()
+            .map(|o| {
+                let p = match o.reference {
+                    radar_model::Reference::Point(p) => p,
+                    radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
+                };
+                (p, o.name.clone())
+            })
+            .collect()
+    }
+}
+
 /// A running image, updated while the scan runs (`twin run --live-image-every N`).
 pub struct LiveImage<'a> {
     /// Update it every this many pulses (at least 1), and once more after the last.
@@ -94,15 +112,17 @@ pub fn execute_planned(
         None => None,
     };
     let mut live_err = None;
-    let mut on_pulse = |p: &Pulse| -> bool {
+    // Each pulse's measured phase centres get the scene's injected error as it arrives
+    // (`inject_phase_center_error`, pulse by pulse), so the running image and the final
+    // one see the same positions.
+    let mut on_pulse = |p: &mut Pulse| -> bool {
+        let e = phase_center_error(sigma, seed, p.index);
+        p.record.p_WTx += e;
+        p.record.p_WRx += e;
         let Some((img, l, batch)) = live.as_mut() else {
             return true;
         };
-        let mut r = p.record.clone();
-        let e = phase_center_error(sigma, seed, p.index);
-        r.p_WTx += e;
-        r.p_WRx += e;
-        batch.push(r);
+        batch.push(p.record.clone());
         if batch.len() >= l.every.max(1) {
             if let Err(e) = img.add(batch) {
                 live_err = Some(e);
@@ -113,7 +133,7 @@ pub fn execute_planned(
         }
         true
     };
-    let mut acq = record(&name, stream, &mut on_pulse);
+    let acq = record(&name, stream, &mut on_pulse);
     progress.finish("acquire");
     if let Some(e) = live_err {
         return Err(e);
@@ -128,7 +148,6 @@ pub fn execute_planned(
         let t = batch.last().map_or(0.0, |r| r.t_s);
         (l.sink)(&img.formed(), img.pulses(), t);
     }
-    inject_phase_center_error(&mut acq, sigma, seed);
 
     let image_on = |g: &Grid, label: &'static str| -> Result<FormedImage, RunError> {
         let n = g.len() as u64;

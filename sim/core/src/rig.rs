@@ -225,20 +225,22 @@ pub trait Rig {
 }
 
 /// Drain `stream` into an acquisition of rig `rig`, calling `on_pulse` with every pulse as
-/// it arrives (a running image, a cognitive loop); `on_pulse` returning `false` stops the
-/// rig after that pulse. The acquisition keeps the pulses delivered and how it ended.
+/// it arrives (a running image, a cognitive loop); `on_pulse` may amend the pulse's record
+/// before it is kept (the pipeline adds the scene's injected position error there), and
+/// returning `false` stops the rig after that pulse. The acquisition keeps the pulses
+/// delivered and how it ended.
 pub fn record(
     rig: &str,
     mut stream: Box<dyn PulseStream + '_>,
-    on_pulse: &mut dyn FnMut(&Pulse) -> bool,
+    on_pulse: &mut dyn FnMut(&mut Pulse) -> bool,
 ) -> Acquisition {
     let waveform = stream.waveform();
     let planned = stream.planned();
     let mut pulses = Vec::with_capacity(planned);
     let mut truth: Option<Vec<PulseTruth>> = None;
     let mut knows_truth = true;
-    while let Some(p) = stream.next_pulse() {
-        let go_on = on_pulse(&p);
+    while let Some(mut p) = stream.next_pulse() {
+        let go_on = on_pulse(&mut p);
         match (p.truth, knows_truth) {
             (Some(t), true) => truth
                 .get_or_insert_with(|| Vec::with_capacity(planned))
@@ -301,6 +303,17 @@ impl IdealRig {
             cross_polarised: scene.spec.radar.polarisation.is_cross(),
             seed,
         })
+    }
+
+    /// The echo synthesis of this rig's radar, for a stream over any head poses (the
+    /// physics twin flies its own and synthesises with this).
+    pub fn synth(&self) -> Synth<'_> {
+        Synth {
+            radar: &self.radar,
+            head: &self.head,
+            cross_polarised: self.cross_polarised,
+            seed: self.seed,
+        }
     }
 }
 
@@ -521,12 +534,11 @@ impl Rig for IdealRig {
                 }
             })
             .collect();
-        let synth = Synth {
-            radar: &self.radar,
-            head: &self.head,
-            cross_polarised: self.cross_polarised,
-            seed: self.seed,
-        };
-        Ok(Box::new(SynthStream::new(synth, poses, None, progress)))
+        Ok(Box::new(SynthStream::new(
+            self.synth(),
+            poses,
+            None,
+            progress,
+        )))
     }
 }

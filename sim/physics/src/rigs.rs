@@ -58,10 +58,7 @@ pub fn build_rig(
     match (kind.resolve(robot.is_some()), robot) {
         (RigKind::Twin, Some(robot)) => Ok(Box::new(TwinRig {
             spec: TwinSpec::for_scene(&robot.robot, scene)?,
-            radar: ideal.radar,
-            head: ideal.head,
-            cross_polarised: ideal.cross_polarised,
-            seed,
+            radar: ideal,
             robot: robot.clone(),
             arm_cache,
         })),

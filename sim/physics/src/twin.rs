@@ -47,13 +47,13 @@ use crate::arm::{ArmJoint, ArmModel, LinkInertia};
 use crate::arm_run::{self, ArmCache, ArmInput, BodyFrame};
 use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
-use planner::{HeadGeometry, JointKind, Plan, Robot};
-use radar_model::{EchoModel, standard_normal};
+use planner::{JointKind, Plan, Robot};
+use radar_model::standard_normal;
 use sim_core::estimation::{EstimatorSpec, PoseEstimator};
 use sim_core::sensors::encoder::{Encoder, EncoderSpec};
 use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
 use sim_core::{
-    MAX_SENSOR_RATE_HZ, PulsePose, PulseStream, Rig, RigError, RobotPlan, Synth, SynthStream,
+    IdealRig, MAX_SENSOR_RATE_HZ, PulsePose, PulseStream, Rig, RigError, RobotPlan, SynthStream,
     Telemetry, TelemetrySample, named_rng,
 };
 use std::sync::Arc;
@@ -380,14 +380,9 @@ pub fn true_robot(robot: &Robot, spec: &TwinSpec, seed: u64) -> Robot {
 /// The physics twin.
 #[derive(Debug, Clone)]
 pub struct TwinRig {
-    /// The radar forward model.
-    pub radar: EchoModel,
-    /// Phase centres on the head.
-    pub head: HeadGeometry,
-    /// Rx horn turned 90° from Tx.
-    pub cross_polarised: bool,
-    /// Run seed.
-    pub seed: u64,
+    /// The radar side, as on the ideal rig (forward model, phase centres on the head,
+    /// polarisation, run seed); the twin flies the arm and synthesises with it.
+    pub radar: IdealRig,
     /// The arm and the checked trajectory.
     pub robot: RobotPlan,
     /// Twin settings.
@@ -500,14 +495,8 @@ impl Rig for TwinRig {
         progress: &'a (dyn Fn(usize, usize) + Sync),
     ) -> Result<Box<dyn PulseStream + 'a>, RigError> {
         let (poses, telemetry) = self.replay(plan, progress)?;
-        let synth = Synth {
-            radar: &self.radar,
-            head: &self.head,
-            cross_polarised: self.cross_polarised,
-            seed: self.seed,
-        };
         Ok(Box::new(SynthStream::new(
-            synth,
+            self.radar.synth(),
             poses,
             Some(telemetry),
             progress,
@@ -533,7 +522,7 @@ impl TwinRig {
         let spec = &self.spec;
         let rp = &self.robot;
         let robot = &rp.robot;
-        let input = arm_input(rp, spec, self.seed, plan)?;
+        let input = arm_input(rp, spec, self.radar.seed, plan)?;
         // Phase 1: the true motion (shared with other runs of a study when it can be).
         let pulses_by = |t: f64| plan.pulse_list.partition_point(|p| p.t_s <= t);
         let on_time = |t: f64| progress(pulses_by(t), n_pulses);
@@ -554,9 +543,9 @@ impl TwinRig {
         let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
         let dt = input.dt_s();
         let mut encoders: Vec<Encoder> = spec.encoders.iter().map(|e| Encoder::new(*e)).collect();
-        let mut rng_imu = named_rng(self.seed, "imu", 0);
-        let mut rng_enc = named_rng(self.seed, "encoder", 0);
-        let mut rng_jit = named_rng(self.seed, "trigger-jitter", 0);
+        let mut rng_imu = named_rng(self.radar.seed, "imu", 0);
+        let mut rng_enc = named_rng(self.radar.seed, "encoder", 0);
+        let mut rng_jit = named_rng(self.radar.seed, "trigger-jitter", 0);
         let mut imu = Imu::new(spec.imu.clone(), &mut rng_imu);
         let X_WI0 = rec.X_WI0;
         let mut est = PoseEstimator::new(

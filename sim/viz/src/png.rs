@@ -129,17 +129,7 @@ pub fn stage_pngs(
     products: &RunProducts,
     staging: &Staging,
 ) -> Result<(), PngError> {
-    let markers: Vec<(Vec3, String)> = products
-        .objects
-        .iter()
-        .map(|o| {
-            let p = match o.reference {
-                radar_model::Reference::Point(p) => p,
-                radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
-            };
-            (p, o.name.clone())
-        })
-        .collect();
+    let markers = products.object_markers();
     let name = &scene.spec.name;
     let title = format!("{name} ({PNG_DYNAMIC_RANGE_DB} dB)");
     let png = |stem: &str, image: &Image, title: &str| {

@@ -1023,19 +1023,8 @@ pub fn log_live_image(
     let max = image.max().max(f32::MIN_POSITIVE);
     let mut out = Ok(());
     for p in planes("image/live", image) {
-        let rgb: Vec<u8> = p
-            .values
-            .iter()
-            .flat_map(|v| {
-                let db = 20.0 * (v.max(f32::MIN_POSITIVE) / max).log10();
-                colormap(db, -IMAGE_DYNAMIC_RANGE_DB, 0.0).0
-            })
-            .collect();
         out = rec
-            .log(
-                p.name.as_str(),
-                &RrImage::from_rgb24(rgb, [p.cols as u32, p.rows as u32]),
-            )
+            .log(p.name.as_str(), &plane_image(&p, max))
             .map_err(lg(&p.name));
         if out.is_err() {
             break;
@@ -1045,18 +1034,22 @@ pub fn log_live_image(
     out
 }
 
-fn log_images(rec: &RecordingStream, products: &RunProducts) -> Result<(), VisualError> {
-    let markers: Vec<(Vec3, String)> = products
-        .objects
+/// An image plane in dB below `max` (the whole image's peak), viridis over
+/// [`IMAGE_DYNAMIC_RANGE_DB`].
+fn plane_image(p: &Plane, max: f32) -> RrImage {
+    let rgb: Vec<u8> = p
+        .values
         .iter()
-        .map(|o| {
-            let p = match o.reference {
-                radar_model::Reference::Point(p) => p,
-                radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
-            };
-            (p, o.name.clone())
+        .flat_map(|v| {
+            let db = 20.0 * (v.max(f32::MIN_POSITIVE) / max).log10();
+            colormap(db, -IMAGE_DYNAMIC_RANGE_DB, 0.0).0
         })
         .collect();
+    RrImage::from_rgb24(rgb, [p.cols as u32, p.rows as u32])
+}
+
+fn log_images(rec: &RecordingStream, products: &RunProducts) -> Result<(), VisualError> {
+    let markers = products.object_markers();
     let main = &products.formed.image;
     let mut all = vec![("image/main", main)];
     if let Some(s) = &products.slices {
@@ -1065,16 +1058,7 @@ fn log_images(rec: &RecordingStream, products: &RunProducts) -> Result<(), Visua
     for (stem, image) in all {
         let max = image.max().max(f32::MIN_POSITIVE);
         for p in planes(stem, image) {
-            let mut rgb = Vec::with_capacity(3 * p.values.len());
-            for v in &p.values {
-                let db = 20.0 * (v.max(f32::MIN_POSITIVE) / max).log10();
-                rgb.extend_from_slice(&colormap(db, -IMAGE_DYNAMIC_RANGE_DB, 0.0).0);
-            }
-            static_log(
-                rec,
-                &p.name,
-                &RrImage::from_rgb24(rgb, [p.cols as u32, p.rows as u32]),
-            )?;
+            static_log(rec, &p.name, &plane_image(&p, max))?;
             let e = format!("{}/objects", p.name);
             static_log(
                 rec,
