@@ -37,6 +37,17 @@ pub enum PlanError {
         /// The limit.
         limit: f64,
     },
+    /// No time law along the path keeps the limits (the place is on the path).
+    #[error("no motion along the scan path keeps the limits: {0}")]
+    TimeLaw(#[from] crate::topp::ToppError),
+    /// The arm cannot fly the path (a point out of reach or a singular pose).
+    #[error("the arm cannot fly the scan path at {p_WH:.4?} m: {reason}")]
+    Arm {
+        /// Head position on the path (m, world).
+        p_WH: [f64; 3],
+        /// Why.
+        reason: String,
+    },
 }
 
 /// Why a URDF cannot be loaded as a [`Robot`](crate::Robot).

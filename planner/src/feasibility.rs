@@ -234,6 +234,32 @@ impl JointTrajectory {
     }
 }
 
+/// The speed and acceleration limit of each actuated joint (rad/s, rad/s² or m/s, m/s²):
+/// the URDF's velocity limits, and `cfg.accel_limits` or velocity / [`DEFAULT_ACCEL_RAMP_S`].
+pub(crate) fn joint_limits(
+    robot: &Robot,
+    cfg: &FeasibilityConfig,
+) -> Result<(Vec<f64>, Vec<f64>), FeasibilityError> {
+    let n = robot.dof();
+    let vel: Vec<f64> = (0..n)
+        .map(|i| robot.limits(i).map_or(f64::INFINITY, |l| l.velocity))
+        .collect();
+    let acc: Vec<f64> = match &cfg.accel_limits {
+        Some(a) if a.len() != n => {
+            return Err(invalid(
+                "accel_limits",
+                format!("{} values for {n} joints", a.len()),
+            ));
+        }
+        Some(a) if !a.iter().all(|v| v.is_finite() && *v > 0.0) => {
+            return Err(invalid("accel_limits", "every limit must be > 0"));
+        }
+        Some(a) => a.clone(),
+        None => vel.iter().map(|v| v / DEFAULT_ACCEL_RAMP_S).collect(),
+    };
+    Ok((vel, acc))
+}
+
 fn invalid(field: &str, reason: impl Into<String>) -> FeasibilityError {
     FeasibilityError::InvalidInput {
         field: field.into(),
@@ -268,22 +294,7 @@ pub fn check_plan(
     if !(T.is_finite() && T >= 0.0) {
         return Err(invalid("plan", "observation time is not finite"));
     }
-    let vel: Vec<f64> = (0..n)
-        .map(|i| robot.limits(i).map_or(f64::INFINITY, |l| l.velocity))
-        .collect();
-    let acc: Vec<f64> = match &cfg.accel_limits {
-        Some(a) if a.len() != n => {
-            return Err(invalid(
-                "accel_limits",
-                format!("{} values for {n} joints", a.len()),
-            ));
-        }
-        Some(a) if !a.iter().all(|v| v.is_finite() && *v > 0.0) => {
-            return Err(invalid("accel_limits", "every limit must be > 0"));
-        }
-        Some(a) => a.clone(),
-        None => vel.iter().map(|v| v / DEFAULT_ACCEL_RAMP_S).collect(),
-    };
+    let (vel, acc) = joint_limits(robot, cfg)?;
     let seed = cfg.seed_q.clone().unwrap_or_else(|| vec![0.0; n]);
     if seed.len() != n {
         return Err(invalid(

@@ -1,8 +1,10 @@
 //! # planner
 //!
 //! Acquisition planning for a robot-carried SAR sensor: the source paper's sampling and
-//! resolution rules ([`rules`]), stripmap plans over a planar aperture ([`plan_stripmap`]),
-//! and the trapezoidal trajectories the arm follows ([`Trapezoid`]); the arm itself: a
+//! resolution rules ([`rules`]), stripmap plans over a planar aperture ([`plan_stripmap`]):
+//! the paper's meander of trapezoids ([`Trapezoid`]) or the time-optimal meander
+//! ([`meander`], timed by TOPP-RA in [`topp`] along [`path`]s, under the arm's joint limits
+//! with [`TimeOptimalPlanner`]); the arm itself: a
 //! [`Robot`] loaded from URDF with forward kinematics and the head Jacobian ([`robot`]),
 //! inverse kinematics of the head ([`ik`]), and the checks a plan must pass before it
 //! runs ([`check_plan`], [`feasibility`], collisions in [`collision`]).
@@ -18,9 +20,13 @@ mod error;
 pub mod feasibility;
 mod head;
 pub mod ik;
+pub mod meander;
+pub mod path;
 pub mod robot;
 pub mod rules;
 mod stripmap;
+pub mod time_optimal;
+pub mod topp;
 mod trapezoid;
 mod urdf_raw;
 
@@ -33,8 +39,10 @@ pub use head::HeadGeometry;
 pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance, InverseKinematics};
 pub use robot::{Geometry, Joint, JointKind, JointLimits, Link, Robot, Shape};
 pub use stripmap::{
-    MAX_PULSES, MAX_SLICES, Plan, PlannedPulse, SarSpec, Segment, StripmapRequest, plan_stripmap,
+    LineAxis, MAX_PULSES, MAX_SLICES, Motion, Plan, PlannedPulse, Profile, SarSpec, Segment,
+    StripmapRequest, plan_stripmap,
 };
+pub use time_optimal::TimeOptimalPlanner;
 pub use trapezoid::Trapezoid;
 
 /// 3-vector in metres (f64).

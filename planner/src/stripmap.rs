@@ -53,6 +53,56 @@ pub struct StripmapRequest {
     pub permittivity: f64,
     /// Head roll about the boresight (rad): 0 puts the Tx E-field along world z.
     pub head_roll_rad: f64,
+    /// How the head moves along the meander.
+    pub profile: Profile,
+    /// Line orientation of a time-optimal meander; `None`: whichever is faster.
+    pub lines: Option<LineAxis>,
+}
+
+/// How the head moves along the meander.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Profile {
+    /// The paper's plan: each line a trapezoid with ramps of `accel_time_s` outside the
+    /// aperture, a rest-to-rest climb between lines, every line started on a PRF tick.
+    Trapezoid,
+    /// The time-optimal meander: lines over the aperture joined by half-turns, one
+    /// continuous motion timed by TOPP-RA under the carrier's limits
+    /// ([`crate::meander`]).
+    #[default]
+    TimeOptimal,
+}
+
+/// Orientation of the meander's lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineAxis {
+    /// Lines along world y (the paper's x), stepped up in z.
+    Horizontal,
+    /// Lines along world z (the paper's y), stepped along y.
+    Vertical,
+}
+
+impl LineAxis {
+    /// "horizontal" or "vertical".
+    pub fn name(self) -> &'static str {
+        match self {
+            LineAxis::Horizontal => "horizontal",
+            LineAxis::Vertical => "vertical",
+        }
+    }
+}
+
+/// How the planned head moves in time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Motion {
+    /// Trapezoidal lines and climbs ([`Profile::Trapezoid`]).
+    Meander {
+        /// Each line's speed profile.
+        segment: Trapezoid,
+        /// Each climb between lines.
+        step: Trapezoid,
+    },
+    /// A path and its time law ([`Profile::TimeOptimal`]).
+    Timed(std::sync::Arc<crate::meander::TimedPath>),
 }
 
 /// One linear segment (a height slice).
@@ -93,6 +143,10 @@ pub struct PlannedPulse {
 pub struct Plan {
     /// Acquisition mode ("stripmap").
     pub mode: String,
+    /// Motion profile: "trapezoid" or "time-optimal".
+    pub profile: String,
+    /// Line orientation: "horizontal" (along world y) or "vertical" (along world z).
+    pub lines: String,
     /// c / 2B (m).
     pub range_resolution_m: f64,
     /// The coarser of the aperture- and beam-limited cross-range resolutions (m).
@@ -107,7 +161,8 @@ pub struct Plan {
     pub sample_spacing_m: [f64; 2],
     /// Spacing actually planned: v / PRF along the track, slice pitch across (m).
     pub pulse_spacing_m: [f64; 2],
-    /// Δ_x · PRF (m/s).
+    /// Largest speed along the lines: Δ along them · PRF (m/s; Δ_x · PRF for horizontal
+    /// lines).
     pub v_max_mps: f64,
     /// Planned cruise speed (m/s).
     pub speed_mps: f64,
@@ -146,17 +201,19 @@ pub struct Plan {
     pub path_length_m: f64,
     /// path length / v_max: no plan over this path can be faster (s).
     pub observation_time_lower_bound_s: f64,
+    /// Lines needed at the Nyquist pitch × line length / v_max along the line, the
+    /// shorter orientation: no meander covering the aperture can be faster (s).
+    pub coverage_lower_bound_s: f64,
+    /// observation_time_s / coverage_lower_bound_s (≥ 1).
+    pub observation_time_ratio: f64,
     /// The segments, in the order flown.
     pub segments: Vec<Segment>,
     /// Every pulse, in firing order (not serialised: segments determine them).
     #[serde(skip)]
     pub pulse_list: Vec<PlannedPulse>,
-    /// Segment speed profile.
+    /// How the head moves in time (not serialised).
     #[serde(skip)]
-    pub segment_profile: Trapezoid,
-    /// Move between slices.
-    #[serde(skip)]
-    pub step_profile: Trapezoid,
+    pub motion: Motion,
 }
 
 fn positive(name: &'static str, v: f64) -> Result<f64, PlanError> {
@@ -180,6 +237,10 @@ impl Plan {
     /// Planned head position at time `t_s` (s), on segments and on the moves between
     /// them; clamped to the first and last points outside the scan.
     pub fn head_position_at(&self, t_s: f64) -> Vec3 {
+        let (seg_profile, step_profile) = match &self.motion {
+            Motion::Meander { segment, step } => (segment, step),
+            Motion::Timed(timed) => return timed.position_at(t_s),
+        };
         let segs = &self.segments;
         let Some(first) = segs.first() else {
             return Vec3::from(self.target_center_m);
@@ -190,7 +251,7 @@ impl Plan {
         for (i, s) in segs.iter().enumerate() {
             let (a, b) = (Vec3::from(s.start_m), Vec3::from(s.end_m));
             if t_s < s.t_start_s + s.duration_s {
-                let d = self.segment_profile.distance_at(t_s - s.t_start_s);
+                let d = seg_profile.distance_at(t_s - s.t_start_s);
                 return a + (b - a).normalize() * d;
             }
             if let Some(n) = segs.get(i + 1)
@@ -201,9 +262,7 @@ impl Plan {
                 if len == 0.0 {
                     return b;
                 }
-                let d = self
-                    .step_profile
-                    .distance_at(t_s - (s.t_start_s + s.duration_s));
+                let d = step_profile.distance_at(t_s - (s.t_start_s + s.duration_s));
                 return b + (c - b) / len * d.min(len);
             }
         }
@@ -211,8 +270,77 @@ impl Plan {
     }
 }
 
-/// Plan a stripmap acquisition (see the module docs).
+/// Plan a stripmap acquisition (see the module docs): a meander of trapezoids
+/// ([`Profile::Trapezoid`]) or the time-optimal meander ([`Profile::TimeOptimal`]) under
+/// a head acceleration limit of (cruise speed) / `accel_time_s` on each world axis, the
+/// model for a carrier without an arm model. With the arm's model, plan through
+/// [`TimeOptimalPlanner`](crate::TimeOptimalPlanner) instead, whose limits are the
+/// joints'.
 pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
+    let smp = sampling(req)?;
+    match req.profile {
+        Profile::Trapezoid => trapezoid_plan(req, &smp),
+        Profile::TimeOptimal => {
+            let limits = crate::meander::CartesianLimits {
+                accel_mps2: smp.speed / smp.ta,
+            };
+            crate::meander::time_optimal_plan(req, &smp, &limits)
+        }
+    }
+}
+
+/// What the paper's rules give for a request, before any motion is planned.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sampling {
+    /// Swept bandwidth B (Hz).
+    pub bw: f64,
+    /// PRF (Hz).
+    pub prf: f64,
+    /// Range R (m).
+    pub r: f64,
+    /// Target extent D (m).
+    pub d: [f64; 2],
+    /// Ramp duration of the trapezoids (s).
+    pub ta: f64,
+    /// Scan extension R tan(Θ/2) (m).
+    pub ext: [f64; 2],
+    /// Aperture L (m).
+    pub ap: [f64; 2],
+    /// λ_c and λ_min (m).
+    pub lc: f64,
+    /// λ_min (m).
+    pub lmin: f64,
+    /// Nyquist spacings Δ (m).
+    pub spacing: [f64; 2],
+    /// Δ_x · PRF (m/s).
+    pub v_max: f64,
+    /// Cruise speed along horizontal lines (m/s).
+    pub speed: f64,
+    /// Beam-limited cross-range resolution (m).
+    pub beam: [f64; 2],
+    /// Aperture-limited cross-range resolution (m).
+    pub aper: [f64; 2],
+}
+
+impl Sampling {
+    /// Cross-range resolutions: the coarser of the beam and aperture limits (m).
+    pub fn cross_range_resolution_m(&self) -> [f64; 2] {
+        [self.beam[0].max(self.aper[0]), self.beam[1].max(self.aper[1])]
+    }
+
+    /// Coverage lower bound of a meander (s): lines needed at the Nyquist pitch × line
+    /// length / v_max along the line, the shorter of horizontal and vertical lines.
+    pub fn coverage_lower_bound_s(&self) -> f64 {
+        let horizontal = rules::slice_count(self.ap[1], self.spacing[1]) as f64 * self.ap[0]
+            / (self.spacing[0] * self.prf);
+        let vertical = rules::slice_count(self.ap[0], self.spacing[0]) as f64 * self.ap[1]
+            / (self.spacing[1] * self.prf);
+        horizontal.min(vertical)
+    }
+}
+
+/// The rules of a request: validated inputs, resolutions, Nyquist spacings and speeds.
+pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
     let sar = &req.sar;
     let fc = positive("center_frequency_hz", sar.center_frequency_hz)?;
     let bw = positive("bandwidth_hz", sar.bandwidth_hz)?;
@@ -302,6 +430,43 @@ pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
             ap[1].min(rules::illuminated_length_m(r, th[1])),
         ),
     ];
+    Ok(Sampling {
+        bw,
+        prf,
+        r,
+        d,
+        ta,
+        ext,
+        ap,
+        lc,
+        lmin,
+        spacing,
+        v_max,
+        speed,
+        beam,
+        aper,
+    })
+}
+
+/// The meander of trapezoids (module docs).
+fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Plan, PlanError> {
+    let Sampling {
+        bw,
+        prf,
+        r,
+        d,
+        ta,
+        ext,
+        ap,
+        lc,
+        lmin,
+        spacing,
+        v_max,
+        speed,
+        beam,
+        aper,
+    } = *smp;
+
     let accel = speed / ta;
     let ramp_len = 0.5 * speed * ta;
     let seg_len = ap[0] + 2.0 * ramp_len;
@@ -374,7 +539,9 @@ pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
     Ok(Plan {
         mode: "stripmap".into(),
         range_resolution_m: rules::range_resolution_m(bw),
-        cross_range_resolution_m: [beam[0].max(aper[0]), beam[1].max(aper[1])],
+        profile: "trapezoid".into(),
+        lines: "horizontal".into(),
+        cross_range_resolution_m: smp.cross_range_resolution_m(),
         cross_range_resolution_beam_m: beam,
         cross_range_resolution_aperture_m: aper,
         scan_extension_m: ext,
@@ -399,10 +566,14 @@ pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
         observation_time_s: observation,
         path_length_m: path,
         observation_time_lower_bound_s: path / v_max,
+        coverage_lower_bound_s: smp.coverage_lower_bound_s(),
+        observation_time_ratio: observation / smp.coverage_lower_bound_s(),
         segments,
         pulse_list,
-        segment_profile: seg,
-        step_profile: step,
+        motion: Motion::Meander {
+            segment: seg,
+            step,
+        },
     })
 }
 
@@ -426,6 +597,8 @@ mod tests {
             aperture_m: Some([0.8, 0.5]),
             permittivity: 1.0,
             head_roll_rad: 0.0,
+            profile: Profile::Trapezoid,
+            lines: None,
         }
     }
 

@@ -1,7 +1,10 @@
 //! Scene → plan: the planner's request, the robot's check, the radar model of a scene.
 
-use crate::scene::{Scene, SceneError};
-use planner::{Plan, PlanError, SarSpec, StripmapRequest, Vec3, plan_stripmap};
+use crate::scene::{Algorithm, LinesKey, ProfileKey, Scene, SceneError};
+use planner::{
+    LineAxis, Plan, PlanError, Profile, SarSpec, StripmapRequest, TimeOptimalPlanner, Vec3,
+    plan_stripmap,
+};
 use radar_model::{
     EchoModel, HornPattern, NoiseSpec, RadarScene, SPEED_OF_LIGHT_MPS, Scatterer, Waveform,
 };
@@ -24,6 +27,16 @@ pub fn stripmap_request(scene: &Scene) -> StripmapRequest {
         aperture_m: s.acquisition.aperture_m,
         permittivity: s.acquisition.permittivity.unwrap_or(1.0),
         head_roll_rad: s.radar.polarisation.head_roll_rad(),
+        profile: match (s.acquisition.profile, s.imaging.algorithm) {
+            (Some(ProfileKey::Trapezoid), _) | (None, Algorithm::Rma) => Profile::Trapezoid,
+            (Some(ProfileKey::TimeOptimal), _) | (None, Algorithm::Backprojection) => {
+                Profile::TimeOptimal
+            }
+        },
+        lines: s.acquisition.lines.map(|l| match l {
+            LinesKey::Horizontal => LineAxis::Horizontal,
+            LinesKey::Vertical => LineAxis::Vertical,
+        }),
     }
 }
 
@@ -61,8 +74,19 @@ fn box_corners(center: &Vec3, size: &Vec3) -> impl Iterator<Item = Vec3> {
 ///
 /// This checks the radar side only; [`plan_scene_with_robot`] adds the arm.
 pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
-    let plan = plan_stripmap(&stripmap_request(scene)).map_err(|e| match &e {
+    let plan = plan_stripmap(&stripmap_request(scene)).map_err(|e| plan_error(scene, e))?;
+    check_radar_side(scene, &plan)?;
+    Ok(plan)
+}
+
+/// A planner error as a located scene error.
+fn plan_error(scene: &Scene, e: PlanError) -> SceneError {
+    match &e {
         PlanError::SpeedAboveMax { .. } => scene.error("acquisition.speed_mps", e.to_string()),
+        PlanError::TimeLaw(_) | PlanError::Arm { .. } => scene.error(
+            "acquisition.profile",
+            format!("{e} (profile = \"trapezoid\" plans without the arm's limits)"),
+        ),
         PlanError::TooLarge { .. } => scene.error(
             "acquisition",
             format!("{e}: check prf_hz, the frequencies and the aperture"),
@@ -76,7 +100,12 @@ pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
             };
             scene.error(&key, e.to_string())
         }
-    })?;
+    }
+}
+
+/// Every object in front of the radar, inside the half-power beam of at least one pulse
+/// and, if point-like, in sight of one.
+fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
     let pattern = horn(scene);
     let R_WH = plan.R_WH();
     let boresight = R_WH * Vec3::x();
@@ -155,14 +184,28 @@ pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
             ));
         }
     }
-    Ok(plan)
+    Ok(())
 }
 
-/// [`plan_scene`] and, when the scene has a `[robot]`, the robot's check of the plan.
+/// The scene's plan and, when the scene has a `[robot]`, the robot's check of it. With a
+/// robot, a time-optimal plan is timed under the arm's joint limits
+/// ([`TimeOptimalPlanner`]); [`plan_scene`] alone uses the head acceleration of
+/// `accel_time_s`.
 pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>), SceneError> {
-    let plan = plan_scene(scene)?;
-    let robot = robot_plan(scene, &plan)?;
-    Ok((plan, robot))
+    let Some(arm) = robot_setup(scene)? else {
+        return Ok((plan_scene(scene)?, None));
+    };
+    let req = stripmap_request(scene);
+    let plan = match req.profile {
+        Profile::Trapezoid => plan_stripmap(&req),
+        Profile::TimeOptimal => TimeOptimalPlanner::new(&arm.robot, &arm.config)
+            .map_err(|e| scene.error("robot", format!("{}: {e}", robot_name(&arm.origin))))?
+            .plan(&req),
+    }
+    .map_err(|e| plan_error(scene, e))?;
+    check_radar_side(scene, &plan)?;
+    let robot = check_on_arm(scene, &plan, arm)?;
+    Ok((plan, Some(robot)))
 }
 
 /// The robot side of a plan: the arm model, where it stands, and the joint trajectory that
@@ -182,6 +225,45 @@ pub struct RobotPlan {
 /// Check the plan against the scene's robot (`[robot]`): reachable, inside joint limits
 /// and speeds, collision-free with a margin. `None` when the scene has no robot.
 pub fn robot_plan(scene: &Scene, plan: &Plan) -> Result<Option<RobotPlan>, SceneError> {
+    match robot_setup(scene)? {
+        Some(arm) => Ok(Some(check_on_arm(scene, plan, arm)?)),
+        None => Ok(None),
+    }
+}
+
+/// The scene's arm before any plan: the model, where it stands, what it must not touch.
+struct ArmSetup {
+    robot: planner::Robot,
+    config: planner::FeasibilityConfig,
+    obstacles: Vec<planner::Obstacle>,
+    /// Where the URDF came from (for messages).
+    origin: String,
+}
+
+/// Check `plan` on the arm: the joint trajectory, or the located refusal.
+fn check_on_arm(scene: &Scene, plan: &Plan, arm: ArmSetup) -> Result<RobotPlan, SceneError> {
+    let ArmSetup {
+        robot,
+        config,
+        obstacles,
+        origin,
+    } = arm;
+    let trajectory = planner::check_plan(&robot, plan, &obstacles, &config).map_err(|e| {
+        scene.error(
+            "robot",
+            format!("the {} cannot execute this plan: {e}", robot_name(&origin)),
+        )
+    })?;
+    Ok(RobotPlan {
+        robot,
+        config,
+        trajectory: std::sync::Arc::new(trajectory),
+        obstacles,
+    })
+}
+
+/// The scene's arm (`[robot]`), or `None` without one.
+fn robot_setup(scene: &Scene) -> Result<Option<ArmSetup>, SceneError> {
     let Some(urdf) = scene.urdf() else {
         return Ok(None);
     };
@@ -251,17 +333,11 @@ pub fn robot_plan(scene: &Scene, plan: &Plan) -> Result<Option<RobotPlan>, Scene
             .collect(),
         ..planner::FeasibilityConfig::default()
     };
-    let trajectory = planner::check_plan(&robot, plan, &obstacles, &config).map_err(|e| {
-        scene.error(
-            "robot",
-            format!("the {} cannot execute this plan: {e}", robot_name(&origin)),
-        )
-    })?;
-    Ok(Some(RobotPlan {
+    Ok(Some(ArmSetup {
         robot,
         config,
-        trajectory: std::sync::Arc::new(trajectory),
         obstacles,
+        origin,
     }))
 }
 

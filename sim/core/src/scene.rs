@@ -148,6 +148,36 @@ pub struct AcquisitionSection {
     pub aperture_m: Option<[f64; 2]>,
     /// Relative permittivity of the medium for the sampling rule (default 1, air).
     pub permittivity: Option<f64>,
+    /// How the head moves: "time-optimal" (default: lines over the aperture joined by
+    /// half-turns, timed under the arm's joint limits, or without a `[robot]` under a head
+    /// acceleration of v / `accel_time_s`) or "trapezoid" (the paper's plan: ramps of
+    /// `accel_time_s` beyond each line, a stop between lines; the default when
+    /// `[imaging] algorithm = "rma"`, which needs its regular lattice).
+    pub profile: Option<ProfileKey>,
+    /// Line orientation of a time-optimal plan: "horizontal" or "vertical"; default:
+    /// whichever is faster.
+    pub lines: Option<LinesKey>,
+}
+
+/// `[acquisition] profile`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum ProfileKey {
+    /// The paper's meander of trapezoids.
+    #[serde(rename = "trapezoid")]
+    Trapezoid,
+    /// The time-optimal meander.
+    #[serde(rename = "time-optimal")]
+    TimeOptimal,
+}
+
+/// `[acquisition] lines`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinesKey {
+    /// Along world y.
+    Horizontal,
+    /// Along world z.
+    Vertical,
 }
 
 /// `[target]`: the area of interest.
@@ -1070,6 +1100,17 @@ impl Scene {
             all_pos(&format!("obstacles[{i}].size_m"), &o.size_m)?;
         }
         let im = &s.imaging;
+        if im.algorithm == Algorithm::Rma
+            && (s.acquisition.profile == Some(ProfileKey::TimeOptimal)
+                || s.acquisition.lines.is_some())
+        {
+            return Err(self.error(
+                "imaging.algorithm",
+                "range migration needs the regular lattice of horizontal trapezoid lines: \
+                 drop [acquisition] profile and lines (with algorithm = \"rma\" the profile \
+                 defaults to \"trapezoid\"), or image by backprojection",
+            ));
+        }
         if let Some(v) = im.voxel_m {
             pos("imaging.voxel_m", v)?;
         }

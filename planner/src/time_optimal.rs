@@ -1,0 +1,187 @@
+//! The time-optimal meander under the arm's own limits: a planner built from the robot
+//! model, as Drake builds `InverseKinematics(plant)` (the model does not know its planner).
+//!
+//! Along the meander's path ([`crate::meander`]) with the plan's fixed head orientation,
+//! the joints follow `q(s)` (IK seeded by continuity from [`FeasibilityConfig::seed_q`],
+//! as [`check_plan`](crate::check_plan) does). With J the 6 × 6 head Jacobian in the base
+//! frame B and the orientation fixed (ω = 0):
+//!
+//! ```text
+//! J q′ = [R_BW p′; 0]        J q″ = [R_BW p″; 0] − J̇(q′) q′
+//! q̇ = q′ ṡ                   q̈ = q′ s̈ + q″ ṡ²
+//! ```
+//!
+//! `J̇(q′) q′`, the change of J along q′, is a central difference of J at `q ± h q′`. Each
+//! joint j then limits the time law by `|q′_j| √x ≤ μ v_j` and `|q′_j u + q″_j x| ≤ μ a_j`,
+//! with the URDF speed limits v_j, the acceleration limits a_j of the feasibility check and
+//! the margin μ = [`LIMIT_MARGIN`]; and ṡ never exceeds the cruise speed (Nyquist).
+
+use crate::feasibility::{FeasibilityConfig, FeasibilityError, joint_limits};
+use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
+use crate::meander::PathLimits;
+use crate::path::HeadPath;
+use crate::robot::Robot;
+use crate::stripmap::{Profile, Sampling};
+use crate::topp::{PointLimits, Row};
+use crate::{Plan, PlanError, StripmapRequest, Vec3};
+use nalgebra::{Isometry3, UnitQuaternion, Vector6};
+
+/// Fraction of each joint's speed and acceleration limit the time law may use: room for
+/// the arm's tracking lag and the feasibility check's finite differences.
+pub const LIMIT_MARGIN: f64 = 0.9;
+
+/// Plans time-optimal meanders for one arm (module docs).
+pub struct TimeOptimalPlanner<'a> {
+    robot: &'a Robot,
+    ik: InverseKinematics<'a>,
+    X_WB: Isometry3<f64>,
+    velocity: Vec<f64>,
+    accel: Vec<f64>,
+    seed: Vec<f64>,
+    tolerance: IkTolerance,
+}
+
+impl<'a> TimeOptimalPlanner<'a> {
+    /// The planner for `robot` placed and limited as `cfg` says (the same limits the
+    /// feasibility check applies).
+    pub fn new(robot: &'a Robot, cfg: &FeasibilityConfig) -> Result<Self, FeasibilityError> {
+        let (velocity, accel) = joint_limits(robot, cfg)?;
+        let n = robot.dof();
+        if n != 6 || robot.head.is_none() {
+            return Err(FeasibilityError::InvalidInput {
+                field: "robot".into(),
+                reason: format!(
+                    "time-optimal planning needs a head link and 6 actuated joints (5 axes and the head roll), not {n}"
+                ),
+            });
+        }
+        let seed = cfg.seed_q.clone().unwrap_or_else(|| vec![0.0; n]);
+        if seed.len() != n {
+            return Err(FeasibilityError::InvalidInput {
+                field: "seed_q".into(),
+                reason: format!("{} values for {n} joints", seed.len()),
+            });
+        }
+        Ok(Self {
+            robot,
+            ik: InverseKinematics::new(robot),
+            X_WB: cfg.X_WB,
+            velocity,
+            accel,
+            seed,
+            tolerance: cfg.ik_tolerance,
+        })
+    }
+
+    /// The time-optimal stripmap plan of `req` for this arm (its `profile` is ignored).
+    pub fn plan(&self, req: &StripmapRequest) -> Result<Plan, PlanError> {
+        let req = StripmapRequest {
+            profile: Profile::TimeOptimal,
+            ..*req
+        };
+        let smp: Sampling = crate::stripmap::sampling(&req)?;
+        let limits = ArmLimits {
+            planner: self,
+            R_WH: UnitQuaternion::from_axis_angle(&Vec3::x_axis(), req.head_roll_rad),
+        };
+        crate::meander::time_optimal_plan(&req, &smp, &limits)
+    }
+}
+
+/// The arm's limits along a path at a fixed head orientation.
+struct ArmLimits<'p, 'a> {
+    planner: &'p TimeOptimalPlanner<'a>,
+    R_WH: UnitQuaternion<f64>,
+}
+
+impl ArmLimits<'_, '_> {
+    fn fail(p: &Vec3, reason: impl Into<String>) -> PlanError {
+        PlanError::Arm {
+            p_WH: [p.x, p.y, p.z],
+            reason: reason.into(),
+        }
+    }
+
+    /// q′ and q″ at joint values `q` for the path's p′ and p″ (W).
+    fn derivatives(
+        &self,
+        q: &[f64],
+        p: &Vec3,
+        t_W: &Vec3,
+        k_W: &Vec3,
+    ) -> Result<(Vec<f64>, Vec<f64>), PlanError> {
+        let robot = self.planner.robot;
+        let R_BW = self.planner.X_WB.rotation.inverse();
+        let jac = |q: &[f64]| {
+            robot
+                .jacobian(q)
+                .map(|j| nalgebra::Matrix6::from_iterator(j.iter().copied()))
+                .map_err(|e| Self::fail(p, e.to_string()))
+        };
+        let j = jac(q)?;
+        let lu = j.lu();
+        let rhs = |v: Vec3| {
+            let v = R_BW * v;
+            Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0)
+        };
+        let qp = lu
+            .solve(&rhs(*t_W))
+            .ok_or_else(|| Self::fail(p, "the head Jacobian is singular"))?;
+        let h = 1e-6;
+        let shifted = |sign: f64| -> Vec<f64> {
+            q.iter()
+                .zip(qp.iter())
+                .map(|(a, b)| a + sign * h * b)
+                .collect()
+        };
+        let jdot = (jac(&shifted(1.0))? - jac(&shifted(-1.0))?) / (2.0 * h);
+        let qpp = lu
+            .solve(&(rhs(*k_W) - jdot * qp))
+            .ok_or_else(|| Self::fail(p, "the head Jacobian is singular"))?;
+        Ok((qp.iter().copied().collect(), qpp.iter().copied().collect()))
+    }
+}
+
+impl PathLimits for ArmLimits<'_, '_> {
+    fn limits(
+        &self,
+        path: &HeadPath,
+        grid: &[f64],
+        v_cap_mps: f64,
+    ) -> Result<Vec<PointLimits>, PlanError> {
+        let pl = self.planner;
+        let mut prev = pl.seed.clone();
+        let mut out = Vec::with_capacity(grid.len());
+        for &s in grid {
+            let (p, t, k) = path.at(s);
+            let target = HeadTarget::from_world(&pl.X_WB, &p, &self.R_WH);
+            let q = pl
+                .ik
+                .solve_checked(&target, &prev, &pl.tolerance)
+                .map_err(|e| Self::fail(&p, e.to_string()))?;
+            let (qp, qpp) = self.derivatives(&q, &p, &t, &k)?;
+            let mut x_max = v_cap_mps * v_cap_mps;
+            let mut rows = Vec::with_capacity(2 * qp.len());
+            for j in 0..qp.len() {
+                let v = LIMIT_MARGIN * pl.velocity[j];
+                if qp[j] != 0.0 {
+                    x_max = x_max.min((v / qp[j]).powi(2));
+                }
+                let a = LIMIT_MARGIN * pl.accel[j];
+                rows.push(Row {
+                    a: qp[j],
+                    b: qpp[j],
+                    c: a,
+                });
+                rows.push(Row {
+                    a: -qp[j],
+                    b: -qpp[j],
+                    c: a,
+                });
+            }
+            out.push(PointLimits { x_max, rows });
+            prev = q;
+        }
+        Ok(out)
+    }
+}
