@@ -2,8 +2,9 @@
 //! study table and summary) are bit-identical to the checked-in fingerprints in
 //! `tests/golden/outputs.json`, per instruction set of the imager.
 //!
-//! The fingerprints pin the outputs as they were before the crates were restructured
-//! (issue 11), so a refactor that moves code must keep every bit. (The .npy files' headers
+//! The fingerprints were taken before the crates were restructured (issue 11), so that a
+//! refactor that moves code keeps every bit, and re-taken on purpose when the default plan
+//! became the time-optimal meander (issue 13). (The .npy files' headers
 //! changed once, with the move to the `npyz` crate, from numpy's shape spelling `(4360, 64)`
 //! to npyz's `(4360, 64, )`, the same Python tuple; their data bytes were checked identical
 //! to the pre-restructure binary's with numpy before the fingerprints were re-taken.) A change that *means* to change outputs

@@ -191,9 +191,13 @@ fn ideal_run_outputs_read_with_numpy_and_match_their_schemas() {
     assert_eq!(acq["rig"], "ideal");
     assert_eq!(acq["knows_truth"], true);
     assert!(out.join("truth_positions.npy").exists());
-    for e in ["pose_error", "tracking_error"] {
-        assert_eq!(metrics["pose"][e]["rms_3d_m"], 0.0, "{e}");
-    }
+    // No pose error; the tracking error is the round-off of the phase centres' mid-point
+    // (p ± R d/2 averaged: a few ulps of 1 m, 2.2e-16 m each).
+    assert_eq!(metrics["pose"]["pose_error"]["rms_3d_m"], 0.0);
+    let track = metrics["pose"]["tracking_error"]["rms_3d_m"]
+        .as_f64()
+        .unwrap();
+    assert!(track < 1e-15, "tracking error {track} m");
     let Some(report) = read_with_peers(&out) else {
         return;
     };

@@ -14,10 +14,18 @@ use sim_physics::{RigKind, SimOptions};
 
 fn suitcase(algorithm: &str) -> Scene {
     let path = repo().join("scenes/suitcase.toml");
-    let text = std::fs::read_to_string(&path).unwrap().replace(
-        "algorithm = \"backprojection\"",
-        &format!("algorithm = \"{algorithm}\""),
-    );
+    // Both on the trapezoid plan (RMA's default profile: it needs its regular lattice),
+    // so the two imagers see the same acquisition.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(
+            "algorithm = \"backprojection\"",
+            &format!("algorithm = \"{algorithm}\""),
+        )
+        .replace(
+            "accel_time_s = 2.0",
+            "accel_time_s = 2.0\nprofile = \"trapezoid\"",
+        );
     Scene::parse(&path, &text).unwrap()
 }
 

@@ -24,6 +24,7 @@ pub mod meander;
 pub mod path;
 pub mod robot;
 pub mod rules;
+mod scan;
 mod stripmap;
 pub mod time_optimal;
 pub mod topp;
@@ -38,9 +39,10 @@ pub use feasibility::{
 pub use head::HeadGeometry;
 pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance, InverseKinematics};
 pub use robot::{Geometry, Joint, JointKind, JointLimits, Link, Robot, Shape};
+pub use scan::plan_stripmap;
 pub use stripmap::{
     LineAxis, MAX_PULSES, MAX_SLICES, Motion, Plan, PlannedPulse, Profile, SarSpec, Segment,
-    StripmapRequest, plan_stripmap,
+    StripmapRequest,
 };
 pub use time_optimal::TimeOptimalPlanner;
 pub use trapezoid::Trapezoid;

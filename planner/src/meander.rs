@@ -22,7 +22,7 @@
 //! `coverage_lower_bound_s = n L_along / v_max` (the shorter orientation). The rest of the
 //! observation time is the speed ramps and the half-turns at the carrier's limits.
 
-use crate::path::{HeadPath, Piece};
+use crate::path::{HeadPath, Piece, TimedPath};
 use crate::stripmap::{LineAxis, Motion, Plan, PlannedPulse, Sampling, Segment};
 use crate::topp::{PointLimits, Row, TimeLaw, time_optimal};
 use crate::{MAX_PULSES, MAX_SLICES, PlanError, StripmapRequest, Vec3, rules};
@@ -33,6 +33,8 @@ use std::sync::Arc;
 pub const LINE_GRID_M: f64 = 0.002;
 /// Fewest grid intervals on a half-turn.
 pub const TURN_GRID_INTERVALS: usize = 64;
+/// Most grid points of a time law (10 million: a 20 km path; a sign of absurd inputs).
+pub const MAX_GRID_POINTS: f64 = 1e7;
 
 /// Limits of the carrier along a path, as TOPP-RA rows at each grid point.
 pub trait PathLimits {
@@ -71,44 +73,28 @@ impl PathLimits for CartesianLimits {
         Ok(grid
             .iter()
             .map(|&s| {
-                let (_, t, k) = path.at(s);
-                let rows = (0..3)
-                    .flat_map(|j| {
-                        [
-                            Row { a: t[j], b: k[j], c: a },
-                            Row { a: -t[j], b: -k[j], c: a },
-                        ]
-                    })
-                    .collect();
+                // Both sides of a joint between pieces: the curvature jumps there.
+                let mut rows = Vec::new();
+                for (_, t, k) in path.sides(s) {
+                    for j in 0..3 {
+                        rows.push(Row {
+                            a: t[j],
+                            b: k[j],
+                            c: a,
+                        });
+                        rows.push(Row {
+                            a: -t[j],
+                            b: -k[j],
+                            c: a,
+                        });
+                    }
+                }
                 PointLimits {
                     x_max: v_cap_mps * v_cap_mps,
                     rows,
                 }
             })
             .collect())
-    }
-}
-
-/// A head path with its time law.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TimedPath {
-    /// The path.
-    pub path: HeadPath,
-    /// s(t) along it.
-    pub law: TimeLaw,
-}
-
-impl TimedPath {
-    /// Head position at time `t_s` (s, clamped to the motion).
-    pub fn position_at(&self, t_s: f64) -> Vec3 {
-        self.path.point(self.law.s_at(t_s))
-    }
-
-    /// Head position and velocity (m, m/s) at time `t_s`.
-    pub fn state_at(&self, t_s: f64) -> (Vec3, Vec3) {
-        let (s, sd, _) = self.law.state_at(t_s);
-        let (p, t, _) = self.path.at(s);
-        (p, t * sd)
     }
 }
 
@@ -262,6 +248,24 @@ fn plan_along(
 ) -> Result<Plan, PlanError> {
     let m = meander(req, smp, axis)?;
     let speed = cruise_speed(req, smp, axis)?;
+    if !(speed * speed).is_finite() {
+        // v_max = Δ · PRF beyond f64 range: a PRF so high that any motion fires more
+        // pulses than a plan can hold.
+        return Err(PlanError::TooLarge {
+            what: "pulses",
+            value: f64::INFINITY,
+            limit: MAX_PULSES,
+        });
+    }
+    let points =
+        m.path.length_m() / LINE_GRID_M + (2 * m.lines) as f64 * TURN_GRID_INTERVALS as f64;
+    if !(points <= MAX_GRID_POINTS) {
+        return Err(PlanError::TooLarge {
+            what: "time-law grid points",
+            value: points,
+            limit: MAX_GRID_POINTS,
+        });
+    }
     let s = grid(&m.path);
     let lim = limits.limits(&m.path, &s, speed)?;
     let law = time_optimal(&s, &lim, 0.0, 0.0)?;
@@ -402,6 +406,7 @@ fn assemble(
         observation_time_lower_bound_s: path_len / v_max,
         coverage_lower_bound_s: coverage,
         observation_time_ratio: observation / coverage,
+        turn_time_s: observation - scan,
         segments,
         pulse_list,
         motion: Motion::Timed(Arc::new(timed)),

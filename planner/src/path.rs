@@ -9,6 +9,7 @@
 //! `p′ s̈ + p″ ṡ²`.
 
 use crate::Vec3;
+use crate::topp::TimeLaw;
 
 /// One piece of a path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,7 +120,10 @@ impl HeadPath {
 
     /// Arc length at the start of piece `k` (m).
     pub fn piece_start_m(&self, k: usize) -> f64 {
-        self.starts.get(k).copied().unwrap_or_else(|| self.length_m())
+        self.starts
+            .get(k)
+            .copied()
+            .unwrap_or_else(|| self.length_m())
     }
 
     /// The piece that holds arc length `s` (the later one at a joint) and `s` within it.
@@ -141,9 +145,48 @@ impl HeadPath {
         }
     }
 
+    /// (point, tangent, curvature) on each side of arc length `s`: two entries where `s`
+    /// is a joint between pieces (the curvature jumps there; the tangent does not on a
+    /// tangent-continuous path), else one.
+    pub fn sides(&self, s: f64) -> Vec<(Vec3, Vec3, Vec3)> {
+        let s = s.clamp(0.0, self.length_m());
+        let tol = 1e-12 * self.length_m().max(1.0);
+        match self.locate(s) {
+            Some((k, local)) if k > 0 && local.abs() <= tol => {
+                let before = &self.pieces[k - 1];
+                vec![before.at(before.length_m()), self.pieces[k].at(0.0)]
+            }
+            Some((k, local)) => vec![self.pieces[k].at(local)],
+            None => vec![(Vec3::zeros(), Vec3::zeros(), Vec3::zeros())],
+        }
+    }
+
     /// Point at arc length `s` (m).
     pub fn point(&self, s: f64) -> Vec3 {
         self.at(s).0
+    }
+}
+
+/// A head path with its time law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimedPath {
+    /// The path.
+    pub path: HeadPath,
+    /// s(t) along it.
+    pub law: TimeLaw,
+}
+
+impl TimedPath {
+    /// Head position at time `t_s` (s, clamped to the motion).
+    pub fn position_at(&self, t_s: f64) -> Vec3 {
+        self.path.point(self.law.s_at(t_s))
+    }
+
+    /// Head position and velocity (m, m/s) at time `t_s`.
+    pub fn state_at(&self, t_s: f64) -> (Vec3, Vec3) {
+        let (s, sd, _) = self.law.state_at(t_s);
+        let (p, t, _) = self.path.at(s);
+        (p, t * sd)
     }
 }
 

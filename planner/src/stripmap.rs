@@ -102,7 +102,7 @@ pub enum Motion {
         step: Trapezoid,
     },
     /// A path and its time law ([`Profile::TimeOptimal`]).
-    Timed(std::sync::Arc<crate::meander::TimedPath>),
+    Timed(std::sync::Arc<crate::path::TimedPath>),
 }
 
 /// One linear segment (a height slice).
@@ -206,6 +206,10 @@ pub struct Plan {
     pub coverage_lower_bound_s: f64,
     /// observation_time_s / coverage_lower_bound_s (≥ 1).
     pub observation_time_ratio: f64,
+    /// Time off the lines: the half-turns of a time-optimal plan, the climbs between
+    /// slices of a trapezoid one (s). With the ramps on the lines it makes up the gap
+    /// between the observation time and the coverage bound.
+    pub turn_time_s: f64,
     /// The segments, in the order flown.
     pub segments: Vec<Segment>,
     /// Every pulse, in firing order (not serialised: segments determine them).
@@ -270,25 +274,6 @@ impl Plan {
     }
 }
 
-/// Plan a stripmap acquisition (see the module docs): a meander of trapezoids
-/// ([`Profile::Trapezoid`]) or the time-optimal meander ([`Profile::TimeOptimal`]) under
-/// a head acceleration limit of (cruise speed) / `accel_time_s` on each world axis, the
-/// model for a carrier without an arm model. With the arm's model, plan through
-/// [`TimeOptimalPlanner`](crate::TimeOptimalPlanner) instead, whose limits are the
-/// joints'.
-pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
-    let smp = sampling(req)?;
-    match req.profile {
-        Profile::Trapezoid => trapezoid_plan(req, &smp),
-        Profile::TimeOptimal => {
-            let limits = crate::meander::CartesianLimits {
-                accel_mps2: smp.speed / smp.ta,
-            };
-            crate::meander::time_optimal_plan(req, &smp, &limits)
-        }
-    }
-}
-
 /// What the paper's rules give for a request, before any motion is planned.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Sampling {
@@ -325,7 +310,10 @@ pub(crate) struct Sampling {
 impl Sampling {
     /// Cross-range resolutions: the coarser of the beam and aperture limits (m).
     pub fn cross_range_resolution_m(&self) -> [f64; 2] {
-        [self.beam[0].max(self.aper[0]), self.beam[1].max(self.aper[1])]
+        [
+            self.beam[0].max(self.aper[0]),
+            self.beam[1].max(self.aper[1]),
+        ]
     }
 
     /// Coverage lower bound of a meander (s): lines needed at the Nyquist pitch × line
@@ -449,7 +437,7 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
 }
 
 /// The meander of trapezoids (module docs).
-fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Plan, PlanError> {
+pub(crate) fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Plan, PlanError> {
     let Sampling {
         bw,
         prf,
@@ -568,18 +556,17 @@ fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Plan, PlanErr
         observation_time_lower_bound_s: path / v_max,
         coverage_lower_bound_s: smp.coverage_lower_bound_s(),
         observation_time_ratio: observation / smp.coverage_lower_bound_s(),
+        turn_time_s: observation - slices as f64 * seg.duration_s(),
         segments,
         pulse_list,
-        motion: Motion::Meander {
-            segment: seg,
-            step,
-        },
+        motion: Motion::Meander { segment: seg, step },
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan_stripmap;
 
     pub(crate) fn paper_request() -> StripmapRequest {
         StripmapRequest {

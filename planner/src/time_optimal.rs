@@ -153,31 +153,35 @@ impl PathLimits for ArmLimits<'_, '_> {
         let mut prev = pl.seed.clone();
         let mut out = Vec::with_capacity(grid.len());
         for &s in grid {
-            let (p, t, k) = path.at(s);
+            let sides = path.sides(s);
+            let (p, _, _) = sides[0];
             let target = HeadTarget::from_world(&pl.X_WB, &p, &self.R_WH);
             let q = pl
                 .ik
                 .solve_checked(&target, &prev, &pl.tolerance)
                 .map_err(|e| Self::fail(&p, e.to_string()))?;
-            let (qp, qpp) = self.derivatives(&q, &p, &t, &k)?;
             let mut x_max = v_cap_mps * v_cap_mps;
-            let mut rows = Vec::with_capacity(2 * qp.len());
-            for j in 0..qp.len() {
-                let v = LIMIT_MARGIN * pl.velocity[j];
-                if qp[j] != 0.0 {
-                    x_max = x_max.min((v / qp[j]).powi(2));
+            let mut rows = Vec::new();
+            // Both sides of a joint between pieces: the curvature, so q″, jumps there.
+            for (_, t, k) in &sides {
+                let (qp, qpp) = self.derivatives(&q, &p, t, k)?;
+                for j in 0..qp.len() {
+                    let v = LIMIT_MARGIN * pl.velocity[j];
+                    if qp[j] != 0.0 {
+                        x_max = x_max.min((v / qp[j]).powi(2));
+                    }
+                    let a = LIMIT_MARGIN * pl.accel[j];
+                    rows.push(Row {
+                        a: qp[j],
+                        b: qpp[j],
+                        c: a,
+                    });
+                    rows.push(Row {
+                        a: -qp[j],
+                        b: -qpp[j],
+                        c: a,
+                    });
                 }
-                let a = LIMIT_MARGIN * pl.accel[j];
-                rows.push(Row {
-                    a: qp[j],
-                    b: qpp[j],
-                    c: a,
-                });
-                rows.push(Row {
-                    a: -qp[j],
-                    b: -qpp[j],
-                    c: a,
-                });
             }
             out.push(PointLimits { x_max, rows });
             prev = q;

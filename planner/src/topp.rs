@@ -24,9 +24,10 @@
 //!   theorem 1).
 //! * Time: with u constant on an interval, `Δt_i = 2 Δs_i / (√x_i + √x_{i+1})`.
 //!
-//! The limits are enforced at the grid points (collocation); between them the control is
-//! constant, so a grid fine against the path's curvature keeps the error small (callers
-//! add a margin to the limits).
+//! The control u_i of an interval must satisfy the limits at both its ends (the far end's
+//! rows at `x_i + 2 Δs_i u_i`: the first-order interpolation scheme of the paper, §V);
+//! inside an interval the path's tangent and curvature still turn, so a grid fine against
+//! the curvature keeps the remaining error small (callers add a margin to the limits).
 
 /// One limit row `a u + b x ≤ c` at a grid point (u = s̈ in m/s², x = ṡ² in m²/s²).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -125,19 +126,28 @@ impl TimeLaw {
     }
 }
 
-/// The admissible interval of u at `lim` for state `x`, or `None` when empty.
-fn u_range(lim: &PointLimits, x: f64) -> Option<(f64, f64)> {
+/// The admissible interval of u on the interval from point `lim` (state `x`) to point
+/// `next` over `ds`, or `None` when empty: the rows of both ends, the far end's evaluated
+/// at its state `x + 2 ds u` (TOPP-RA's first-order interpolation scheme: the limits hold
+/// at both ends of every interval, so a control the near end allows cannot break the far
+/// end's limits, as on a turn where a row is momentarily blind to the tangential
+/// acceleration).
+fn u_range(lim: &PointLimits, next: &PointLimits, ds: f64, x: f64) -> Option<(f64, f64)> {
     if x > lim.x_max * (1.0 + 1e-12) {
         return None;
     }
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-    for r in &lim.rows {
-        let rhs = r.c - r.b * x;
-        if r.a > 0.0 {
-            hi = hi.min(rhs / r.a);
-        } else if r.a < 0.0 {
-            lo = lo.max(rhs / r.a);
-        } else if rhs < -1e-12 * r.c.abs().max(1e-300) {
+    let near = lim.rows.iter().map(|r| (r.a, r.c - r.b * x, r.c));
+    let far = next
+        .rows
+        .iter()
+        .map(|r| (r.a + 2.0 * ds * r.b, r.c - r.b * x, r.c));
+    for (a, rhs, c) in near.chain(far) {
+        if a > 0.0 {
+            hi = hi.min(rhs / a);
+        } else if a < 0.0 {
+            lo = lo.max(rhs / a);
+        } else if rhs < -1e-12 * c.abs().max(1e-300) {
             return None;
         }
     }
@@ -154,9 +164,9 @@ fn u_range(lim: &PointLimits, x: f64) -> Option<(f64, f64)> {
     }
 }
 
-/// Can state x at a point with limits `lim` reach [0, k_next] over `ds`?
-fn can_land(lim: &PointLimits, x: f64, ds: f64, k_next: f64) -> bool {
-    u_range(lim, x).is_some_and(|(lo, hi)| {
+/// Can state x at a point with limits `lim` reach [0, k_next] at `next` over `ds`?
+fn can_land(lim: &PointLimits, next: &PointLimits, x: f64, ds: f64, k_next: f64) -> bool {
+    u_range(lim, next, ds, x).is_some_and(|(lo, hi)| {
         x + 2.0 * ds * lo <= k_next * (1.0 + 1e-12) && x + 2.0 * ds * hi >= 0.0
     })
 }
@@ -170,7 +180,9 @@ fn check_inputs(s: &[f64], limits: &[PointLimits]) -> Result<(), ToppError> {
         )));
     }
     if !s.windows(2).all(|w| w[1] > w[0]) || !s.iter().all(|v| v.is_finite()) {
-        return Err(ToppError::Invalid("grid must be finite and increasing".into()));
+        return Err(ToppError::Invalid(
+            "grid must be finite and increasing".into(),
+        ));
     }
     let finite_rows = |l: &PointLimits| {
         l.rows
@@ -195,17 +207,20 @@ fn controllable(s: &[f64], limits: &[PointLimits], x_end: f64) -> Result<Vec<f64
     k[n - 1] = x_end.min(limits[n - 1].x_max);
     for i in (0..n - 1).rev() {
         let ds = s[i + 1] - s[i];
-        let lim = &limits[i];
+        let (lim, next) = (&limits[i], &limits[i + 1]);
         let top = lim.x_max;
-        k[i] = if can_land(lim, top, ds, k[i + 1]) {
+        k[i] = if can_land(lim, next, top, ds, k[i + 1]) {
             top
-        } else if !can_land(lim, 0.0, ds, k[i + 1]) {
-            return Err(ToppError::Infeasible { index: i, s_m: s[i] });
+        } else if !can_land(lim, next, 0.0, ds, k[i + 1]) {
+            return Err(ToppError::Infeasible {
+                index: i,
+                s_m: s[i],
+            });
         } else {
             let (mut lo, mut hi) = (0.0, top);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
-                if can_land(lim, mid, ds, k[i + 1]) {
+                if can_land(lim, next, mid, ds, k[i + 1]) {
                     lo = mid;
                 } else {
                     hi = mid;
@@ -229,7 +244,10 @@ pub fn time_optimal(
     let n = s.len();
     let k = controllable(s, limits, x_end)?;
     if x_start > k[0] * (1.0 + 1e-12) {
-        return Err(ToppError::Infeasible { index: 0, s_m: s[0] });
+        return Err(ToppError::Infeasible {
+            index: 0,
+            s_m: s[0],
+        });
     }
     let mut x = vec![0.0; n];
     let mut u = vec![0.0; n - 1];
@@ -237,10 +255,11 @@ pub fn time_optimal(
     x[0] = x_start.min(k[0]);
     for i in 0..n - 1 {
         let ds = s[i + 1] - s[i];
-        let (lo, hi) = u_range(&limits[i], x[i]).ok_or(ToppError::Infeasible {
-            index: i,
-            s_m: s[i],
-        })?;
+        let (lo, hi) =
+            u_range(&limits[i], &limits[i + 1], ds, x[i]).ok_or(ToppError::Infeasible {
+                index: i,
+                s_m: s[i],
+            })?;
         // Stay inside the next controllable set, also against round-off.
         let next = (x[i] + 2.0 * ds * hi).min(k[i + 1]);
         let next = next.max(x[i] + 2.0 * ds * lo).clamp(0.0, k[i + 1]);
@@ -248,7 +267,10 @@ pub fn time_optimal(
         x[i + 1] = next;
         let speeds = x[i].sqrt() + next.sqrt();
         if speeds <= 0.0 {
-            return Err(ToppError::Infeasible { index: i, s_m: s[i] });
+            return Err(ToppError::Infeasible {
+                index: i,
+                s_m: s[i],
+            });
         }
         t[i + 1] = t[i] + 2.0 * ds / speeds;
     }
@@ -269,7 +291,18 @@ mod tests {
         let s: Vec<f64> = (0..=n).map(|i| len * i as f64 / n as f64).collect();
         let lim = PointLimits {
             x_max: v * v,
-            rows: vec![Row { a: 1.0, b: 0.0, c: a }, Row { a: -1.0, b: 0.0, c: a }],
+            rows: vec![
+                Row {
+                    a: 1.0,
+                    b: 0.0,
+                    c: a,
+                },
+                Row {
+                    a: -1.0,
+                    b: 0.0,
+                    c: a,
+                },
+            ],
         };
         time_optimal(&s, &vec![lim; n + 1], 0.0, 0.0).unwrap()
     }
@@ -282,11 +315,19 @@ mod tests {
         // Exact for constant limits: the switch points fall between grid points, which
         // costs at most one interval's time at each switch.
         let dt = len / 600.0 / v;
-        assert!((law.duration_s() - want).abs() < 2.0 * dt, "{} vs {want}", law.duration_s());
+        assert!(
+            (law.duration_s() - want).abs() < 2.0 * dt,
+            "{} vs {want}",
+            law.duration_s()
+        );
         // Triangle when the line is too short for cruise: T = 2 sqrt(L/a).
         let law = line(0.01, v, a, 400);
         let want = 2.0 * (0.01f64 / a).sqrt();
-        assert!((law.duration_s() - want).abs() < 1e-3 * want, "{}", law.duration_s());
+        assert!(
+            (law.duration_s() - want).abs() < 1e-3 * want,
+            "{}",
+            law.duration_s()
+        );
         // The state at a time is consistent with the time at a state.
         let law = line(len, v, a, 600);
         for t in [0.1, 1.0, 3.0, law.duration_s() - 0.05] {
@@ -301,17 +342,44 @@ mod tests {
         let s = [0.0, 0.5, 1.0];
         let ok = PointLimits {
             x_max: 1.0,
-            rows: vec![Row { a: 1.0, b: 0.0, c: 1.0 }, Row { a: -1.0, b: 0.0, c: 1.0 }],
+            rows: vec![
+                Row {
+                    a: 1.0,
+                    b: 0.0,
+                    c: 1.0,
+                },
+                Row {
+                    a: -1.0,
+                    b: 0.0,
+                    c: 1.0,
+                },
+            ],
         };
         // A point that forbids rest (s̈ ≥ 1 and s̈ ≤ −1 at once).
         let bad = PointLimits {
             x_max: 1.0,
-            rows: vec![Row { a: -1.0, b: 0.0, c: -1.0 }, Row { a: 1.0, b: 0.0, c: -1.0 }],
+            rows: vec![
+                Row {
+                    a: -1.0,
+                    b: 0.0,
+                    c: -1.0,
+                },
+                Row {
+                    a: 1.0,
+                    b: 0.0,
+                    c: -1.0,
+                },
+            ],
         };
         let e = time_optimal(&s, &[ok.clone(), bad, ok], 0.0, 0.0).unwrap_err();
         assert_eq!(e, ToppError::Infeasible { index: 1, s_m: 0.5 });
         assert!(matches!(
-            time_optimal(&[0.0, 0.0], &[PointLimits::default(), PointLimits::default()], 0.0, 0.0),
+            time_optimal(
+                &[0.0, 0.0],
+                &[PointLimits::default(), PointLimits::default()],
+                0.0,
+                0.0
+            ),
             Err(ToppError::Invalid(_))
         ));
     }

@@ -6,7 +6,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use planner::{
-    FeasibilityConfig, FeasibilityError, Obstacle, Plan, Robot, SarSpec, StripmapRequest,
+    FeasibilityConfig, FeasibilityError, Obstacle, Plan, Profile, Robot, SarSpec, StripmapRequest,
     check_plan, plan_stripmap,
 };
 use std::f64::consts::FRAC_PI_2;
@@ -52,6 +52,8 @@ fn suitcase_request(head_roll_rad: f64) -> StripmapRequest {
         aperture_m: None,
         permittivity: 1.0,
         head_roll_rad,
+        profile: Profile::Trapezoid,
+        lines: None,
     }
 }
 

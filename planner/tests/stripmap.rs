@@ -1,10 +1,13 @@
 //! Pins the stripmap planner's contract over many requests: the planned sampling never
 //! breaks the Nyquist rules it reports, the meander covers the aperture with slices no
 //! wider than Δy, pulses fire on the PRF clock in time order, and the continuous
-//! trajectory is continuous and follows the trapezoid limits.
+//! trajectory is continuous and follows the trapezoid limits; the time-optimal meander
+//! (head acceleration limit v / t_a per axis) keeps the same sampling rules on its lines,
+//! stays continuous inside its speed and acceleration limits, never beats the coverage
+//! bound and is faster than the trapezoids.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use planner::{SarSpec, StripmapRequest, Vec3, plan_stripmap};
+use planner::{Profile, SarSpec, StripmapRequest, Vec3, plan_stripmap};
 
 fn requests() -> Vec<StripmapRequest> {
     let mut out = Vec::new();
@@ -30,6 +33,8 @@ fn requests() -> Vec<StripmapRequest> {
                         aperture_m: None,
                         permittivity: 1.0,
                         head_roll_rad: 0.0,
+                        profile: Profile::Trapezoid,
+                        lines: None,
                     });
                 }
             }
@@ -119,4 +124,62 @@ fn dielectric_media_tighten_the_sampling() {
     assert!((air.sample_spacing_m[0] / wall.sample_spacing_m[0] - 2.0).abs() < 1e-12);
     assert!(wall.slices > air.slices);
     assert!(wall.v_max_mps < air.v_max_mps);
+}
+
+#[test]
+fn every_time_optimal_plan_keeps_its_limits_and_beats_the_trapezoids() {
+    for req in requests() {
+        let req = StripmapRequest {
+            profile: Profile::TimeOptimal,
+            ..req
+        };
+        let Ok(p) = plan_stripmap(&req) else {
+            assert!(req.speed_mps.is_some());
+            continue;
+        };
+        let tag = format!("{req:?}");
+        let (along, across) = if p.lines == "horizontal" {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        assert!(p.speed_mps <= p.v_max_mps, "{tag}");
+        assert!(p.pulse_spacing_m[along] <= p.sample_spacing_m[along] * (1.0 + 1e-12));
+        assert!(p.pulse_spacing_m[across] <= p.sample_spacing_m[across] * (1.0 + 1e-12));
+        assert!(p.observation_time_s >= p.coverage_lower_bound_s, "{tag}");
+        let trapezoids = plan_stripmap(&StripmapRequest {
+            profile: Profile::Trapezoid,
+            ..req
+        })
+        .unwrap();
+        assert!(
+            p.observation_time_s < trapezoids.observation_time_s,
+            "{tag}"
+        );
+        // Continuous, speed ≤ cruise and acceleration ≤ v / t_a on each axis (the law's
+        // collocation allows a small excess between its grid points: 2 %).
+        let a_max = trapezoids.speed_mps / req.accel_time_s;
+        let dt = 0.005;
+        let (mut prev, mut prev_v) = (p.head_position_at(0.0), Vec3::zeros());
+        let mut t = dt;
+        while t < p.observation_time_s {
+            let x = p.head_position_at(t);
+            let v = (x - prev) / dt;
+            assert!(
+                v.norm() <= p.speed_mps * (1.0 + 1e-6) + 1e-9,
+                "{tag}: speed at {t}"
+            );
+            let a = (v - prev_v) / dt;
+            let at = match &p.motion {
+                planner::Motion::Timed(tp) => tp.path.locate(tp.law.s_at(t)),
+                _ => None,
+            };
+            assert!(
+                a.amax() <= 1.02 * a_max + 1e-9,
+                "{tag}: acceleration {a:?} > {a_max} at {t} (piece, s: {at:?})",
+            );
+            (prev, prev_v) = (x, v);
+            t += dt;
+        }
+    }
 }

@@ -795,5 +795,16 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
         p.observation_time_s / 60.0,
         p.observation_time_lower_bound_s
     );
+    outln!(
+        "  profile                  {:>8}          {} lines; {:.1} s in turns between lines",
+        p.profile,
+        p.lines,
+        p.turn_time_s
+    );
+    outln!(
+        "  coverage lower bound     {:8.1} s        Nyquist lines x line length / v_max; ratio {:.3}",
+        p.coverage_lower_bound_s,
+        p.observation_time_ratio
+    );
     Ok(())
 }

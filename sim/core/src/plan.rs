@@ -83,7 +83,8 @@ pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
 fn plan_error(scene: &Scene, e: PlanError) -> SceneError {
     match &e {
         PlanError::SpeedAboveMax { .. } => scene.error("acquisition.speed_mps", e.to_string()),
-        PlanError::TimeLaw(_) | PlanError::Arm { .. } => scene.error(
+        PlanError::Arm { .. } => scene.error("robot", e.to_string()),
+        PlanError::TimeLaw(_) => scene.error(
             "acquisition.profile",
             format!("{e} (profile = \"trapezoid\" plans without the arm's limits)"),
         ),
@@ -202,7 +203,16 @@ pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>),
             .map_err(|e| scene.error("robot", format!("{}: {e}", robot_name(&arm.origin))))?
             .plan(&req),
     }
-    .map_err(|e| plan_error(scene, e))?;
+    .map_err(|e| match e {
+        PlanError::Arm { .. } => scene.error(
+            "robot",
+            format!(
+                "the {} cannot execute this plan: {e}",
+                robot_name(&arm.origin)
+            ),
+        ),
+        e => plan_error(scene, e),
+    })?;
     check_radar_side(scene, &plan)?;
     let robot = check_on_arm(scene, &plan, arm)?;
     Ok((plan, Some(robot)))

@@ -1,0 +1,188 @@
+//! Pins the time-optimal planner (issue 13): on the suitcase and a small scene the plan
+//! observes within 15 % of the coverage lower bound (Nyquist lines × line length / v_max),
+//! its schedule is within 5 % of TOPP-RA's (the `toppra` package, Pham & Pham 2018) on the
+//! same joint path under the same limits, it keeps every pulse spacing at or below Nyquist
+//! on the aperture, and `profile = "trapezoid"` keeps the paper's plan.
+//!
+//! The TOPP-RA comparison needs the `toppra` Python package, which `common::peers`
+//! provisions; without it the test fails, unless `TWIN_SKIP_PEERS` names `toppra` (or is 1).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{repo, small_robot_scene};
+use planner::{HeadTarget, InverseKinematics, Motion, time_optimal::LIMIT_MARGIN};
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn suitcase() -> sim_core::Scene {
+    let path = repo().join("scenes/suitcase.toml");
+    sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+fn small() -> sim_core::Scene {
+    sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap()
+}
+
+/// TOPP-RA over a joint path: a cubic spline through q(s) on the grid, the joints' speed
+/// and acceleration limits, and one extra coordinate equal to s whose speed limit is the
+/// cruise speed (the Nyquist cap on ṡ). Prints the duration (s).
+const PY_TOPPRA: &str = r#"
+import sys, json
+import numpy as np
+import toppra as ta
+import toppra.constraint as constraint
+import toppra.algorithm as algo
+ta.setup_logging("WARNING")
+d = json.load(sys.stdin)
+ss = np.array(d["s"]); qs = np.array(d["q"])
+qs = np.hstack([qs, ss[:, None]])
+v = np.array(d["v"] + [d["v_cap"]]); a = np.array(d["a"] + [1e6])
+path = ta.SplineInterpolator(ss, qs)
+col = constraint.DiscretizationType.Collocation
+pc_v = constraint.JointVelocityConstraint(np.stack([-v, v], axis=1))
+pc_a = constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1), discretization_scheme=col)
+inst = algo.TOPPRA([pc_v, pc_a], path, gridpoints=ss, parametrizer="ParametrizeConstAccel")
+traj = inst.compute_trajectory(0, 0)
+print(json.dumps({"duration": float(traj.duration)}))
+"#;
+
+/// The plan's duration and TOPP-RA's over the same joint path and limits (s).
+fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
+    let (plan, robot) = sim_core::plan_scene_with_robot(scene).unwrap();
+    let rp = robot.unwrap();
+    let Motion::Timed(timed) = &plan.motion else {
+        panic!("not a time-optimal plan: {}", plan.profile)
+    };
+    // The joint path on the plan's own grid, by IK seeded by continuity as the planner does.
+    let ik = InverseKinematics::new(&rp.robot);
+    let mut prev = vec![0.0; rp.robot.dof()];
+    let mut q = Vec::new();
+    for &s in &timed.law.s_m {
+        let target = HeadTarget::from_world(&rp.config.X_WB, &timed.path.point(s), &plan.R_WH());
+        prev = ik
+            .solve_checked(&target, &prev, &rp.config.ik_tolerance)
+            .unwrap();
+        q.push(prev.clone());
+    }
+    let n = rp.robot.dof();
+    let v: Vec<f64> = (0..n)
+        .map(|i| LIMIT_MARGIN * rp.robot.limits(i).unwrap().velocity)
+        .collect();
+    // The feasibility check's default: velocity limit reached in DEFAULT_ACCEL_RAMP_S.
+    let a: Vec<f64> = (0..n)
+        .map(|i| {
+            LIMIT_MARGIN * rp.robot.limits(i).unwrap().velocity
+                / planner::feasibility::DEFAULT_ACCEL_RAMP_S
+        })
+        .collect();
+    let input = serde_json::json!({
+        "s": timed.law.s_m, "q": q, "v": v, "a": a, "v_cap": plan.speed_mps,
+    })
+    .to_string();
+    let mut child = Command::new(py)
+        .args(["-c", PY_TOPPRA])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "toppra: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    (plan.observation_time_s, r["duration"].as_f64().unwrap())
+}
+
+#[test]
+fn schedules_are_within_5_percent_of_toppra() {
+    let Some(peers) = common::peers::python(&["toppra"]) else {
+        return;
+    };
+    for (name, scene) in [("suitcase", suitcase()), ("small", small())] {
+        let (ours, toppra) = against_toppra(&scene, &peers.python);
+        eprintln!("{name}: ours {ours:.3} s, TOPP-RA {toppra:.3} s");
+        assert!(
+            (ours / toppra - 1.0).abs() < 0.05,
+            "{name}: {ours} s vs TOPP-RA {toppra} s"
+        );
+    }
+}
+
+#[test]
+fn the_suitcase_observes_within_15_percent_of_the_coverage_bound() {
+    let (plan, robot) = sim_core::plan_scene_with_robot(&suitcase()).unwrap();
+    assert!(robot.is_some());
+    assert_eq!(plan.profile, "time-optimal");
+    // The bound by hand: lines at the Nyquist pitch × aperture length / v_max (horizontal
+    // lines; vertical ones are the other candidate).
+    let lines = planner::rules::slice_count(plan.aperture_m[1], plan.sample_spacing_m[1]);
+    let v_max = plan.sample_spacing_m[0] * plan.prf_hz;
+    let horizontal = lines as f64 * plan.aperture_m[0] / v_max;
+    assert!(plan.coverage_lower_bound_s <= horizontal * (1.0 + 1e-12));
+    let ratio = plan.observation_time_s / plan.coverage_lower_bound_s;
+    eprintln!(
+        "suitcase: {:.1} s observed, bound {:.1} s, ratio {ratio:.3}",
+        plan.observation_time_s, plan.coverage_lower_bound_s
+    );
+    assert!((1.0..1.15).contains(&ratio), "ratio {ratio}");
+    assert!((plan.observation_time_ratio - ratio).abs() < 1e-12);
+}
+
+/// On the aperture every pair of consecutive pulses of a line is at most the Nyquist
+/// spacing apart, and the lines are at most the Nyquist pitch apart.
+#[test]
+fn pulses_keep_the_nyquist_spacing_on_the_aperture() {
+    for scene in [suitcase(), small()] {
+        let (plan, _) = sim_core::plan_scene_with_robot(&scene).unwrap();
+        let (along, across) = if plan.lines == "horizontal" {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        assert!(plan.pulse_spacing_m[across] <= plan.sample_spacing_m[across] * (1.0 + 1e-12));
+        let c = plan.target_center_m;
+        let half = [0.5 * plan.aperture_m[0], 0.5 * plan.aperture_m[1]];
+        let inside = |p: &planner::Vec3| {
+            (p.y - c[1]).abs() <= half[0] + 1e-9 && (p.z - c[2]).abs() <= half[1] + 1e-9
+        };
+        for w in plan.pulse_list.windows(2) {
+            if w[0].segment == w[1].segment && inside(&w[0].p_WH) && inside(&w[1].p_WH) {
+                let d = (w[1].p_WH - w[0].p_WH).norm();
+                assert!(
+                    d <= plan.sample_spacing_m[along] * (1.0 + 1e-9),
+                    "pulses {} m apart at t = {} s",
+                    d,
+                    w[0].t_s
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_trapezoid_profile_keeps_the_papers_plan() {
+    let path = repo().join("scenes/paper.toml");
+    let scene = sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
+    let plan = sim_core::plan_scene(&scene).unwrap();
+    assert_eq!(plan.profile, "trapezoid");
+    // The paper: 43 slices of 12 s, 8.6 min of scanning.
+    assert_eq!(plan.slices, 43);
+    assert!((plan.scan_time_s / 60.0 - 8.6).abs() < 0.01);
+    // The same scene time-optimal (no robot: head acceleration v / accel_time_s) is faster.
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("profile = \"trapezoid\"", "profile = \"time-optimal\"");
+    let fast = sim_core::plan_scene(&sim_core::Scene::parse(&path, &text).unwrap()).unwrap();
+    assert_eq!(fast.profile, "time-optimal");
+    assert!(fast.observation_time_s < plan.observation_time_s);
+}
