@@ -259,7 +259,7 @@ fn plan_along(
     }
     let points =
         m.path.length_m() / LINE_GRID_M + (2 * m.lines) as f64 * TURN_GRID_INTERVALS as f64;
-    if !(points <= MAX_GRID_POINTS) {
+    if points.is_nan() || points > MAX_GRID_POINTS {
         return Err(PlanError::TooLarge {
             what: "time-law grid points",
             value: points,
@@ -275,7 +275,7 @@ fn plan_along(
     };
     let total = timed.law.duration_s();
     let ticks = (total * smp.prf).floor();
-    if !(ticks + 1.0 <= MAX_PULSES) {
+    if ticks.is_nan() || ticks + 1.0 > MAX_PULSES {
         return Err(PlanError::TooLarge {
             what: "pulses",
             value: ticks + 1.0,

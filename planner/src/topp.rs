@@ -191,7 +191,7 @@ fn check_inputs(s: &[f64], limits: &[PointLimits]) -> Result<(), ToppError> {
     };
     if let Some(i) = limits
         .iter()
-        .position(|l| !(l.x_max.is_finite() && l.x_max >= 0.0) || !finite_rows(l))
+        .position(|l| !(l.x_max.is_finite() && l.x_max >= 0.0 && finite_rows(l)))
     {
         return Err(ToppError::Invalid(format!(
             "limits at grid point {i} are not finite"
