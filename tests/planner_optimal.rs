@@ -2,7 +2,8 @@
 //! observes within 15 % of the coverage lower bound (Nyquist lines × line length / v_max),
 //! its schedule is within 5 % of TOPP-RA's (the `toppra` package, Pham & Pham 2018) on the
 //! same joint path under the same limits, it keeps every pulse spacing at or below Nyquist
-//! on the aperture, and `profile = "trapezoid"` keeps the paper's plan.
+//! on the aperture, `profile = "trapezoid"` keeps the paper's plan, and `twin plan --compare`
+//! lists every profile checked on the arm.
 //!
 //! The TOPP-RA comparison needs the `toppra` Python package, which `common::peers`
 //! provisions; without it the test fails, unless `TWIN_SKIP_PEERS` names `toppra` (or is 1).
@@ -185,4 +186,59 @@ fn the_trapezoid_profile_keeps_the_papers_plan() {
     let fast = sim_core::plan_scene(&sim_core::Scene::parse(&path, &text).unwrap()).unwrap();
     assert_eq!(fast.profile, "time-optimal");
     assert!(fast.observation_time_s < plan.observation_time_s);
+}
+
+/// `twin plan SCENE --compare [--json]`: the trapezoid and both time-optimal orientations,
+/// each checked on the arm, with the figures of the plans they are.
+#[test]
+fn plan_compare_lists_every_profile_checked_on_the_arm() {
+    let out = common::twin()
+        .current_dir(repo())
+        .args(["plan", "scenes/suitcase.toml", "--compare", "--json"])
+        .output()
+        .unwrap();
+    common::ok(&out);
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = rows.as_array().unwrap();
+    let key = |r: &serde_json::Value| {
+        format!(
+            "{} {}",
+            r["profile"].as_str().unwrap(),
+            r["lines"].as_str().unwrap()
+        )
+    };
+    let keys: Vec<String> = rows.iter().map(key).collect();
+    assert_eq!(
+        keys,
+        [
+            "trapezoid horizontal",
+            "time-optimal horizontal",
+            "time-optimal vertical"
+        ]
+    );
+    // Each row is the plan itself: the default plan's observation time, and the arm's
+    // check (the time law uses LIMIT_MARGIN = 90 % of the acceleration limits at most).
+    let (plan, robot) = sim_core::plan_scene_with_robot(&suitcase()).unwrap();
+    let best = &rows[1];
+    assert_eq!(best["feasible"], true);
+    assert_eq!(
+        best["observation_time_s"].as_f64(),
+        Some(plan.observation_time_s)
+    );
+    let peak = best["peak_acceleration_fraction"].as_f64().unwrap();
+    assert_eq!(peak, robot.unwrap().trajectory.peak_acceleration_fraction);
+    assert!(peak <= LIMIT_MARGIN * 1.02, "{peak}");
+    let t = |r: &serde_json::Value| r["observation_time_s"].as_f64().unwrap();
+    assert!(t(&rows[1]) < t(&rows[0]) && t(&rows[2]) < t(&rows[0]));
+    // The table form names the columns and every candidate.
+    let out = common::twin()
+        .current_dir(repo())
+        .args(["plan", "scenes/suitcase.toml", "--compare"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("observation") && text.matches("stripmap").count() == 3,
+        "{text}"
+    );
 }

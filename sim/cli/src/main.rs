@@ -1,6 +1,7 @@
 //! `twin`: plan, simulate and image robotic UWB radar scans.
 
 mod bench;
+mod compare;
 mod progress;
 mod rigs;
 mod robot_cmd;
@@ -36,6 +37,10 @@ enum Command {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+        /// Plan every profile and line orientation, check each on the arm, and print them
+        /// side by side (observation time, resolution, peak joint speed and acceleration).
+        #[arg(long)]
+        compare: bool,
     },
     /// Plan, acquire through a rig, form the image, and write every output.
     Run {
@@ -327,7 +332,27 @@ fn main() -> ExitCode {
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Plan { scene, json } => {
+        Command::Plan {
+            scene,
+            json,
+            compare: true,
+        } => {
+            let scene = Scene::load(&scene)?;
+            let rows = compare::compare(&scene);
+            if json {
+                outln!("{}", sim_core::pretty(&rows));
+            } else {
+                for line in compare::table(&rows) {
+                    outln!("{line}");
+                }
+            }
+            Ok(())
+        }
+        Command::Plan {
+            scene,
+            json,
+            compare: false,
+        } => {
             let scene = Scene::load(&scene)?;
             let (plan, robot) = sim_core::plan_scene_with_robot(&scene)?;
             if json {
@@ -796,7 +821,7 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
         p.observation_time_lower_bound_s
     );
     outln!(
-        "  profile                  {:>8}          {} lines; {:.1} s in turns between lines",
+        "  profile                  {:>8}          {} lines; {:.1} s off the lines (turns or climbs)",
         p.profile,
         p.lines,
         p.turn_time_s

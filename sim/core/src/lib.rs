@@ -50,7 +50,7 @@ pub use rig::{
 pub use rng::named_rng;
 pub use scene::{
     AcquisitionSection, Algorithm, BUILTIN_R17_URDF, BoxObject, ErrorsSection, ImagingSection,
-    ImuSection, LinkObject, MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind, ObjectSection,
-    ObjectTable, PointObject, Polarisation, RadarSection, Scene, SceneError, SceneFile,
-    SensorsSection, SphereObject, TargetSection, TwinSection, VolumeSection,
+    ImuSection, LinesKey, LinkObject, MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind,
+    ObjectSection, ObjectTable, PointObject, Polarisation, ProfileKey, RadarSection, Scene,
+    SceneError, SceneFile, SensorsSection, SphereObject, TargetSection, TwinSection, VolumeSection,
 };

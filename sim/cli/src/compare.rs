@@ -1,0 +1,117 @@
+//! `twin plan SCENE --compare`: every plan the planner can make for the scene, each checked
+//! on the scene's arm, side by side.
+
+use serde::Serialize;
+use sim_core::{LinesKey, ProfileKey, Scene};
+
+/// One candidate plan and how it fared.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompareRow {
+    /// Acquisition mode ("stripmap").
+    pub mode: String,
+    /// "trapezoid" or "time-optimal".
+    pub profile: String,
+    /// "horizontal" or "vertical" lines.
+    pub lines: String,
+    /// Whether it can be flown (planned, and checked on the arm if the scene has one).
+    pub feasible: bool,
+    /// Why not, when it cannot (the planner's or the arm check's message).
+    pub refusal: Option<String>,
+    /// Observation time (s).
+    pub observation_time_s: Option<f64>,
+    /// Observation time over the coverage lower bound.
+    pub observation_time_ratio: Option<f64>,
+    /// Cross-range resolution [world y, world z] (m).
+    pub cross_range_resolution_m: Option<[f64; 2]>,
+    /// Range resolution (m).
+    pub range_resolution_m: Option<f64>,
+    /// Largest |q̇| / limit over the trajectory; `None` without an arm.
+    pub peak_velocity_fraction: Option<f64>,
+    /// Largest |q̈| / limit over the trajectory; `None` without an arm.
+    pub peak_acceleration_fraction: Option<f64>,
+}
+
+/// The candidates: the paper's trapezoids, and the time-optimal meander with each line
+/// orientation.
+const CANDIDATES: [(ProfileKey, LinesKey); 3] = [
+    (ProfileKey::Trapezoid, LinesKey::Horizontal),
+    (ProfileKey::TimeOptimal, LinesKey::Horizontal),
+    (ProfileKey::TimeOptimal, LinesKey::Vertical),
+];
+
+/// Plan and check every candidate for `scene`.
+pub fn compare(scene: &Scene) -> Vec<CompareRow> {
+    CANDIDATES
+        .iter()
+        .map(|&(profile, lines)| {
+            let mut s = scene.clone();
+            s.spec.acquisition.profile = Some(profile);
+            s.spec.acquisition.lines = (profile == ProfileKey::TimeOptimal).then_some(lines);
+            let name = |p: ProfileKey| match p {
+                ProfileKey::Trapezoid => "trapezoid",
+                ProfileKey::TimeOptimal => "time-optimal",
+            };
+            let lines_name = match lines {
+                LinesKey::Horizontal => "horizontal",
+                LinesKey::Vertical => "vertical",
+            };
+            let mut row = CompareRow {
+                mode: "stripmap".into(),
+                profile: name(profile).into(),
+                lines: lines_name.into(),
+                feasible: false,
+                refusal: None,
+                observation_time_s: None,
+                observation_time_ratio: None,
+                cross_range_resolution_m: None,
+                range_resolution_m: None,
+                peak_velocity_fraction: None,
+                peak_acceleration_fraction: None,
+            };
+            match sim_core::plan_scene_with_robot(&s) {
+                Ok((plan, robot)) => {
+                    row.feasible = true;
+                    row.observation_time_s = Some(plan.observation_time_s);
+                    row.observation_time_ratio = Some(plan.observation_time_ratio);
+                    row.cross_range_resolution_m = Some(plan.cross_range_resolution_m);
+                    row.range_resolution_m = Some(plan.range_resolution_m);
+                    row.peak_velocity_fraction =
+                        robot.as_ref().map(|r| r.trajectory.peak_velocity_fraction);
+                    row.peak_acceleration_fraction = robot
+                        .as_ref()
+                        .map(|r| r.trajectory.peak_acceleration_fraction);
+                }
+                Err(e) => row.refusal = Some(e.reason.clone()),
+            }
+            row
+        })
+        .collect()
+}
+
+/// The rows as a text table, one line each.
+pub fn table(rows: &[CompareRow]) -> Vec<String> {
+    let mut out = vec![format!(
+        "{:<10} {:<13} {:<11} {:>12} {:>7} {:>16} {:>9} {:>9}",
+        "mode", "profile", "lines", "observation", "ratio", "cross-range cm", "peak q̇", "peak q̈"
+    )];
+    let pct = |f: Option<f64>| f.map_or("-".to_string(), |f| format!("{:.0} %", 100.0 * f));
+    for r in rows {
+        let head = format!("{:<10} {:<13} {:<11}", r.mode, r.profile, r.lines);
+        match (&r.refusal, r.observation_time_s, r.cross_range_resolution_m) {
+            (None, Some(t), Some(c)) => out.push(format!(
+                "{head} {:>10.1} s {:>7.3} {:>7.2} x {:<6.2} {:>9} {:>9}",
+                t,
+                r.observation_time_ratio.unwrap_or(f64::NAN),
+                100.0 * c[0],
+                100.0 * c[1],
+                pct(r.peak_velocity_fraction),
+                pct(r.peak_acceleration_fraction)
+            )),
+            (refusal, ..) => out.push(format!(
+                "{head} not feasible: {}",
+                refusal.as_deref().unwrap_or("unknown")
+            )),
+        }
+    }
+    out
+}
