@@ -1,7 +1,8 @@
-//! Pins the time-optimal planner (issue 13): on the suitcase and a small scene the plan
+//! Pins the time-optimal planner (issue 13): on the suitcase the plan
 //! observes within 15 % of the coverage lower bound (Nyquist lines × line length / v_max),
 //! its schedule is within 5 % of TOPP-RA's (the `toppra` package, Pham & Pham 2018) on the
-//! same joint path under the same limits, it keeps every pulse spacing at or below Nyquist
+//! same joint path under the same limits there, on a small scene and on generated scenes
+//! (target size, standoff, band), it keeps every pulse spacing at or below Nyquist
 //! on the aperture, `profile = "trapezoid"` keeps the paper's plan, and `twin plan --compare`
 //! lists every profile checked on the arm.
 //!
@@ -241,4 +242,59 @@ fn plan_compare_lists_every_profile_checked_on_the_arm() {
         text.contains("observation") && text.matches("stripmap").count() == 3,
         "{text}"
     );
+}
+
+/// Generated scenes around the suitcase: target sizes, standoffs and bands. Each that the
+/// R17 can fly is within 5 % of TOPP-RA; the ones it cannot are refused with the arm's
+/// reason (the planner names the point and the joint). Deterministic: a fixed grid, not
+/// random draws.
+#[test]
+fn generated_scenes_are_within_5_percent_of_toppra_or_refused_with_a_reason() {
+    let Some(peers) = common::peers::python(&["toppra"]) else {
+        return;
+    };
+    let path = repo().join("scenes/suitcase.toml");
+    let base = std::fs::read_to_string(&path).unwrap();
+    let mut flown = 0;
+    for (size, standoff, (fc, bw)) in [
+        ("[0.30, 0.20]", "0.5", ("8.0e9", "4.0e9")),
+        ("[0.20, 0.30]", "0.45", ("6.0e9", "4.0e9")),
+        ("[0.40, 0.30]", "0.55", ("5.0e9", "3.0e9")),
+        ("[0.25, 0.25]", "0.5", ("3.0e9", "2.0e9")),
+        ("[0.60, 0.40]", "0.6", ("8.0e9", "4.0e9")),
+    ] {
+        let text = base
+            .replace("size_m = [0.40, 0.30]", &format!("size_m = {size}"))
+            .replace("standoff_m = 0.5", &format!("standoff_m = {standoff}"))
+            .replace(
+                "center_frequency_hz = 8.0e9",
+                &format!("center_frequency_hz = {fc}"),
+            )
+            .replace("bandwidth_hz = 4.0e9", &format!("bandwidth_hz = {bw}"));
+        let tag = format!("size {size}, R {standoff} m, fc {fc}, B {bw}");
+        let Ok(scene) = sim_core::Scene::parse(&path, &text) else {
+            panic!("{tag}: the generated scene does not parse");
+        };
+        match sim_core::plan_scene_with_robot(&scene) {
+            Ok(_) => {
+                let (ours, toppra) = against_toppra(&scene, &peers.python);
+                eprintln!("{tag}: ours {ours:.2} s, TOPP-RA {toppra:.2} s");
+                assert!(
+                    (ours / toppra - 1.0).abs() < 0.05,
+                    "{tag}: {ours} vs {toppra}"
+                );
+                flown += 1;
+            }
+            Err(e) => {
+                eprintln!("{tag}: refused: {e}");
+                assert!(
+                    e.key
+                        .as_deref()
+                        .is_some_and(|k| k == "robot" || k.starts_with("objects")),
+                    "{tag}: {e}"
+                );
+            }
+        }
+    }
+    assert!(flown >= 3, "only {flown} generated scenes were reachable");
 }
