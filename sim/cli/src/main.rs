@@ -47,10 +47,11 @@ enum Command {
         /// Seed for every random generator (default: the scene's `seed`).
         #[arg(long)]
         seed: Option<u64>,
-        /// Which rig executes the plan (auto: the physics twin when the scene has a
-        /// [robot], else the ideal rig).
-        #[arg(long, value_enum, default_value = "auto")]
-        rig: RigArg,
+        /// Which rig executes the plan: auto (the physics twin when the scene has a
+        /// [robot], else the ideal rig), twin, ideal, or replay:PATH (re-image a run
+        /// folder or a CPHD file with this scene's imaging settings, no re-scan).
+        #[arg(long, value_parser = rigs::parse_run_rig, default_value = "auto", value_name = "RIG")]
+        rig: rigs::RunRig,
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
@@ -107,6 +108,11 @@ enum Command {
         #[command(subcommand)]
         merge: Option<McCommand>,
     },
+    /// Export a recorded run in another format.
+    Export {
+        #[command(subcommand)]
+        what: ExportCommand,
+    },
     /// Sensor models on their own.
     Sensors {
         #[command(subcommand)]
@@ -137,6 +143,19 @@ enum McCommand {
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// The merged study's folder (must not hold a study).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum ExportCommand {
+    /// A run folder's acquisition as NGA CPHD 1.0.1: FX domain, one vector per pulse,
+    /// signal compensated to the target centre (README "Replay and CPHD").
+    Cphd {
+        /// Run folder written by `twin run`.
+        run_dir: PathBuf,
+        /// The CPHD file to write (replaced if it exists).
         #[arg(long)]
         out: PathBuf,
     },
@@ -317,6 +336,10 @@ fn main() -> ExitCode {
                 || e.downcast_ref::<RcsError>()
                     .is_some_and(RcsError::is_bad_input)
                 || e.downcast_ref::<robot_cmd::RobotCmdError>().is_some()
+                || e.downcast_ref::<sim_core::RecordingError>().is_some()
+                || e.downcast_ref::<sim_core::ReplayError>().is_some()
+                || e.downcast_ref::<sim_core::cphd::CphdError>()
+                    .is_some_and(sim_core::cphd::CphdError::is_bad_input)
                 || e.downcast_ref::<sim_mc::McError>()
                     .is_some_and(sim_mc::McError::is_bad_input);
             eprintln!("error: {e:#}");
@@ -678,6 +701,21 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Robot { what } => robot(what),
+        Command::Export {
+            what: ExportCommand::Cphd { run_dir, out },
+        } => {
+            let rec = sim_core::Recording::read_run_dir(&run_dir)?;
+            sim_core::cphd::write(&rec, &out)?;
+            outln!(
+                "wrote {} (CPHD 1.0.1: {} vectors x {} samples, {} to {} Hz)",
+                out.display(),
+                rec.pulses.len(),
+                rec.waveform.samples,
+                rec.waveform.start_frequency_hz,
+                rec.waveform.start_frequency_hz + rec.waveform.bandwidth_hz
+            );
+            Ok(())
+        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! `twin run`: plan, rig, acquisition, image, metrics, files and the visual log.
 
 use crate::progress::Bars;
-use crate::rigs::{RigArg, make_rig};
+use crate::rigs::{RunRig, load_replay, make_rig};
 use planner::Plan;
 use radar_model::metrics::Metrics;
 use sim_core::{
@@ -19,7 +19,7 @@ pub struct RunOptions {
     /// Seed (default: the scene's).
     pub seed: Option<u64>,
     /// The rig.
-    pub rig: RigArg,
+    pub rig: RunRig,
     /// Show progress bars on a terminal.
     pub progress: bool,
     /// Where the visual log goes: `twin run` writes [`visual::RRD_FILE`] into the output
@@ -49,8 +49,19 @@ pub struct RunSummary {
 pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     // A scene the planner refuses touches no file.
     let (plan, robot) = plan_scene_with_robot(scene)?;
-    let seed = opts.seed.unwrap_or_else(|| scene.seed());
-    let mut rig = make_rig(opts.rig, scene, &plan, robot.as_ref(), seed)?;
+    // A replay is read and checked whole before any file is touched; it keeps the seed
+    // of the run it replays unless --seed says otherwise.
+    let (mut rig, seed): (Box<dyn sim_core::Rig>, u64) = match &opts.rig {
+        RunRig::Replay(path) => {
+            let rec = load_replay(path, scene, &plan)?;
+            let seed = opts.seed.or(rec.seed).unwrap_or_else(|| scene.seed());
+            (Box::new(sim_core::ReplayRig::new(rec)), seed)
+        }
+        RunRig::Sim(arg) => {
+            let seed = opts.seed.unwrap_or_else(|| scene.seed());
+            (make_rig(*arg, scene, &plan, robot.as_ref(), seed)?, seed)
+        }
+    };
     let out_dir = opts
         .out_dir
         .clone()
@@ -106,3 +117,4 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         pose: products.pose,
     })
 }
+

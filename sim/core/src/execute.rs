@@ -92,12 +92,15 @@ pub fn execute_planned(
     let (grid, extra_slices) = image_grids(scene, &plan)?;
     let seed = opts.seed;
     let progress = opts.progress;
-    let sigma = scene
-        .spec
-        .errors
-        .as_ref()
-        .and_then(|e| e.phase_center_sigma_m)
-        .unwrap_or(0.0);
+    let sigma = match rig.replays_recording() {
+        true => 0.0,
+        false => scene
+            .spec
+            .errors
+            .as_ref()
+            .and_then(|e| e.phase_center_sigma_m)
+            .unwrap_or(0.0),
+    };
 
     let total = plan.pulse_list.len() as u64;
     let on_rig = |done: usize, _: usize| progress.update("acquire", done as u64, total);

@@ -8,6 +8,10 @@ use radar_model::Image;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
+/// The measured Tx and Rx phase centres of a run: float64 (pulses, 2, 3), `[k, 0]` Tx and
+/// `[k, 1]` Rx of pulse k, world frame (m); `positions.npy` is their mid-point.
+pub const PHASE_CENTRES_FILE: &str = "phase_centres.npy";
+
 #[derive(Serialize)]
 struct ImageJson<'a> {
     shape: Vec<usize>,
@@ -111,6 +115,16 @@ pub fn stage_outputs(products: &RunProducts, staging: &Staging) -> Result<(), Ru
         .collect();
     let p = staging.path("positions.npy");
     npy::write(&p, &[pulses, 3], &pos).map_err(|source| OutputError::Io { path: p, source })?;
+    // Both phase centres, which the imager uses (the mid-point alone cannot be replayed).
+    let centres: Vec<f64> = acq
+        .pulses
+        .iter()
+        .flat_map(|p| [p.p_WTx, p.p_WRx])
+        .flat_map(|c| [c.x, c.y, c.z])
+        .collect();
+    let p = staging.path(PHASE_CENTRES_FILE);
+    npy::write(&p, &[pulses, 2, 3], &centres)
+        .map_err(|source| OutputError::Io { path: p, source })?;
     if let Some(truth) = &acq.truth {
         let tp: Vec<f64> = truth
             .iter()

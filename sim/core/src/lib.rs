@@ -7,9 +7,11 @@
 //! computing part (scene → plan → rig → acquisition → image → metrics → numeric files).
 //!
 //! Data flows one way through the modules: `scene` → `plan` → `rig` → `imaging` →
-//! `execute` → `files`.
+//! `execute` → `files` → `recording` (a run folder or CPHD file read back) → `cphd` →
+//! `replay` (a recording streamed through the seam).
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
+pub mod cphd;
 mod error;
 pub mod estimation;
 mod execute;
@@ -20,6 +22,8 @@ mod output;
 mod plan;
 mod progress;
 mod rcs;
+mod recording;
+mod replay;
 mod rig;
 mod rng;
 mod scene;
@@ -30,7 +34,7 @@ pub use execute::{
     ErrorStats, ExecuteOptions, LiveImage, PoseReport, RunProducts, execute_planned,
     inject_phase_center_error, phase_center_error, pose_report,
 };
-pub use files::{image_json, pretty, stage_outputs, write_outputs};
+pub use files::{PHASE_CENTRES_FILE, image_json, pretty, stage_outputs, write_outputs};
 pub use imaging::{
     FormedImage, RunningImage, form_image, form_image_rma, form_scene_image, image_grids,
     image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
@@ -42,6 +46,8 @@ pub use plan::{
 };
 pub use progress::{NoProgress, Progress};
 pub use rcs::{RCS_MAX_POINTS, RcsError, SphereRcs, sphere_rcs};
+pub use recording::{Recording, RecordingError};
+pub use replay::{ReplayError, ReplayRig, read_recording};
 pub use rig::{
     Acquisition, Ending, IdealRig, Pulse, PulsePose, PulseRecord, PulseStream, PulseTruth, Rig,
     RigError, SYNTH_CHUNK, StreamEnd, Synth, SynthStream, Telemetry, TelemetrySample, acquire,

@@ -91,6 +91,13 @@ pub enum Ending {
     Stopped,
     /// A fault ended the acquisition; the pulses delivered before it are valid.
     Fault(RigError),
+    /// A replayed acquisition that had ended early when it was recorded (`complete: false`
+    /// in its `acquisition.json`): the pulses are those recorded, `reason` the recorded
+    /// `stop_reason`.
+    Partial {
+        /// Why the recorded acquisition stopped, as it was recorded.
+        reason: String,
+    },
 }
 
 impl Ending {
@@ -105,6 +112,7 @@ impl Ending {
             Ending::Complete => None,
             Ending::Stopped => Some("stopped on request".into()),
             Ending::Fault(e) => Some(format!("fault: {e}")),
+            Ending::Partial { reason } => Some(reason.clone()),
         }
     }
 }
@@ -212,8 +220,16 @@ pub enum RigError {
 /// Something that can execute a plan and record echoes: the ideal rig, the physics twin,
 /// the real R17.
 pub trait Rig {
-    /// Short name ("ideal", "twin", "r17").
+    /// Short name ("ideal", "twin", "r17", "replay").
     fn name(&self) -> &str;
+
+    /// True for a rig that replays the measured positions of an earlier acquisition: they
+    /// already carry whatever error that run injected, so the pipeline adds the scene's
+    /// `[errors]` phase-centre error only to rigs that measure afresh (`false`, the
+    /// default).
+    fn replays_recording(&self) -> bool {
+        false
+    }
 
     /// Start executing `plan`. `progress(done, total)` may be called with the number of
     /// pulses the rig has got to (from any thread, in any order; only for display).
