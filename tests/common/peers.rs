@@ -1,7 +1,7 @@
 //! The tests' peers: independent tools that read or check what twin writes.
 //!
-//! The Python peers (numpy, allantools, pyarrow, jsonschema and the `rerun` CLI of
-//! rerun-sdk) are provisioned by the tests themselves: on first use a virtual environment
+//! The Python peers (numpy, allantools, pyarrow, jsonschema, sarpy with sarkit and lxml,
+//! and the `rerun` CLI of rerun-sdk) are provisioned by the tests themselves: on first use a virtual environment
 //! is made at `<target>/twin-peers/venv` and the pinned versions of
 //! `tests/peers/requirements.txt` are pip-installed into it (needs `python3` with `venv`
 //! and the package index, a few minutes once). A stamp in the venv holds the
@@ -12,7 +12,7 @@
 //! modules a check needs must import, or the check fails). A peer that cannot be had fails
 //! the test that needs it, with what is missing and how to get it. The only way to skip a
 //! peer check is to say so: `TWIN_SKIP_PEERS=1` (every peer) or a comma list of peer
-//! names (`numpy,allantools,pyarrow,jsonschema,rerun,check_urdf`).
+//! names (`numpy,allantools,pyarrow,jsonschema,sarpy,sarkit,lxml,rerun,check_urdf`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -70,7 +70,8 @@ pub fn skipped(names: &[&str]) -> bool {
 }
 
 /// The Python peers for a check that uses the modules `modules` (peer names as in
-/// `TWIN_SKIP_PEERS`: "numpy", "allantools", "pyarrow", "jsonschema", "rerun"); `None`
+/// `TWIN_SKIP_PEERS`: "numpy", "allantools", "pyarrow", "jsonschema", "sarpy", "sarkit",
+/// "lxml", "rerun"); `None`
 /// when the user opted out of one of them. Panics (fails the test) when they cannot be
 /// had.
 pub fn python(modules: &[&str]) -> Option<&'static Peers> {

@@ -42,13 +42,19 @@ pub enum RunRig {
 pub fn parse_run_rig(s: &str) -> Result<RunRig, String> {
     if let Some(path) = s.strip_prefix("replay:") {
         if path.is_empty() {
-            return Err("replay: needs a path, e.g. replay:out/suitcase or replay:scan.cphd".into());
+            return Err(
+                "replay: needs a path, e.g. replay:out/suitcase or replay:scan.cphd".into(),
+            );
         }
         return Ok(RunRig::Replay(PathBuf::from(path)));
     }
-    <RigArg as clap::ValueEnum>::from_str(s, false).map(RunRig::Sim).map_err(|_| {
-        format!("{s:?}: expected auto, twin, ideal or replay:PATH (a run folder or a .cphd file)")
-    })
+    <RigArg as clap::ValueEnum>::from_str(s, false)
+        .map(RunRig::Sim)
+        .map_err(|_| {
+            format!(
+                "{s:?}: expected auto, twin, ideal or replay:PATH (a run folder or a .cphd file)"
+            )
+        })
 }
 
 /// Build the simulated rig `arg` names for `scene` and its `plan`, seeded `seed`.
@@ -63,7 +69,11 @@ pub fn make_rig(
 }
 
 /// Read the recording at `path` and check it against `scene` and its `plan`.
-pub fn load_replay(path: &std::path::Path, scene: &Scene, plan: &Plan) -> anyhow::Result<Recording> {
+pub fn load_replay(
+    path: &std::path::Path,
+    scene: &Scene,
+    plan: &Plan,
+) -> anyhow::Result<Recording> {
     let rec = sim_core::read_recording(path)?;
     rec.check_scene(scene, plan)?;
     Ok(rec)

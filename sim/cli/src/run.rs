@@ -117,4 +117,3 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         pose: products.pose,
     })
 }
-

@@ -120,15 +120,57 @@ struct PlanFile {
     target_size_m: [f64; 2],
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<T, RecordingError> {
+fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T, String), RecordingError> {
     let text = std::fs::read_to_string(file).map_err(|e| RecordingError::File {
         file: file.to_path_buf(),
         reason: e.to_string(),
     })?;
-    serde_json::from_str(&text).map_err(|e| RecordingError::File {
+    let v = serde_json::from_str(&text).map_err(|e| RecordingError::File {
         file: file.to_path_buf(),
         reason: format!("not the JSON a run writes: {e}"),
-    })
+    })?;
+    Ok((v, text))
+}
+
+/// The numbers of the value of `"key"` in JSON `text` (one number or an array of them),
+/// parsed with Rust's correctly rounded `f64` parser. serde_json's default parser can be
+/// an ulp off for 17-digit numbers (its exact `float_roundtrip` feature would rebuild much
+/// of the dependency tree), and a replay must keep every bit of the recorded times and
+/// frequencies. `None` if the value is not found as plain numbers.
+fn exact_numbers(text: &str, key: &str) -> Option<Vec<f64>> {
+    let at = text.find(&format!("\"{key}\""))? + key.len() + 2;
+    let rest = text[at..].trim_start().strip_prefix(':')?.trim_start();
+    let body = match rest.strip_prefix('[') {
+        Some(r) => &r[..r.find(']')?],
+        None => &rest[..rest.find([',', '}', '\n']).unwrap_or(rest.len())],
+    };
+    body.split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<f64>().ok())
+        .collect()
+}
+
+/// `parsed` (serde_json's reading of `"key"`) replaced by the exact reading, which must
+/// agree with it to a few ulps (else the text is not as twin writes it).
+fn exact(file: &Path, text: &str, key: &str, parsed: &mut [f64]) -> Result<(), RecordingError> {
+    let Some(v) = exact_numbers(text, key) else {
+        return Err(RecordingError::bad(
+            file,
+            key,
+            "not a plain number or list of numbers",
+        ));
+    };
+    let near = |a: f64, b: f64| (a - b).abs() <= 1e-15 * a.abs().max(b.abs()) || a == b;
+    if v.len() != parsed.len() || v.iter().zip(parsed.iter()).any(|(a, b)| !near(*a, *b)) {
+        return Err(RecordingError::bad(
+            file,
+            key,
+            "its numbers do not read back consistently",
+        ));
+    }
+    parsed.copy_from_slice(&v);
+    Ok(())
 }
 
 /// An .npy file of element type `T` and exactly `shape`.
@@ -202,7 +244,12 @@ impl Recording {
     /// Read and check a run folder written by `twin run`.
     pub fn read_run_dir(dir: &Path) -> Result<Self, RecordingError> {
         let aj = dir.join("acquisition.json");
-        let a: AcquisitionFile = read_json(&aj)?;
+        let (mut a, text): (AcquisitionFile, _) = read_json(&aj)?;
+        exact(&aj, &text, "times_s", &mut a.times_s)?;
+        let mut f = [a.start_frequency_hz, a.bandwidth_hz];
+        exact(&aj, &text, "start_frequency_hz", &mut f[..1])?;
+        exact(&aj, &text, "bandwidth_hz", &mut f[1..])?;
+        [a.start_frequency_hz, a.bandwidth_hz] = f;
         let waveform = waveform_of(&aj, &a)?;
         let n = a.pulses;
         if n == 0 {
@@ -228,7 +275,7 @@ impl Recording {
             true => Some(truth_of(&dir.join("truth_positions.npy"), &a.times_s)?),
             false => None,
         };
-        let plan: PlanFile = read_json(&dir.join("plan.json"))?;
+        let (plan, _): (PlanFile, _) = read_json(&dir.join("plan.json"))?;
         let srp = plan.target_center_m;
         finite_all(&dir.join("plan.json"), "target_center_m", &srp)?;
         Ok(Self {
@@ -240,7 +287,11 @@ impl Recording {
             truth,
             ending: ending_of(&a),
             p_WSrp: Vec3::from(srp),
-            area_m: plan.target_size_m.iter().all(|d| d.is_finite()).then_some(plan.target_size_m),
+            area_m: plan
+                .target_size_m
+                .iter()
+                .all(|d| d.is_finite())
+                .then_some(plan.target_size_m),
         })
     }
 
@@ -313,7 +364,11 @@ fn pulses_of(
 
 /// `positions.npy` must hold the mid-points of the phase centres, bit for bit (both are
 /// written from the same f64 values): otherwise the files are of different runs.
-fn check_mid_points(file: &Path, pulses: &[PulseRecord], mids: &[f64]) -> Result<(), RecordingError> {
+fn check_mid_points(
+    file: &Path,
+    pulses: &[PulseRecord],
+    mids: &[f64],
+) -> Result<(), RecordingError> {
     for (k, (p, m)) in pulses.iter().zip(mids.chunks_exact(3)).enumerate() {
         let want = p.p_WMid();
         if want.as_slice() != m {

@@ -79,11 +79,16 @@ impl PulseStream for ReplayStream<'_> {
         let k = self.next;
         let mut record = self.recording.pulses.get(k)?.clone();
         record.R_WH = self.R_WH;
-        let truth = self.recording.truth.as_ref().and_then(|t| t.get(k)).map(|t| {
-            let mut t = *t;
-            t.R_WH = self.R_WH;
-            t
-        });
+        let truth = self
+            .recording
+            .truth
+            .as_ref()
+            .and_then(|t| t.get(k))
+            .map(|t| {
+                let mut t = *t;
+                t.R_WH = self.R_WH;
+                t
+            });
         self.next += 1;
         (self.progress)(self.next, self.recording.pulses.len());
         Some(Pulse {
@@ -98,7 +103,10 @@ impl PulseStream for ReplayStream<'_> {
     }
 
     fn finish(self: Box<Self>) -> StreamEnd {
-        let ending = match (&self.recording.ending, self.next < self.recording.pulses.len()) {
+        let ending = match (
+            &self.recording.ending,
+            self.next < self.recording.pulses.len(),
+        ) {
             (_, true) => Ending::Stopped,
             (e, false) => e.clone(),
         };

@@ -244,7 +244,10 @@ mod tests {
             for (at, _) in [b.xml, b.pvp, b.signal] {
                 assert_eq!(at % ALIGN, 0);
             }
-            assert!(b.xml.0 + x + 2 <= b.pvp.0, "XML and terminator before the PVPs");
+            assert!(
+                b.xml.0 + x + 2 <= b.pvp.0,
+                "XML and terminator before the PVPs"
+            );
             assert!(b.pvp.0 + p <= b.signal.0);
             assert_eq!(b.file_len(), b.signal.0 + s);
         }
@@ -274,7 +277,15 @@ mod tests {
         assert!(e(b"CPHD/1.0.1\nXML_BLOCK_SIZE := 1\n").contains("no section terminator"));
         assert!(e(b"CPHD/1.0.1\nXML_BLOCK_SIZE = 1\n\x0c\n").contains("KEY := VALUE"));
         let h = parse_header(b"CPHD/1.0.1\nPVP_BLOCK_SIZE := x\n\x0c\n").unwrap();
-        assert!(h.number("PVP_BLOCK_SIZE").unwrap_err().contains("not a byte count"));
-        assert!(h.block("XML").unwrap_err().contains("no XML_BLOCK_BYTE_OFFSET"));
+        assert!(
+            h.number("PVP_BLOCK_SIZE")
+                .unwrap_err()
+                .contains("not a byte count")
+        );
+        assert!(
+            h.block("XML")
+                .unwrap_err()
+                .contains("no XML_BLOCK_BYTE_OFFSET")
+        );
     }
 }

@@ -137,3 +137,133 @@ fn rotate(s: Complex32, cycles: f64) -> Complex32 {
     let (re, im) = (f64::from(s.re), f64::from(s.im));
     Complex32::new((re * cos - im * sin) as f32, (re * sin + im * cos) as f32)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::layout::{WORD, parse_header, pvp_offsets, pvp_record_bytes};
+    use super::*;
+    use crate::recording::Recording;
+    use crate::rig::{Ending, PulseRecord};
+    use nalgebra::UnitQuaternion;
+    use radar_model::Waveform;
+
+    /// Three pulses of four samples, Tx and Rx 8 cm apart, 0.5 m from the SRP.
+    fn recording(ending: Ending) -> Recording {
+        let waveform = Waveform::new(8e9, 4e9, 4).unwrap();
+        let pulses = (0..3)
+            .map(|k| {
+                let y = 0.01 * k as f64;
+                PulseRecord {
+                    t_s: 0.1 * k as f64 + 1.0 / 3.0,
+                    p_WTx: Vec3::new(0.35, y - 0.04, 0.4),
+                    p_WRx: Vec3::new(0.35, y + 0.04, 0.4),
+                    R_WH: UnitQuaternion::identity(),
+                    echo: (0..4)
+                        .map(|n| Complex32::new(1.0 + n as f32, -0.5 * k as f32 + 0.25))
+                        .collect(),
+                }
+            })
+            .collect();
+        Recording {
+            source: PathBuf::from("run"),
+            rig: "ideal".into(),
+            seed: Some(7),
+            waveform,
+            pulses,
+            truth: None,
+            ending,
+            p_WSrp: Vec3::new(0.85, 0.0, 0.4),
+            area_m: Some([0.4, 0.3]),
+        }
+    }
+
+    fn be(b: &[u8], at: usize) -> f64 {
+        f64::from_be_bytes(b[at..at + 8].try_into().unwrap())
+    }
+
+    #[test]
+    fn pvp_records_sit_at_their_offsets_big_endian() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.cphd");
+        let rec = recording(Ending::Complete);
+        write(&rec, &f).unwrap();
+        let bytes = std::fs::read(&f).unwrap();
+        let h = parse_header(&bytes).unwrap();
+        let (pvp_at, pvp_len) = h.block("PVP").unwrap();
+        let (sig_at, sig_len) = h.block("SIGNAL").unwrap();
+        assert_eq!(pvp_len as usize, 3 * pvp_record_bytes());
+        assert_eq!(sig_len, 3 * 4 * 8);
+        assert_eq!(bytes.len() as u64, sig_at + sig_len);
+        let word = |name: &str| pvp_offsets().iter().find(|f| f.0 == name).unwrap().1 * WORD;
+        for (k, p) in rec.pulses.iter().enumerate() {
+            let r = &bytes[pvp_at as usize + k * 224..];
+            assert_eq!(be(r, word("TxTime")).to_bits(), p.t_s.to_bits());
+            assert_eq!(be(r, word("TxPos") + 8), p.p_WTx.y);
+            assert_eq!(be(r, word("RcvPos") + 16), p.p_WRx.z);
+            assert_eq!(be(r, word("SRPPos")), 0.85);
+            assert_eq!(be(r, word("SC0")), 6e9);
+            assert_eq!(be(r, word("SCSS")), 4e9 / 3.0);
+            let s = word("SIGNAL");
+            assert_eq!(i64::from_be_bytes(r[s..s + 8].try_into().unwrap()), 1);
+        }
+        // The XML names the same layout and block sizes.
+        let (xml_at, xml_len) = h.block("XML").unwrap();
+        let xml =
+            std::str::from_utf8(&bytes[xml_at as usize..(xml_at + xml_len) as usize]).unwrap();
+        assert!(xml.contains("<NumBytesPVP>224</NumBytesPVP>"));
+        assert!(xml.contains("<SCSS>\n      <Offset>26</Offset>"));
+        assert_eq!(&bytes[(xml_at + xml_len) as usize..][..2], b"\x0c\n");
+    }
+
+    #[test]
+    fn a_written_file_reads_back_to_the_recording() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.cphd");
+        let rec = recording(Ending::Partial {
+            reason: "stopped on request".into(),
+        });
+        write(&rec, &f).unwrap();
+        let back = read(&f).unwrap();
+        assert_eq!(back.ending, rec.ending);
+        assert_eq!((back.seed, back.rig.as_str()), (Some(7), "ideal"));
+        assert_eq!(back.waveform.start_frequency_hz, 6e9);
+        assert!((back.waveform.bandwidth_hz - 4e9).abs() <= 4e9 * 1e-15);
+        assert_eq!((back.p_WSrp, back.area_m), (rec.p_WSrp, rec.area_m));
+        for (a, b) in rec.pulses.iter().zip(&back.pulses) {
+            assert_eq!((a.t_s, a.p_WTx, a.p_WRx), (b.t_s, b.p_WTx, b.p_WRx));
+            for (x, y) in a.echo.iter().zip(&b.echo) {
+                // Rotated to the SRP and back, each rounded to complex64: two roundings.
+                assert!(
+                    (x - y).norm() <= 4.0 * f32::EPSILON * x.norm(),
+                    "{x} vs {y}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn truncated_garbage_and_unsupported_files_are_located_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.cphd");
+        write(&recording(Ending::Complete), &f).unwrap();
+        let bytes = std::fs::read(&f).unwrap();
+        let msg = |b: &[u8]| {
+            std::fs::write(&f, b).unwrap();
+            read(&f).unwrap_err().to_string()
+        };
+        let m = msg(&bytes[..bytes.len() - 1]);
+        assert!(
+            m.contains("a.cphd") && m.contains("signal array") && m.contains("truncated"),
+            "{m}"
+        );
+        assert!(msg(&bytes[..300]).contains("XML block"));
+        assert!(msg(b"garbage").contains("not a CPHD file"));
+        let text = String::from_utf8_lossy(&bytes).replace("<DomainType>FX<", "<DomainType>XF<");
+        assert!(msg(text.as_bytes()).contains("Global/DomainType: \"XF\", not FX"));
+        let text =
+            String::from_utf8_lossy(&bytes).replace("<Offset>26</Offset>", "<Offset>99</Offset>");
+        assert!(msg(text.as_bytes()).contains("PVP/SCSS: words 99..100 lie outside"));
+        let text = String::from_utf8_lossy(&bytes).replace("CPHD/1.0.1\n", "CPHD/1.1.0\n");
+        assert!(msg(text.as_bytes()).contains("CPHD version \"1.1.0\""));
+    }
+}

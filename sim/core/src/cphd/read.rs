@@ -40,7 +40,13 @@ impl Src<'_> {
     }
 
     /// `bytes[at .. at + len]`, or why it is not in the file.
-    fn slice<'b>(&self, bytes: &'b [u8], what: &str, at: u64, len: u64) -> Result<&'b [u8], CphdError> {
+    fn slice<'b>(
+        &self,
+        bytes: &'b [u8],
+        what: &str,
+        at: u64,
+        len: u64,
+    ) -> Result<&'b [u8], CphdError> {
         let end = at.checked_add(len);
         match end {
             Some(e) if e <= bytes.len() as u64 => Ok(&bytes[at as usize..e as usize]),
@@ -99,7 +105,12 @@ struct Field {
 }
 
 /// PVP `name`'s place, checked: its format must be `format` and it must fit the record.
-fn pvp_field(m: &Meta<'_>, name: &str, format: &str, record: usize) -> Result<Option<Field>, CphdError> {
+fn pvp_field(
+    m: &Meta<'_>,
+    name: &str,
+    format: &str,
+    record: usize,
+) -> Result<Option<Field>, CphdError> {
     let path = format!("PVP/{name}");
     if find(&m.root, &path).is_none() {
         return Ok(None);
@@ -118,7 +129,10 @@ fn pvp_field(m: &Meta<'_>, name: &str, format: &str, record: usize) -> Result<Op
     if end.is_none_or(|e| e > record) {
         return Err(m.src.bad(
             &path,
-            format!("words {offset}..{} lie outside the {record}-byte record (Data/NumBytesPVP)", offset.saturating_add(size)),
+            format!(
+                "words {offset}..{} lie outside the {record}-byte record (Data/NumBytesPVP)",
+                offset.saturating_add(size)
+            ),
         ));
     }
     Ok(Some(Field {
@@ -151,7 +165,12 @@ struct Pvps {
 /// Read the PVP array of `n` records of `record` bytes.
 fn read_pvps(m: &Meta<'_>, array: &[u8], n: usize, record: usize) -> Result<Pvps, CphdError> {
     let f = |name, format| required(m, name, format, record);
-    let (t, tx, rx, srp) = (f("TxTime", "F8")?, f("TxPos", XYZ)?, f("RcvPos", XYZ)?, f("SRPPos", XYZ)?);
+    let (t, tx, rx, srp) = (
+        f("TxTime", "F8")?,
+        f("TxPos", XYZ)?,
+        f("RcvPos", XYZ)?,
+        f("SRPPos", XYZ)?,
+    );
     let (sc0, scss) = (f("SC0", "F8")?, f("SCSS", "F8")?);
     let amp = pvp_field(m, "AmpSF", "F8", record)?;
     let signal = pvp_field(m, "SIGNAL", "I8", record)?;
@@ -162,15 +181,27 @@ fn read_pvps(m: &Meta<'_>, array: &[u8], n: usize, record: usize) -> Result<Pvps
             .flat_map(|r| (0..fl.words).map(move |i| be_f64(r, fl.at + i * WORD)))
             .collect();
         match v.iter().position(|x| !x.is_finite()) {
-            Some(i) => Err(m.src.bad(&format!("PVP/{name}"), format!("vector {}: {} is not finite", i / fl.words, v[i]))),
+            Some(i) => Err(m.src.bad(
+                &format!("PVP/{name}"),
+                format!("vector {}: {} is not finite", i / fl.words, v[i]),
+            )),
             None => Ok(v),
         }
     };
-    let xyz = |v: Vec<f64>| -> Vec<Vec3> { v.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])).collect() };
+    let xyz = |v: Vec<f64>| -> Vec<Vec3> {
+        v.chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect()
+    };
     if let Some(s) = signal
-        && let Some(k) = recs.iter().position(|r| i64::from_be_bytes(r[s.at..s.at + 8].try_into().unwrap_or([0; 8])) != 1)
+        && let Some(k) = recs
+            .iter()
+            .position(|r| i64::from_be_bytes(r[s.at..s.at + 8].try_into().unwrap_or([0; 8])) != 1)
     {
-        return Err(m.src.unsupported("PVP/SIGNAL", format!("vector {k} is not a normal signal vector (SIGNAL != 1)")));
+        return Err(m.src.unsupported(
+            "PVP/SIGNAL",
+            format!("vector {k} is not a normal signal vector (SIGNAL != 1)"),
+        ));
     }
     Ok(Pvps {
         tx_time: values("TxTime", t)?,
@@ -186,14 +217,26 @@ fn read_pvps(m: &Meta<'_>, array: &[u8], n: usize, record: usize) -> Result<Pvps
 /// The one sweep of every vector: SC0 and SCSS must agree across vectors.
 fn waveform(m: &Meta<'_>, p: &Pvps, samples: usize) -> Result<Waveform, CphdError> {
     let (f0, df) = (p.sc0[0], p.scss[0]);
-    let same = |v: &[f64], name: &str| match v.iter().position(|x| (x - v[0]).abs() > 1e-9 * v[0].abs()) {
-        Some(k) => Err(m.src.unsupported(&format!("PVP/{name}"), format!("vector {k} has {} where vector 0 has {}: one sweep for all vectors is supported", v[k], v[0]))),
+    let same = |v: &[f64], name: &str| match v
+        .iter()
+        .position(|x| (x - v[0]).abs() > 1e-9 * v[0].abs())
+    {
+        Some(k) => Err(m.src.unsupported(
+            &format!("PVP/{name}"),
+            format!(
+                "vector {k} has {} where vector 0 has {}: one sweep for all vectors is supported",
+                v[k], v[0]
+            ),
+        )),
         None => Ok(()),
     };
     same(&p.sc0, "SC0")?;
     same(&p.scss, "SCSS")?;
     if !(f0 > 0.0 && df > 0.0) {
-        return Err(m.src.unsupported("PVP/SC0", format!("SC0 {f0} Hz and SCSS {df} Hz must be > 0")));
+        return Err(m.src.unsupported(
+            "PVP/SC0",
+            format!("SC0 {f0} Hz and SCSS {df} Hz must be > 0"),
+        ));
     }
     let w = Waveform {
         start_frequency_hz: f0,
@@ -212,7 +255,10 @@ fn decoder(m: &Meta<'_>, format: &str) -> Result<(usize, fn(&[u8]) -> (f64, f64)
         (f(0), f(4))
     }
     fn ci4(b: &[u8]) -> (f64, f64) {
-        (f64::from(i16::from_be_bytes([b[0], b[1]])), f64::from(i16::from_be_bytes([b[2], b[3]])))
+        (
+            f64::from(i16::from_be_bytes([b[0], b[1]])),
+            f64::from(i16::from_be_bytes([b[2], b[3]])),
+        )
     }
     fn ci2(b: &[u8]) -> (f64, f64) {
         (f64::from(b[0] as i8), f64::from(b[1] as i8))
@@ -221,7 +267,9 @@ fn decoder(m: &Meta<'_>, format: &str) -> Result<(usize, fn(&[u8]) -> (f64, f64)
         "CF8" => Ok((8, cf8)),
         "CI4" => Ok((4, ci4)),
         "CI2" => Ok((2, ci2)),
-        f => Err(m.src.unsupported("Data/SignalArrayFormat", format!("{f:?}"))),
+        f => Err(m
+            .src
+            .unsupported("Data/SignalArrayFormat", format!("{f:?}"))),
     }
 }
 
@@ -229,19 +277,31 @@ fn decoder(m: &Meta<'_>, format: &str) -> Result<(usize, fn(&[u8]) -> (f64, f64)
 fn check_kind(m: &Meta<'_>) -> Result<i32, CphdError> {
     let domain = m.text("Global/DomainType")?;
     if domain != "FX" {
-        return Err(m.src.unsupported("Global/DomainType", format!("{domain:?}, not FX")));
+        return Err(m
+            .src
+            .unsupported("Global/DomainType", format!("{domain:?}, not FX")));
     }
-    let sgn: i32 = m.text("Global/SGN")?.trim_start_matches('+').parse().unwrap_or(0);
+    let sgn: i32 = m
+        .text("Global/SGN")?
+        .trim_start_matches('+')
+        .parse()
+        .unwrap_or(0);
     if sgn != 1 && sgn != -1 {
         return Err(m.src.bad("Global/SGN", "must be +1 or -1"));
     }
-    let channels = find(&m.root, "Data").map_or(0, |d| children(d).filter(|c| c.name == "Channel").count());
+    let channels =
+        find(&m.root, "Data").map_or(0, |d| children(d).filter(|c| c.name == "Channel").count());
     let declared: usize = m.parse("Data/NumCPHDChannels")?;
     if declared != 1 || channels != 1 {
-        return Err(m.src.unsupported("Data/NumCPHDChannels", format!("{declared} channels ({channels} listed): one is supported")));
+        return Err(m.src.unsupported(
+            "Data/NumCPHDChannels",
+            format!("{declared} channels ({channels} listed): one is supported"),
+        ));
     }
     if find(&m.root, "Data/SignalCompressionID").is_some() {
-        return Err(m.src.unsupported("Data/SignalCompressionID", "compressed signal arrays"));
+        return Err(m
+            .src
+            .unsupported("Data/SignalCompressionID", "compressed signal arrays"));
     }
     Ok(sgn)
 }
@@ -250,12 +310,17 @@ fn check_kind(m: &Meta<'_>) -> Result<i32, CphdError> {
 fn metadata<'a>(file: &'a Path, bytes: &[u8], h: &Header) -> Result<Meta<'a>, CphdError> {
     let src = Src { file };
     if !h.version.starts_with("1.0") {
-        return Err(src.unsupported("header", format!("CPHD version {:?}: 1.0.x is supported", h.version)));
+        return Err(src.unsupported(
+            "header",
+            format!("CPHD version {:?}: 1.0.x is supported", h.version),
+        ));
     }
     let (at, len) = h.block("XML").map_err(|e| src.framing(e))?;
     let text = std::str::from_utf8(src.slice(bytes, "XML block", at, len)?)
         .map_err(|_| src.framing("the XML block is not UTF-8 text"))?;
-    let root: xml::Element = text.parse().map_err(|e| src.framing(format!("the XML block does not parse: {e}")))?;
+    let root: xml::Element = text
+        .parse()
+        .map_err(|e| src.framing(format!("the XML block does not parse: {e}")))?;
     if root.name != "CPHD" {
         return Err(src.framing(format!("the XML root is <{}>, not <CPHD>", root.name)));
     }
@@ -268,7 +333,12 @@ fn ending(m: &Meta<'_>) -> (Ending, Option<u64>) {
         .map(|c| {
             children(c)
                 .filter(|e| e.name == "Parameter")
-                .map(|e| (e.get_attribute("name", None).unwrap_or("").to_string(), e.content_str()))
+                .map(|e| {
+                    (
+                        e.get_attribute("name", None).unwrap_or("").to_string(),
+                        e.content_str(),
+                    )
+                })
                 .collect()
         })
         .unwrap_or_default();
@@ -284,17 +354,28 @@ fn ending(m: &Meta<'_>) -> (Ending, Option<u64>) {
 
 /// The image area's extent (m), when the file states it.
 fn area(m: &Meta<'_>) -> Option<[f64; 2]> {
-    let v = |p: &str| m.parse::<f64>(&format!("SceneCoordinates/ImageArea/{p}")).ok();
+    let v = |p: &str| {
+        m.parse::<f64>(&format!("SceneCoordinates/ImageArea/{p}"))
+            .ok()
+    };
     Some([v("X2Y2/X")? - v("X1Y1/X")?, v("X2Y2/Y")? - v("X1Y1/Y")?])
 }
 
 /// The channel's arrays: (PVP records, signal bytes, vectors, samples, record bytes).
-fn arrays<'b>(m: &Meta<'_>, bytes: &'b [u8], h: &Header, sample_bytes: usize) -> Result<(&'b [u8], &'b [u8], usize, usize, usize), CphdError> {
+fn arrays<'b>(
+    m: &Meta<'_>,
+    bytes: &'b [u8],
+    h: &Header,
+    sample_bytes: usize,
+) -> Result<(&'b [u8], &'b [u8], usize, usize, usize), CphdError> {
     let n: usize = m.parse("Data/Channel/NumVectors")?;
     let samples: usize = m.parse("Data/Channel/NumSamples")?;
     let record: usize = m.parse("Data/NumBytesPVP")?;
     if n == 0 || samples < 2 {
-        return Err(m.src.bad("Data/Channel", format!("{n} vectors of {samples} samples: need at least 1 of 2")));
+        return Err(m.src.bad(
+            "Data/Channel",
+            format!("{n} vectors of {samples} samples: need at least 1 of 2"),
+        ));
     }
     let block = |name: &str| h.block(name).map_err(|e| m.src.framing(e));
     let (pvp_at, pvp_len) = block("PVP")?;
@@ -302,12 +383,23 @@ fn arrays<'b>(m: &Meta<'_>, bytes: &'b [u8], h: &Header, sample_bytes: usize) ->
     let pvp_off: u64 = m.parse("Data/Channel/PVPArrayByteOffset")?;
     let sig_off: u64 = m.parse("Data/Channel/SignalArrayByteOffset")?;
     let pvp_need = (n as u64).saturating_mul(record as u64);
-    let sig_need = (n as u64).saturating_mul(samples as u64).saturating_mul(sample_bytes as u64);
+    let sig_need = (n as u64)
+        .saturating_mul(samples as u64)
+        .saturating_mul(sample_bytes as u64);
     if pvp_off.saturating_add(pvp_need) > pvp_len || sig_off.saturating_add(sig_need) > sig_len {
-        return Err(m.src.framing("the channel's arrays do not fit the PVP and signal blocks the header declares"));
+        return Err(m.src.framing(
+            "the channel's arrays do not fit the PVP and signal blocks the header declares",
+        ));
     }
-    let pvps = m.src.slice(bytes, "PVP array", pvp_at.saturating_add(pvp_off), pvp_need)?;
-    let signal = m.src.slice(bytes, "signal array", sig_at.saturating_add(sig_off), sig_need)?;
+    let pvps = m
+        .src
+        .slice(bytes, "PVP array", pvp_at.saturating_add(pvp_off), pvp_need)?;
+    let signal = m.src.slice(
+        bytes,
+        "signal array",
+        sig_at.saturating_add(sig_off),
+        sig_need,
+    )?;
     Ok((pvps, signal, n, samples, record))
 }
 
@@ -348,7 +440,9 @@ pub fn read(file: &Path) -> Result<Recording, CphdError> {
     let (ending, seed) = ending(&m);
     Ok(Recording {
         source: PathBuf::from(file),
-        rig: m.text("CollectionID/CollectorName").unwrap_or_else(|_| "cphd".into()),
+        rig: m
+            .text("CollectionID/CollectorName")
+            .unwrap_or_else(|_| "cphd".into()),
         seed,
         waveform,
         pulses,

@@ -272,7 +272,10 @@ fn reference_geometry(x: &mut XmlOut, v: &Vectors<'_>) {
     let t_ref = p.t_s.max(0.0);
     let (t1, t2) = v.times();
     x.open("ReferenceGeometry");
-    x.open("SRP").xyz("ECF", srp.into()).xyz("IAC", [0.0; 3]).close();
+    x.open("SRP")
+        .xyz("ECF", srp.into())
+        .xyz("IAC", [0.0; 3])
+        .close();
     x.leaf_num("ReferenceTime", t_ref)
         .leaf_num("SRPCODTime", t_ref)
         .leaf_num("SRPDwellTime", (t2 - t1).max(0.0));

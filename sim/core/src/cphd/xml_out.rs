@@ -28,7 +28,8 @@ impl XmlOut {
             out: String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"),
             open: Vec::new(),
         };
-        x.out.push_str(&format!("<{root} xmlns=\"{}\">\n", escape(ns)));
+        x.out
+            .push_str(&format!("<{root} xmlns=\"{}\">\n", escape(ns)));
         x.open.push(root);
         x
     }
@@ -89,7 +90,9 @@ impl XmlOut {
     /// `<tag><X>..</X><Y>..</Y><Z>..</Z></tag>`.
     pub fn xyz(&mut self, tag: &'static str, v: [f64; 3]) -> &mut Self {
         self.open(tag);
-        self.leaf_num("X", v[0]).leaf_num("Y", v[1]).leaf_num("Z", v[2]);
+        self.leaf_num("X", v[0])
+            .leaf_num("Y", v[1])
+            .leaf_num("Z", v[2]);
         self.close()
     }
 
