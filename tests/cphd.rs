@@ -166,7 +166,8 @@ print(json.dumps({
     "rcv_equal": bool(np.array_equal(p["RcvPos"], pc[:, 1])),
     "mid_equal": bool(np.array_equal(0.5 * (p["TxPos"] + p["RcvPos"]), pos)),
     "time_equal": bool(np.array_equal(p["TxTime"], np.array(acq["times_s"]))),
-    "rcv_time_ok": bool(np.allclose(p["RcvTime"] - p["TxTime"], tau, rtol=0, atol=1e-15)),
+    # RcvTime = TxTime + tau_SRP, rounded once at the magnitude of RcvTime.
+    "rcv_time_ok": bool(np.all(np.abs(p["RcvTime"] - p["TxTime"] - tau) <= 2 * np.spacing(p["RcvTime"]))),
     "srp_equal": bool(np.all(p["SRPPos"] == np.array(plan["target_center_m"]))),
     "sc0_equal": bool(np.all(p["SC0"] == acq["start_frequency_hz"])),
     "scss_equal": bool(np.all(p["SCSS"] == acq["frequency_step_hz"])),
