@@ -260,18 +260,28 @@ fn cphd_export_reads_in_sarpy_with_the_run_values_and_replays_to_the_same_image(
         worst <= 1e-6 * peak,
         "image differs by {worst:e} of peak {peak:e}"
     );
-    // Same peaks, so the same metrics figures.
+    // The same peaks: their interpolated positions move by about the relative change of
+    // the values times a voxel (1e-6 x 4.7 mm ~ 5 nm); allow 1 µm.
     let (m0, m1) = (
         json(&rec.join("metrics.json")),
         json(&out.join("metrics.json")),
     );
-    for (o0, o1) in m0["objects"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .zip(m1["objects"].as_array().unwrap())
-    {
-        assert_eq!(o0["peak_m"], o1["peak_m"], "{}", o0["name"]);
+    let objects = |m: &Value| m["objects"].as_array().unwrap().clone();
+    for (o0, o1) in objects(&m0).iter().zip(&objects(&m1)) {
+        let p = |o: &Value| -> Vec<f64> {
+            o["peak_m"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        };
+        let d = p(o0)
+            .iter()
+            .zip(&p(o1))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(d <= 1e-6, "{}: peak moved {d:e} m", o0["name"]);
     }
     // CPHD keeps no truth: the replay says so.
     assert_eq!(json(&out.join("acquisition.json"))["knows_truth"], false);

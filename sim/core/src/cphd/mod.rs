@@ -1,7 +1,7 @@
 //! NGA CPHD 1.0.1 (Compensated Phase History Data) files of an acquisition: written by
 //! `twin export cphd RUN_DIR --out FILE.cphd` ([`write`]), read by
 //! `twin run SCENE --rig replay:FILE.cphd` ([`read`]). No CPHD crate exists; the layout
-//! is [`layout`]'s, the XML follows the CPHD 1.0.1 XML schema (`CPHD_schema_V1.0.1`) and
+//! is in `layout`, the XML follows the CPHD 1.0.1 XML schema (`CPHD_schema_V1.0.1`) and
 //! is what sarpy's `sarpy.io.phase_history` and sarkit parse.
 //!
 //! # Coordinates
@@ -40,13 +40,16 @@
 //! time, `TxTime1`/`TxTime2` the first and last time stamps clamped at 0, `FxBand`,
 //! `TOASwath`), `SceneCoordinates` (IARP = SRP, planar surface with `uIAX` = world y and
 //! `uIAY` = world z, `ImageArea` ± half the target size), `Data`, `Channel` (FX fixed, SRP
-//! fixed, TOA not fixed, polarisation UNSPECIFIED, `FxC`, `FxBW`, `TOASaved` = 1/SCSS),
+//! fixed, TOA not fixed, polarisation UNSPECIFIED, `FxC`, `FxBW`, `TOASaved` = the
+//! `TOASwath` width),
 //! `PVP` (the table), `Dwell` (constant COD time = the reference vector's time, dwell =
 //! the time span) and `ReferenceGeometry` (SRP; monostatic at the middle vector, the
 //! mid-point of its phase centres: slant and ground range, Doppler cone, graze, incidence,
 //! azimuth and slope angles computed with world z as up and world +y as north, clamped
 //! into the schema's ranges; twist and layover angles are not modelled and written as 0).
-//! That block is informative: twin's reader does not use it.
+//! That block is informative: twin's reader does not use it, and tools that place ECF
+//! coordinates on the WGS 84 Earth (sarkit's `cphdcheck`) find it inconsistent, as they
+//! find any lab-frame position.
 //!
 //! # What [`read`] supports
 //! CPHD 1.0.x (`CPHD/1.0`, `CPHD/1.0.1` headers); one channel; `DomainType` FX; SGN ±1;

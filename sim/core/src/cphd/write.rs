@@ -74,6 +74,15 @@ impl<'a> Vectors<'a> {
         (-self.tau_srp_s[k], 1.0 / step - self.tau_srp_s[k])
     }
 
+    /// The smallest TOA1 and largest TOA2 over the vectors (s).
+    fn toa_swath(&self) -> (f64, f64) {
+        let toa: Vec<(f64, f64)> = (0..self.n()).map(|k| self.toa(k)).collect();
+        (
+            toa.iter().map(|t| t.0).fold(f64::INFINITY, f64::min),
+            toa.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max),
+        )
+    }
+
     fn times(&self) -> (f64, f64) {
         let t = self.rec.pulses.iter().map(|p| p.t_s);
         let lo = t.clone().fold(f64::INFINITY, f64::min);
@@ -115,9 +124,7 @@ fn collection_id(x: &mut XmlOut, v: &Vectors<'_>) {
 fn global(x: &mut XmlOut, v: &Vectors<'_>) {
     let (f1, f2, _) = v.fx();
     let (t1, t2) = v.times();
-    let toa: Vec<(f64, f64)> = (0..v.n()).map(|k| v.toa(k)).collect();
-    let toa_min = toa.iter().map(|t| t.0).fold(f64::INFINITY, f64::min);
-    let toa_max = toa.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max);
+    let (toa_min, toa_max) = v.toa_swath();
     x.open("Global").leaf("DomainType", "FX").leaf("SGN", "-1");
     x.open("Timeline")
         .leaf("CollectionStart", "1970-01-01T00:00:00.000000Z")
@@ -173,7 +180,8 @@ fn data(x: &mut XmlOut, v: &Vectors<'_>) {
 }
 
 fn channel(x: &mut XmlOut, v: &Vectors<'_>) {
-    let (f1, f2, step) = v.fx();
+    let (f1, f2, _) = v.fx();
+    let (toa_min, toa_max) = v.toa_swath();
     x.open("Channel")
         .leaf("RefChId", CHANNEL)
         .leaf("FXFixedCPHD", "true")
@@ -191,7 +199,7 @@ fn channel(x: &mut XmlOut, v: &Vectors<'_>) {
         .close();
     x.leaf_num("FxC", 0.5 * (f1 + f2))
         .leaf_num("FxBW", f2 - f1)
-        .leaf_num("TOASaved", 1.0 / step);
+        .leaf_num("TOASaved", toa_max - toa_min);
     x.open("DwellTimes")
         .leaf("CODId", "cod")
         .leaf("DwellId", "dwell")
