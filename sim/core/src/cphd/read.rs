@@ -248,8 +248,11 @@ fn waveform(m: &Meta<'_>, p: &Pvps, samples: usize) -> Result<Waveform, CphdErro
     Ok(w)
 }
 
+/// Decodes one sample's bytes into (re, im) before scaling.
+type Decode = fn(&[u8]) -> (f64, f64);
+
 /// Sample decoder of a signal format: bytes per sample and the decoding.
-fn decoder(m: &Meta<'_>, format: &str) -> Result<(usize, fn(&[u8]) -> (f64, f64)), CphdError> {
+fn decoder(m: &Meta<'_>, format: &str) -> Result<(usize, Decode), CphdError> {
     fn cf8(b: &[u8]) -> (f64, f64) {
         let f = |i: usize| f64::from(f32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]));
         (f(0), f(4))
@@ -361,13 +364,27 @@ fn area(m: &Meta<'_>) -> Option<[f64; 2]> {
     Some([v("X2Y2/X")? - v("X1Y1/X")?, v("X2Y2/Y")? - v("X1Y1/Y")?])
 }
 
-/// The channel's arrays: (PVP records, signal bytes, vectors, samples, record bytes).
+/// The channel's arrays in the file.
+struct Arrays<'b> {
+    /// The PVP records.
+    pvps: &'b [u8],
+    /// The signal samples.
+    signal: &'b [u8],
+    /// Vectors.
+    n: usize,
+    /// Samples per vector.
+    samples: usize,
+    /// Bytes of a PVP record.
+    record: usize,
+}
+
+/// Locate the channel's arrays, checked against the blocks and the file's length.
 fn arrays<'b>(
     m: &Meta<'_>,
     bytes: &'b [u8],
     h: &Header,
     sample_bytes: usize,
-) -> Result<(&'b [u8], &'b [u8], usize, usize, usize), CphdError> {
+) -> Result<Arrays<'b>, CphdError> {
     let n: usize = m.parse("Data/Channel/NumVectors")?;
     let samples: usize = m.parse("Data/Channel/NumSamples")?;
     let record: usize = m.parse("Data/NumBytesPVP")?;
@@ -400,7 +417,45 @@ fn arrays<'b>(
         sig_at.saturating_add(sig_off),
         sig_need,
     )?;
-    Ok((pvps, signal, n, samples, record))
+    Ok(Arrays {
+        pvps,
+        signal,
+        n,
+        samples,
+        record,
+    })
+}
+
+/// Vector k as a pulse: its samples decoded, scaled by AmpSF, brought to SGN = -1 and
+/// de-compensated from its SRP (`exp(-j 2π f_n τ_SRP)`).
+fn pulse(
+    p: &Pvps,
+    a: &Arrays<'_>,
+    k: usize,
+    sample: (usize, Decode),
+    sgn: f64,
+    w: &Waveform,
+) -> PulseRecord {
+    let (bytes, decode) = sample;
+    let amp = p.amp_sf.as_ref().map_or(1.0, |a| a[k]);
+    let tau = srp_delay_s(&p.tx_pos[k], &p.rcv_pos[k], &p.srp_pos[k]);
+    let row = &a.signal[k * a.samples * bytes..(k + 1) * a.samples * bytes];
+    let echo = row
+        .chunks_exact(bytes)
+        .enumerate()
+        .map(|(i, b)| {
+            let (re, im) = decode(b);
+            let z = Complex32::new((re * amp) as f32, (-sgn * im * amp) as f32);
+            rotate(z, -w.frequency_hz(i) * tau)
+        })
+        .collect();
+    PulseRecord {
+        t_s: p.tx_time[k],
+        p_WTx: p.tx_pos[k],
+        p_WRx: p.rcv_pos[k],
+        R_WH: UnitQuaternion::identity(),
+        echo,
+    }
 }
 
 /// Read a CPHD file (the supported subset) as a recording in twin's world frame.
@@ -410,32 +465,12 @@ pub fn read(file: &Path) -> Result<Recording, CphdError> {
     let h = layout::parse_header(&bytes).map_err(|e| src.framing(e))?;
     let m = metadata(file, &bytes, &h)?;
     let sgn = check_kind(&m)?;
-    let (sample_bytes, decode) = decoder(&m, &m.text("Data/SignalArrayFormat")?)?;
-    let (pvp_bytes, signal, n, samples, record) = arrays(&m, &bytes, &h, sample_bytes)?;
-    let p = read_pvps(&m, pvp_bytes, n, record)?;
-    let waveform = waveform(&m, &p, samples)?;
-    let pulses = (0..n)
-        .map(|k| {
-            let amp = p.amp_sf.as_ref().map_or(1.0, |a| a[k]);
-            let tau = srp_delay_s(&p.tx_pos[k], &p.rcv_pos[k], &p.srp_pos[k]);
-            let row = &signal[k * samples * sample_bytes..(k + 1) * samples * sample_bytes];
-            let echo = row
-                .chunks_exact(sample_bytes)
-                .enumerate()
-                .map(|(i, b)| {
-                    let (re, im) = decode(b);
-                    let z = Complex32::new((re * amp) as f32, (f64::from(sgn) * -im * amp) as f32);
-                    rotate(z, -waveform.frequency_hz(i) * tau)
-                })
-                .collect();
-            PulseRecord {
-                t_s: p.tx_time[k],
-                p_WTx: p.tx_pos[k],
-                p_WRx: p.rcv_pos[k],
-                R_WH: UnitQuaternion::identity(),
-                echo,
-            }
-        })
+    let sample = decoder(&m, &m.text("Data/SignalArrayFormat")?)?;
+    let a = arrays(&m, &bytes, &h, sample.0)?;
+    let p = read_pvps(&m, a.pvps, a.n, a.record)?;
+    let waveform = waveform(&m, &p, a.samples)?;
+    let pulses = (0..a.n)
+        .map(|k| pulse(&p, &a, k, sample, f64::from(sgn), &waveform))
         .collect();
     let (ending, seed) = ending(&m);
     Ok(Recording {
