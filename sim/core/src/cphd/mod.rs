@@ -1,6 +1,6 @@
 //! NGA CPHD 1.0.1 (Compensated Phase History Data) files of an acquisition: written by
-//! `twin export cphd RUN_DIR --out FILE.cphd` ([`write`]), read by
-//! `twin run SCENE --rig replay:FILE.cphd` ([`read`]). No CPHD crate exists; the layout
+//! `twin export cphd RUN_DIR --out FILE.cphd` ([`write()`]), read by
+//! `twin run SCENE --rig replay:FILE.cphd` ([`read()`]). No CPHD crate exists; the layout
 //! is in `layout`, the XML follows the CPHD 1.0.1 XML schema (`CPHD_schema_V1.0.1`) and
 //! is what sarpy's `sarpy.io.phase_history` and sarkit parse.
 //!
@@ -10,7 +10,7 @@
 //! ECF fields, and a file read back is taken to be in W too. The geodetic fields the
 //! schema requires (`IARP/LLH`, `ImageAreaCornerPoints`) hold 0 (no Earth position).
 //!
-//! # What [`write`] writes
+//! # What [`write()`] writes
 //! One channel (`"1"`), FX domain, SGN = -1, one vector per pulse in firing order,
 //! `NumSamples` = the waveform's samples, `CF8` samples, no support arrays, no
 //! compression. The signal is *compensated to the SRP* as the format defines: vector k's
@@ -51,7 +51,7 @@
 //! coordinates on the WGS 84 Earth (sarkit's `cphdcheck`) find it inconsistent, as they
 //! find any lab-frame position.
 //!
-//! # What [`read`] supports
+//! # What [`read()`] supports
 //! CPHD 1.0.x (`CPHD/1.0`, `CPHD/1.0.1` headers); one channel; `DomainType` FX; SGN ±1;
 //! `SignalArrayFormat` CF8, CI4 or CI2 (scaled by the `AmpSF` PVP when present);
 //! no `SignalCompressionID`; any PVP layout the XML describes, of which `TxTime`,
@@ -64,82 +64,15 @@
 //! and the reference geometry are ignored. Anything else is refused with the file, the
 //! element and the reason ([`CphdError`]).
 
+mod common;
 mod layout;
 mod read;
 mod write;
 mod xml_out;
 
+pub use common::CphdError;
 pub use read::read;
 pub use write::write;
-
-use planner::Vec3;
-use radar_model::{Complex32, SPEED_OF_LIGHT_MPS};
-use std::f64::consts::TAU;
-use std::path::PathBuf;
-
-/// The one channel's identifier in files twin writes.
-const CHANNEL: &str = "1";
-
-/// Why a CPHD file cannot be read or written.
-#[derive(Debug, thiserror::Error)]
-pub enum CphdError {
-    /// The header or a block's framing is wrong (not CPHD, truncated, garbage).
-    #[error("{}: {reason}", file.display())]
-    BadHeader {
-        /// The file.
-        file: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-    /// An XML element or a per-vector value is missing or wrong.
-    #[error("{}: {field}: {reason}", file.display())]
-    BadField {
-        /// The file.
-        file: PathBuf,
-        /// The element path (`Data/SignalArrayFormat`) or PVP (`PVP/TxPos`, vector k).
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// Valid CPHD that twin does not image (see the module docs for what it supports).
-    #[error("{}: {field}: {reason} (twin reads FX-domain, single-channel CPHD 1.0.x; see the README)", file.display())]
-    Unsupported {
-        /// The file.
-        file: PathBuf,
-        /// The element.
-        field: String,
-        /// What it holds.
-        reason: String,
-    },
-    /// Reading or writing the file failed.
-    #[error("{}: {source}", file.display())]
-    Io {
-        /// The file.
-        file: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-}
-
-impl CphdError {
-    /// True for bad input (everything but a failed write).
-    pub fn is_bad_input(&self) -> bool {
-        !matches!(self, CphdError::Io { source, .. } if source.kind() != std::io::ErrorKind::NotFound)
-    }
-}
-
-/// Two-way delay from Tx via the SRP to Rx (s).
-fn srp_delay_s(p_WTx: &Vec3, p_WRx: &Vec3, p_WSrp: &Vec3) -> f64 {
-    ((p_WTx - p_WSrp).norm() + (p_WRx - p_WSrp).norm()) / SPEED_OF_LIGHT_MPS
-}
-
-/// `s · exp(+j 2π cycles)`, the rotation computed in f64 from the fractional cycles.
-fn rotate(s: Complex32, cycles: f64) -> Complex32 {
-    let phase = TAU * (cycles - cycles.round());
-    let (sin, cos) = phase.sin_cos();
-    let (re, im) = (f64::from(s.re), f64::from(s.im));
-    Complex32::new((re * cos - im * sin) as f32, (re * sin + im * cos) as f32)
-}
 
 #[cfg(test)]
 mod tests {
@@ -148,7 +81,10 @@ mod tests {
     use crate::recording::Recording;
     use crate::rig::{Ending, PulseRecord};
     use nalgebra::UnitQuaternion;
+    use planner::Vec3;
+    use radar_model::Complex32;
     use radar_model::Waveform;
+    use std::path::PathBuf;
 
     /// Three pulses of four samples, Tx and Rx 8 cm apart, 0.5 m from the SRP.
     fn recording(ending: Ending) -> Recording {

@@ -1,8 +1,8 @@
 //! Reading a CPHD file into a [`Recording`] (the subset of the module docs of
 //! [`crate::cphd`]).
 
+use super::common::{CphdError, rotate, srp_delay_s};
 use super::layout::{self, Header, WORD, XYZ};
-use super::{CphdError, rotate, srp_delay_s};
 use crate::recording::Recording;
 use crate::rig::{Ending, PulseRecord};
 use nalgebra::UnitQuaternion;

@@ -1,9 +1,9 @@
 //! Writing a recording as CPHD 1.0.1 (see the module docs of [`crate::cphd`] for what is
 //! written and why).
 
+use super::common::{CHANNEL, CphdError, rotate, srp_delay_s};
 use super::layout::{self, Blocks, NAMESPACE, pvp_offsets, pvp_record_bytes};
 use super::xml_out::XmlOut;
-use super::{CHANNEL, CphdError, srp_delay_s};
 use crate::recording::Recording;
 use planner::Vec3;
 use radar_model::{Complex32, SPEED_OF_LIGHT_MPS};
@@ -353,7 +353,7 @@ fn signal_vector(out: &mut Vec<u8>, v: &Vectors<'_>, k: usize) {
     let tau = v.tau_srp_s[k];
     let w = &v.rec.waveform;
     for (n, s) in echo.iter().enumerate() {
-        let z = super::rotate(*s, w.frequency_hz(n) * tau);
+        let z = rotate(*s, w.frequency_hz(n) * tau);
         out.extend_from_slice(&z.re.to_be_bytes());
         out.extend_from_slice(&z.im.to_be_bytes());
     }
