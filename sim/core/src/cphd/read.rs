@@ -1,5 +1,5 @@
-//! Reading a CPHD file into a [`Recording`] (the subset of the module docs of
-//! [`crate::cphd`]).
+//! Reading a CPHD file into a [`Recording`] (the subset the
+//! module docs of `cphd` state).
 
 use super::common::{CphdError, rotate, srp_delay_s};
 use super::layout::{self, Header, WORD, XYZ};

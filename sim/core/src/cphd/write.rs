@@ -1,4 +1,4 @@
-//! Writing a recording as CPHD 1.0.1 (see the module docs of [`crate::cphd`] for what is
+//! Writing a recording as CPHD 1.0.1 (see the module docs of `cphd` for what is
 //! written and why).
 
 use super::common::{CHANNEL, CphdError, rotate, srp_delay_s};
