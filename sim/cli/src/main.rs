@@ -705,7 +705,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             what: ExportCommand::Cphd { run_dir, out },
         } => {
             let rec = sim_core::Recording::read_run_dir(&run_dir)?;
-            sim_core::cphd::write(&rec, &out)?;
+            sim_core::write_cphd(&rec, &out)?;
             outln!(
                 "wrote {} (CPHD 1.0.1: {} vectors x {} samples, {} to {} Hz)",
                 out.display(),

@@ -29,6 +29,8 @@ mod rng;
 mod scene;
 pub mod sensors;
 
+pub use cphd::read::read as read_cphd;
+pub use cphd::write::write as write_cphd;
 pub use error::RunError;
 pub use execute::{
     ErrorStats, ExecuteOptions, LiveImage, PoseReport, RunProducts, execute_planned,

@@ -31,7 +31,7 @@ pub fn read_recording(path: &Path) -> Result<Recording, ReplayError> {
     if path.is_dir() {
         Ok(Recording::read_run_dir(path)?)
     } else {
-        Ok(crate::cphd::read(path)?)
+        Ok(crate::read_cphd(path)?)
     }
 }
 

@@ -1,6 +1,6 @@
 //! NGA CPHD 1.0.1 (Compensated Phase History Data) files of an acquisition: written by
-//! `twin export cphd RUN_DIR --out FILE.cphd` ([`write()`]), read by
-//! `twin run SCENE --rig replay:FILE.cphd` ([`read()`]). No CPHD crate exists; the layout
+//! `twin export cphd RUN_DIR --out FILE.cphd` ([`crate::write_cphd`]), read by
+//! `twin run SCENE --rig replay:FILE.cphd` ([`crate::read_cphd`]). No CPHD crate exists; the layout
 //! is in `layout`, the XML follows the CPHD 1.0.1 XML schema (`CPHD_schema_V1.0.1`) and
 //! is what sarpy's `sarpy.io.phase_history` and sarkit parse.
 //!
@@ -10,7 +10,7 @@
 //! ECF fields, and a file read back is taken to be in W too. The geodetic fields the
 //! schema requires (`IARP/LLH`, `ImageAreaCornerPoints`) hold 0 (no Earth position).
 //!
-//! # What [`write()`] writes
+//! # What [`crate::write_cphd`] writes
 //! One channel (`"1"`), FX domain, SGN = -1, one vector per pulse in firing order,
 //! `NumSamples` = the waveform's samples, `CF8` samples, no support arrays, no
 //! compression. The signal is *compensated to the SRP* as the format defines: vector k's
@@ -51,7 +51,7 @@
 //! coordinates on the WGS 84 Earth (sarkit's `cphdcheck`) find it inconsistent, as they
 //! find any lab-frame position.
 //!
-//! # What [`read()`] supports
+//! # What [`crate::read_cphd`] supports
 //! CPHD 1.0.x (`CPHD/1.0`, `CPHD/1.0.1` headers); one channel; `DomainType` FX; SGN ±1;
 //! `SignalArrayFormat` CF8, CI4 or CI2 (scaled by the `AmpSF` PVP when present);
 //! no `SignalCompressionID`; any PVP layout the XML describes, of which `TxTime`,
@@ -66,17 +66,17 @@
 
 mod common;
 mod layout;
-mod read;
-mod write;
+pub(crate) mod read;
+pub(crate) mod write;
 mod xml_out;
 
 pub use common::CphdError;
-pub use read::read;
-pub use write::write;
 
 #[cfg(test)]
 mod tests {
     use super::layout::{WORD, parse_header, pvp_offsets, pvp_record_bytes};
+    use super::read::read;
+    use super::write::write;
     use super::*;
     use crate::recording::Recording;
     use crate::rig::{Ending, PulseRecord};
