@@ -52,7 +52,8 @@ if problems:
 # Every .npy as the README states it.
 acq, plan, metrics = docs["acquisition.json"], docs["plan.json"], docs["metrics.json"]
 P, S = acq["pulses"], acq["samples"]
-expect = {"echoes.npy": (np.complex64, (P, S)), "positions.npy": (np.float64, (P, 3))}
+expect = {"echoes.npy": (np.complex64, (P, S)), "positions.npy": (np.float64, (P, 3)),
+          "phase_centres.npy": (np.float64, (P, 2, 3))}
 if acq["knows_truth"]:
     expect["truth_positions.npy"] = (np.float64, (P, 3))
 for stem in ["image", "slices"]:
@@ -82,6 +83,9 @@ check(abs(acq["frequency_step_hz"] * (S - 1) - acq["bandwidth_hz"]) <= 1e-6 * ac
       or abs(acq["frequency_step_hz"] * S - acq["bandwidth_hz"]) <= 1e-6 * acq["bandwidth_hz"],
       "samples x frequency_step_hz is not the bandwidth")
 check(float(np.abs(arrays["echoes.npy"]).max()) > 0, "echoes.npy is all zero")
+pc = arrays["phase_centres.npy"]
+check(bool(np.array_equal(0.5 * (pc[:, 0] + pc[:, 1]), arrays["positions.npy"])),
+      "positions.npy is not the mid-point of phase_centres.npy")
 for stem in ["image", "slices"]:
     if f"{stem}.json" in docs:
         m, a = docs[f"{stem}.json"], arrays[f"{stem}.npy"]

@@ -77,7 +77,6 @@ mod tests {
     use super::layout::{WORD, parse_header, pvp_offsets, pvp_record_bytes};
     use super::read::read;
     use super::write::write;
-    use super::*;
     use crate::recording::Recording;
     use crate::rig::{Ending, PulseRecord};
     use nalgebra::UnitQuaternion;
