@@ -23,7 +23,7 @@
 //! observation time is the speed ramps and the half-turns at the carrier's limits.
 
 use crate::path::{HeadPath, Piece, TimedPath};
-use crate::stripmap::{LineAxis, Motion, Plan, PlannedPulse, Sampling, Segment};
+use crate::stripmap::{Flight, LineAxis, Motion, Plan, PlannedPulse, Sampling, Segment};
 use crate::topp::{PointLimits, Row, TimeLaw, time_optimal};
 use crate::{MAX_PULSES, MAX_SLICES, PlanError, StripmapRequest, Vec3, rules};
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -101,7 +101,6 @@ impl PathLimits for CartesianLimits {
 /// The meander's geometry.
 pub(crate) struct Meander {
     pub path: HeadPath,
-    pub axis: LineAxis,
     pub lines: usize,
     pub pitch_m: f64,
 }
@@ -113,10 +112,11 @@ pub(crate) fn meander(
     smp: &Sampling,
     axis: LineAxis,
 ) -> Result<Meander, PlanError> {
-    let (along_k, across_k, e_along, e_across) = match axis {
-        LineAxis::Horizontal => (0, 1, Vec3::y(), Vec3::z()),
-        LineAxis::Vertical => (1, 0, Vec3::z(), Vec3::y()),
+    let (e_along, e_across) = match axis {
+        LineAxis::Horizontal => (Vec3::y(), Vec3::z()),
+        LineAxis::Vertical => (Vec3::z(), Vec3::y()),
     };
+    let (along_k, across_k) = (axis.along(), 1 - axis.along());
     let (along, across) = (smp.ap[along_k], smp.ap[across_k]);
     let lines = rules::slice_count(across, smp.spacing[across_k]);
     if lines as f64 > MAX_SLICES {
@@ -154,7 +154,6 @@ pub(crate) fn meander(
     }
     Ok(Meander {
         path,
-        axis,
         lines,
         pitch_m: pitch,
     })
@@ -182,11 +181,8 @@ pub fn grid(path: &HeadPath) -> Vec<f64> {
 
 /// The cruise speed along lines of `axis`: the request's speed, or v_max (m/s).
 fn cruise_speed(req: &StripmapRequest, smp: &Sampling, axis: LineAxis) -> Result<f64, PlanError> {
-    let k = match axis {
-        LineAxis::Horizontal => 0,
-        LineAxis::Vertical => 1,
-    };
-    let v_max = rules::max_speed_mps(smp.spacing[k], smp.prf);
+    let k = axis.along();
+    let v_max = smp.v_max_along(axis);
     match req.speed_mps {
         Some(v) if v > v_max => Err(PlanError::SpeedAboveMax {
             speed_mps: v,
@@ -282,9 +278,28 @@ fn plan_along(
             limit: MAX_PULSES,
         });
     }
-    let pulses = pulses(&timed, smp.prf, ticks as usize);
-    let segments = segments(&timed, &pulses, m.lines);
-    Ok(assemble(req, smp, &m, speed, timed, pulses, segments))
+    let pulse_list = pulses(&timed, smp.prf, ticks as usize);
+    let segments = segments(&timed, &pulse_list, m.lines);
+    let mut pulse_spacing_m = [m.pitch_m; 2];
+    pulse_spacing_m[axis.along()] = speed / smp.prf;
+    Ok(smp.plan(
+        req,
+        Flight {
+            profile: "time-optimal",
+            lines: axis,
+            pulse_spacing_m,
+            speed_mps: speed,
+            accel_time_s: ramp_time_s(&timed.law, speed),
+            accel_mps2: peak_accel_mps2(&timed),
+            segment_time_s: segments.iter().map(|s| s.duration_s).fold(0.0, f64::max),
+            scan_time_s: segments.iter().map(|s| s.duration_s).sum(),
+            observation_time_s: total,
+            path_length_m: timed.path.length_m(),
+            segments,
+            pulse_list,
+            motion: Motion::Timed(Arc::new(timed)),
+        },
+    ))
 }
 
 /// A pulse on every PRF tick from 0 to `ticks`; pulse k belongs to the line it is on or
@@ -293,8 +308,9 @@ fn pulses(timed: &TimedPath, prf: f64, ticks: usize) -> Vec<PlannedPulse> {
     (0..=ticks)
         .map(|k| {
             let t = k as f64 / prf;
-            let (s, _, _) = timed.law.state_at(t);
-            let (p_WH, v_WH) = timed.state_at(t);
+            let (s, sd, _) = timed.law.state_at(t);
+            let (p_WH, tangent, _) = timed.path.at(s);
+            let v_WH = tangent * sd;
             let piece = timed.path.locate(s).map_or(0, |(i, _)| i);
             PlannedPulse {
                 t_s: t,
@@ -353,62 +369,4 @@ fn ramp_time_s(law: &TimeLaw, speed: f64) -> f64 {
         .iter()
         .position(|&x| x >= target)
         .map_or(law.duration_s(), |i| law.t_s[i])
-}
-
-fn assemble(
-    req: &StripmapRequest,
-    smp: &Sampling,
-    m: &Meander,
-    speed: f64,
-    timed: TimedPath,
-    pulse_list: Vec<PlannedPulse>,
-    segments: Vec<Segment>,
-) -> Plan {
-    let observation = timed.law.duration_s();
-    let scan: f64 = segments.iter().map(|s| s.duration_s).sum();
-    let longest = segments.iter().map(|s| s.duration_s).fold(0.0, f64::max);
-    let path_len = timed.path.length_m();
-    let coverage = smp.coverage_lower_bound_s();
-    let (pulse_spacing, along) = match m.axis {
-        LineAxis::Horizontal => ([speed / smp.prf, m.pitch_m], 0),
-        LineAxis::Vertical => ([m.pitch_m, speed / smp.prf], 1),
-    };
-    let v_max = rules::max_speed_mps(smp.spacing[along], smp.prf);
-    Plan {
-        mode: "stripmap".into(),
-        profile: "time-optimal".into(),
-        lines: m.axis.name().into(),
-        range_resolution_m: rules::range_resolution_m(smp.bw),
-        cross_range_resolution_m: smp.cross_range_resolution_m(),
-        cross_range_resolution_beam_m: smp.beam,
-        cross_range_resolution_aperture_m: smp.aper,
-        scan_extension_m: smp.ext,
-        sample_spacing_m: smp.spacing,
-        pulse_spacing_m: pulse_spacing,
-        v_max_mps: v_max,
-        speed_mps: speed,
-        accel_time_s: ramp_time_s(&timed.law, speed),
-        accel_mps2: peak_accel_mps2(&timed),
-        aperture_m: smp.ap,
-        standoff_m: smp.r,
-        target_center_m: req.target_center_W.into(),
-        target_size_m: smp.d,
-        wavelength_center_m: smp.lc,
-        wavelength_min_m: smp.lmin,
-        prf_hz: smp.prf,
-        head_roll_rad: req.head_roll_rad,
-        slices: m.lines,
-        pulses: pulse_list.len(),
-        segment_time_s: longest,
-        scan_time_s: scan,
-        observation_time_s: observation,
-        path_length_m: path_len,
-        observation_time_lower_bound_s: path_len / v_max,
-        coverage_lower_bound_s: coverage,
-        observation_time_ratio: observation / coverage,
-        turn_time_s: observation - scan,
-        segments,
-        pulse_list,
-        motion: Motion::Timed(Arc::new(timed)),
-    }
 }

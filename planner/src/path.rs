@@ -181,13 +181,6 @@ impl TimedPath {
     pub fn position_at(&self, t_s: f64) -> Vec3 {
         self.path.point(self.law.s_at(t_s))
     }
-
-    /// Head position and velocity (m, m/s) at time `t_s`.
-    pub fn state_at(&self, t_s: f64) -> (Vec3, Vec3) {
-        let (s, sd, _) = self.law.state_at(t_s);
-        let (p, t, _) = self.path.at(s);
-        (p, t * sd)
-    }
 }
 
 #[cfg(test)]

@@ -82,6 +82,15 @@ pub enum LineAxis {
 }
 
 impl LineAxis {
+    /// Index of the axis along the lines in the plan's `[paper x, paper y]` pairs: 0 for
+    /// horizontal lines, 1 for vertical ones.
+    pub fn along(self) -> usize {
+        match self {
+            LineAxis::Horizontal => 0,
+            LineAxis::Vertical => 1,
+        }
+    }
+
     /// "horizontal" or "vertical".
     pub fn name(self) -> &'static str {
         match self {
@@ -291,14 +300,12 @@ pub(crate) struct Sampling {
     pub ext: [f64; 2],
     /// Aperture L (m).
     pub ap: [f64; 2],
-    /// λ_c and λ_min (m).
+    /// λ_c (m).
     pub lc: f64,
     /// λ_min (m).
     pub lmin: f64,
     /// Nyquist spacings Δ (m).
     pub spacing: [f64; 2],
-    /// Δ_x · PRF (m/s).
-    pub v_max: f64,
     /// Cruise speed along horizontal lines (m/s).
     pub speed: f64,
     /// Beam-limited cross-range resolution (m).
@@ -316,15 +323,98 @@ impl Sampling {
         ]
     }
 
+    /// Largest speed along lines of `axis`: Δ along them · PRF (m/s).
+    pub fn v_max_along(&self, axis: LineAxis) -> f64 {
+        rules::max_speed_mps(self.spacing[axis.along()], self.prf)
+    }
+
     /// Coverage lower bound of a meander (s): lines needed at the Nyquist pitch × line
     /// length / v_max along the line, the shorter of horizontal and vertical lines.
     pub fn coverage_lower_bound_s(&self) -> f64 {
-        let horizontal = rules::slice_count(self.ap[1], self.spacing[1]) as f64 * self.ap[0]
-            / (self.spacing[0] * self.prf);
-        let vertical = rules::slice_count(self.ap[0], self.spacing[0]) as f64 * self.ap[1]
-            / (self.spacing[1] * self.prf);
-        horizontal.min(vertical)
+        let bound = |axis: LineAxis| {
+            let (along, across) = (axis.along(), 1 - axis.along());
+            rules::slice_count(self.ap[across], self.spacing[across]) as f64 * self.ap[along]
+                / self.v_max_along(axis)
+        };
+        bound(LineAxis::Horizontal).min(bound(LineAxis::Vertical))
     }
+
+    /// The plan of `req` flown as `flight`: the rules' figures, the flight's, and what
+    /// follows from both (pulse count, lower bounds, ratio, time off the lines).
+    pub fn plan(&self, req: &StripmapRequest, flight: Flight) -> Plan {
+        let v_max = self.v_max_along(flight.lines);
+        let coverage = self.coverage_lower_bound_s();
+        let observation = flight.observation_time_s;
+        Plan {
+            mode: "stripmap".into(),
+            profile: flight.profile.into(),
+            lines: flight.lines.name().into(),
+            range_resolution_m: rules::range_resolution_m(self.bw),
+            cross_range_resolution_m: self.cross_range_resolution_m(),
+            cross_range_resolution_beam_m: self.beam,
+            cross_range_resolution_aperture_m: self.aper,
+            scan_extension_m: self.ext,
+            sample_spacing_m: self.spacing,
+            pulse_spacing_m: flight.pulse_spacing_m,
+            v_max_mps: v_max,
+            speed_mps: flight.speed_mps,
+            accel_time_s: flight.accel_time_s,
+            accel_mps2: flight.accel_mps2,
+            aperture_m: self.ap,
+            standoff_m: self.r,
+            target_center_m: req.target_center_W.into(),
+            target_size_m: self.d,
+            wavelength_center_m: self.lc,
+            wavelength_min_m: self.lmin,
+            prf_hz: self.prf,
+            head_roll_rad: req.head_roll_rad,
+            slices: flight.segments.len(),
+            pulses: flight.pulse_list.len(),
+            segment_time_s: flight.segment_time_s,
+            scan_time_s: flight.scan_time_s,
+            observation_time_s: observation,
+            path_length_m: flight.path_length_m,
+            observation_time_lower_bound_s: flight.path_length_m / v_max,
+            coverage_lower_bound_s: coverage,
+            observation_time_ratio: observation / coverage,
+            turn_time_s: observation - flight.scan_time_s,
+            segments: flight.segments,
+            pulse_list: flight.pulse_list,
+            motion: flight.motion,
+        }
+    }
+}
+
+/// How a plan flies its lines: what the trapezoid and the time-optimal meander each work
+/// out for themselves ([`Sampling::plan`] adds the rest).
+pub(crate) struct Flight {
+    /// "trapezoid" or "time-optimal".
+    pub profile: &'static str,
+    /// Line orientation.
+    pub lines: LineAxis,
+    /// Spacing planned: v / PRF along the lines, the pitch across, as `[paper x, paper y]`
+    /// (m).
+    pub pulse_spacing_m: [f64; 2],
+    /// Cruise speed (m/s).
+    pub speed_mps: f64,
+    /// Ramp duration, or the time from rest to cruise at the start (s).
+    pub accel_time_s: f64,
+    /// Ramp acceleration, or the largest head acceleration (m/s²).
+    pub accel_mps2: f64,
+    /// Longest line, ramps included (s).
+    pub segment_time_s: f64,
+    /// Time on the lines (s).
+    pub scan_time_s: f64,
+    /// First pulse to the end of the motion (s).
+    pub observation_time_s: f64,
+    /// Head path length (m).
+    pub path_length_m: f64,
+    /// The lines, in the order flown.
+    pub segments: Vec<Segment>,
+    /// Every pulse, in firing order.
+    pub pulse_list: Vec<PlannedPulse>,
+    /// The motion in time.
+    pub motion: Motion,
 }
 
 /// The rules of a request: validated inputs, resolutions, Nyquist spacings and speeds.
@@ -429,7 +519,6 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
         lc,
         lmin,
         spacing,
-        v_max,
         speed,
         beam,
         aper,
@@ -439,20 +528,13 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
 /// The meander of trapezoids (module docs).
 pub(crate) fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Plan, PlanError> {
     let Sampling {
-        bw,
         prf,
         r,
-        d,
         ta,
-        ext,
         ap,
-        lc,
-        lmin,
         spacing,
-        v_max,
         speed,
-        beam,
-        aper,
+        ..
     } = *smp;
 
     let accel = speed / ta;
@@ -524,43 +606,24 @@ pub(crate) fn trapezoid_plan(req: &StripmapRequest, smp: &Sampling) -> Result<Pl
     }
     let observation = segments.last().map_or(0.0, |s| s.t_start_s + s.duration_s);
     let path = slices as f64 * seg_len + (slices.saturating_sub(1)) as f64 * pitch;
-    Ok(Plan {
-        mode: "stripmap".into(),
-        range_resolution_m: rules::range_resolution_m(bw),
-        profile: "trapezoid".into(),
-        lines: "horizontal".into(),
-        cross_range_resolution_m: smp.cross_range_resolution_m(),
-        cross_range_resolution_beam_m: beam,
-        cross_range_resolution_aperture_m: aper,
-        scan_extension_m: ext,
-        sample_spacing_m: spacing,
-        pulse_spacing_m: [speed / prf, pitch],
-        v_max_mps: v_max,
-        speed_mps: speed,
-        accel_time_s: ta,
-        accel_mps2: accel,
-        aperture_m: ap,
-        standoff_m: r,
-        target_center_m: req.target_center_W.into(),
-        target_size_m: d,
-        wavelength_center_m: lc,
-        wavelength_min_m: lmin,
-        prf_hz: prf,
-        head_roll_rad: req.head_roll_rad,
-        slices,
-        pulses: pulse_list.len(),
-        segment_time_s: seg.duration_s(),
-        scan_time_s: slices as f64 * seg.duration_s(),
-        observation_time_s: observation,
-        path_length_m: path,
-        observation_time_lower_bound_s: path / v_max,
-        coverage_lower_bound_s: smp.coverage_lower_bound_s(),
-        observation_time_ratio: observation / smp.coverage_lower_bound_s(),
-        turn_time_s: observation - slices as f64 * seg.duration_s(),
-        segments,
-        pulse_list,
-        motion: Motion::Meander { segment: seg, step },
-    })
+    Ok(smp.plan(
+        req,
+        Flight {
+            profile: "trapezoid",
+            lines: LineAxis::Horizontal,
+            pulse_spacing_m: [speed / prf, pitch],
+            speed_mps: speed,
+            accel_time_s: ta,
+            accel_mps2: accel,
+            segment_time_s: seg.duration_s(),
+            scan_time_s: slices as f64 * seg.duration_s(),
+            observation_time_s: observation,
+            path_length_m: path,
+            segments,
+            pulse_list,
+            motion: Motion::Meander { segment: seg, step },
+        },
+    ))
 }
 
 #[cfg(test)]

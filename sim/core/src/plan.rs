@@ -74,16 +74,23 @@ fn box_corners(center: &Vec3, size: &Vec3) -> impl Iterator<Item = Vec3> {
 ///
 /// This checks the radar side only; [`plan_scene_with_robot`] adds the arm.
 pub fn plan_scene(scene: &Scene) -> Result<Plan, SceneError> {
-    let plan = plan_stripmap(&stripmap_request(scene)).map_err(|e| plan_error(scene, e))?;
+    let plan = plan_stripmap(&stripmap_request(scene)).map_err(|e| plan_error(scene, None, e))?;
     check_radar_side(scene, &plan)?;
     Ok(plan)
 }
 
-/// A planner error as a located scene error.
-fn plan_error(scene: &Scene, e: PlanError) -> SceneError {
+/// A planner error as a located scene error; `robot` is where the arm's URDF came from,
+/// when the plan was made for one.
+fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
     match &e {
         PlanError::SpeedAboveMax { .. } => scene.error("acquisition.speed_mps", e.to_string()),
-        PlanError::Arm { .. } => scene.error("robot", e.to_string()),
+        PlanError::Arm { .. } => scene.error(
+            "robot",
+            format!(
+                "the {} cannot execute this plan: {e}",
+                robot_name(robot.unwrap_or("scene"))
+            ),
+        ),
         PlanError::TimeLaw(_) => scene.error(
             "acquisition.profile",
             format!("{e} (profile = \"trapezoid\" plans without the arm's limits)"),
@@ -203,16 +210,7 @@ pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>),
             .map_err(|e| scene.error("robot", format!("{}: {e}", robot_name(&arm.origin))))?
             .plan(&req),
     }
-    .map_err(|e| match e {
-        PlanError::Arm { .. } => scene.error(
-            "robot",
-            format!(
-                "the {} cannot execute this plan: {e}",
-                robot_name(&arm.origin)
-            ),
-        ),
-        e => plan_error(scene, e),
-    })?;
+    .map_err(|e| plan_error(scene, Some(&arm.origin), e))?;
     check_radar_side(scene, &plan)?;
     let robot = check_on_arm(scene, &plan, arm)?;
     Ok((plan, Some(robot)))
