@@ -9,7 +9,9 @@
 //! to npyz's `(4360, 64, )`, the same Python tuple; their data bytes were checked identical
 //! to the pre-restructure binary's with numpy before the fingerprints were re-taken.) `phase_centres.npy`
 //! joined the run folders later (issue 12, replay and CPHD) as new keys only: every other
-//! fingerprint stayed as it was. A change that *means* to change outputs
+//! fingerprint stayed as it was. The modes (issue 13) added `angular_aperture_rad`,
+//! `pivot_range_m` and `pointing` to every `plan.json` (only those files changed) and moved
+//! `scenes/through_wall.toml` to sliding mode (its run re-taken). A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
 //! `TWIN_BLESS=1 cargo test --release --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ

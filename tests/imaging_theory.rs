@@ -1,6 +1,8 @@
 //! Pins the imaging chain against theory: a point target images at its place with the
-//! 3 dB widths derived in radar-model's backprojection docs, and two equal targets 5 cm
-//! and 8 cm apart separate as the two-way Gaussian beam predicts.
+//! 3 dB widths derived in radar-model's backprojection docs, two equal targets 5 cm
+//! and 8 cm apart separate as the two-way Gaussian beam predicts, and in stripmap,
+//! spotlight and sliding the cross-range width is that of the angular spectrum each mode's
+//! pointing gives the point.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -26,8 +28,14 @@ fn cross_range_width_theory(theta: f64, window: radar_model::Window) -> f64 {
             })
             .sum()
     };
+    full_width_3db(cut, 0.1)
+}
+
+/// The 3 dB full width (m) of a cut symmetric about 0 and falling below 1/√2 of its peak
+/// before `hi` (m), by bisection on its magnitude.
+fn full_width_3db(cut: impl Fn(f64) -> f64, hi: f64) -> f64 {
     let peak = cut(0.0);
-    let (mut lo, mut hi) = (0.0, 0.1);
+    let (mut lo, mut hi) = (0.0, hi);
     for _ in 0..100 {
         let mid = 0.5 * (lo + hi);
         if cut(mid) > peak / SQRT_2 {
@@ -156,4 +164,94 @@ fn equal_targets_8_cm_apart_dip_3_db() {
     let p = &m.pairs[0];
     assert!(p.resolved);
     assert!(p.dip_db.unwrap() >= 3.0, "dip {:?}", p.dip_db);
+}
+
+/// Theory for any pointing (the backprojection docs' derivation, summed instead of
+/// integrated in closed form): the image of a point at `p_t` along world y is the Fourier
+/// transform of its spatial-frequency support, one term per pulse and frequency,
+/// `Σ_n Σ_f w_f a_f G_n / r_n² · exp(j 2 k_f u_n,y y)`, with `u_n` the unit vector from the
+/// head to the point, `r_n` its distance (two-way spreading), `G_n` the horn's power gain
+/// toward it with the head as the plan turns it (one factor per horn, so the voltage goes as
+/// `G`), `a_f ∝ 1/f` a point's echo amplitude and `w_f` the range window. Returns the 3 dB
+/// full width (m).
+fn cross_range_width_of_plan(
+    plan: &planner::Plan,
+    scene: &sim_core::Scene,
+    p_t: planner::Vec3,
+) -> f64 {
+    let pattern = sim_core::horn(scene);
+    let wf = radar_model::Waveform::new(8e9, 4e9, 64).unwrap();
+    let w = radar_model::Window::Hann.weights(wf.samples);
+    let terms: Vec<(f64, f64)> = plan
+        .pulse_list
+        .iter()
+        .flat_map(|q| {
+            let d = p_t - q.p_WH;
+            let (r, u) = (d.norm(), d.normalize());
+            let g = pattern.gain(&plan.R_WH_at(&q.p_WH).inverse_transform_vector(&u));
+            let w = &w;
+            (0..wf.samples).map(move |n| {
+                let f = wf.frequency_hz(n);
+                (w[n] / f * g / (r * r), 2.0 * 2.0 * PI * f / C * u.y)
+            })
+        })
+        .collect();
+    let cut = |y: f64| -> f64 {
+        let (re, im) = terms.iter().fold((0.0, 0.0), |(re, im), &(a, k)| {
+            (re + a * (k * y).cos(), im + a * (k * y).sin())
+        });
+        re.hypot(im)
+    };
+    full_width_3db(cut, 0.05)
+}
+
+/// A point at the target centre, seen over a 0.5 m line (the angle of
+/// scenes/spotlight_pair.toml) in `mode`.
+fn steered_point_scene(mode: &str) -> String {
+    common::scene_toml(
+        "steered_point",
+        [0.1, 0.1],
+        "aperture_m = [0.5, 0.05]",
+        POINT,
+        r#"window = "hann"
+voxel_m = 0.001
+[imaging.volume]
+center_m = [0.85, 0.0, 0.40]
+size_m = [0.06, 0.08, 0.06]"#,
+    )
+    .replace("mode = \"stripmap\"", mode)
+}
+
+const POINT: &str = r#"[[objects]]
+kind = "point"
+name = "p"
+center_m = [0.85, 0.0, 0.40]
+rcs_m2 = 0.01"#;
+
+// Spotlight's cut is that of its whole line's angle (λ_c / (4 sin(Δθ/2)) = 2.1 cm is its
+// Rayleigh figure; the 3 dB width of a line sampled evenly in y, denser in angle toward
+// its ends, is ~0.75 of it), sliding's that of the beam stretched by ρ/(ρ − R), and both
+// beat stripmap's beam-limited width over the same line. Measured: 3.39, 1.91 and 1.58 cm,
+// each within 0.3 % of its sum; the bound, 3 %, leaves room for what the sum leaves out
+// (the horns' 4 cm baseline, the image's interpolation between voxels).
+#[test]
+fn each_mode_images_a_point_with_the_width_of_its_angular_spectrum() {
+    let mut widths = Vec::new();
+    for mode in [
+        "mode = \"stripmap\"",
+        "mode = \"sliding\"\npivot_range_m = 1.0",
+        "mode = \"spotlight\"",
+    ] {
+        let (m, plan, scene) = image_scene(&steered_point_scene(mode));
+        let got = m.objects[0].widths_3db_m["y"].unwrap();
+        let theory = cross_range_width_of_plan(&plan, &scene, planner::Vec3::new(0.85, 0.0, 0.40));
+        assert!(
+            (got / theory - 1.0).abs() < 0.03,
+            "{}: y width {got} vs theory {theory} (resolution figure {})",
+            plan.mode,
+            plan.cross_range_resolution_m[0]
+        );
+        widths.push(got);
+    }
+    assert!(widths[2] < widths[1] && widths[1] < widths[0], "{widths:?}");
 }

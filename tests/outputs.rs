@@ -138,18 +138,15 @@ print(json.dumps({"json": sorted(docs), "npy": report, "rejected": rejected}))
 
 /// `twin run scenes/suitcase.toml --rig RIG --quiet --no-rrd` into `dir/out`.
 fn run_suitcase(dir: &Path, rig: &str) -> std::path::PathBuf {
+    run_scene(dir, "scenes/suitcase.toml", rig)
+}
+
+/// `twin run SCENE --rig RIG --quiet --no-rrd` into `dir/out` (SCENE relative to the repo).
+fn run_scene(dir: &Path, scene: &str, rig: &str) -> std::path::PathBuf {
     let out = dir.join("out");
     let o = twin()
         .current_dir(repo())
-        .args([
-            "run",
-            "scenes/suitcase.toml",
-            "--rig",
-            rig,
-            "--quiet",
-            "--no-rrd",
-            "--out",
-        ])
+        .args(["run", scene, "--rig", rig, "--quiet", "--no-rrd", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -248,6 +245,22 @@ fn twin_run_outputs_with_truth_and_pose_errors_match_their_schemas() {
     };
     let (_, pos) = npy(&report, "positions.npy");
     assert_eq!(npy(&report, "truth_positions.npy"), ("float64".into(), pos));
+}
+
+/// A steered plan's outputs (spotlight: the pointing's aim point; sliding: the pivot) match
+/// the same schemas.
+#[test]
+fn steered_runs_match_their_schemas() {
+    for scene in ["scenes/spotlight_pair.toml", "scenes/through_wall.toml"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = run_scene(dir.path(), scene, "ideal");
+        let plan: Value =
+            serde_json::from_slice(&std::fs::read(out.join("plan.json")).unwrap()).unwrap();
+        assert!(plan["pointing"]["aim_m"].is_array(), "{scene}");
+        if read_with_peers(&out).is_none() {
+            return;
+        }
+    }
 }
 
 #[test]

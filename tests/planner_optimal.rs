@@ -1,10 +1,11 @@
 //! Pins the time-optimal planner (issue 13): on the suitcase the plan
 //! observes within 15 % of the coverage lower bound (Nyquist lines × line length / v_max),
 //! its schedule is within 5 % of TOPP-RA's (the `toppra` package, Pham & Pham 2018) on the
-//! same joint path under the same limits there, on a small scene and on generated scenes
+//! same joint path under the same limits there, on a small scene, on a spotlight line (the
+//! head turning: IK with the turning boresight) and on generated scenes
 //! (target size, standoff, band), it keeps every pulse spacing at or below Nyquist
 //! on the aperture, `profile = "trapezoid"` keeps the paper's plan, and `twin plan --compare`
-//! lists every profile checked on the arm.
+//! lists every mode and profile checked on the arm.
 //!
 //! The TOPP-RA comparison needs the `toppra` Python package, which `common::peers`
 //! provisions; without it the test fails, unless `TWIN_SKIP_PEERS` names `toppra` (or is 1).
@@ -24,6 +25,12 @@ fn suitcase() -> sim_core::Scene {
 
 fn small() -> sim_core::Scene {
     sim_core::Scene::parse(&repo().join("small_robot.toml"), &small_robot_scene()).unwrap()
+}
+
+/// scenes/spotlight_pair.toml: a spotlight line, the head turning as it goes.
+fn spotlight_pair() -> sim_core::Scene {
+    let path = repo().join("scenes/spotlight_pair.toml");
+    sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
 /// TOPP-RA over a joint path: a cubic spline through q(s) on the grid, the joints' speed
@@ -61,7 +68,8 @@ fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
     let mut prev = vec![0.0; rp.robot.dof()];
     let mut q = Vec::new();
     for &s in &timed.law.s_m {
-        let target = HeadTarget::from_world(&rp.config.X_WB, &timed.path.point(s), &plan.R_WH());
+        let p = timed.path.point(s);
+        let target = HeadTarget::from_world(&rp.config.X_WB, &p, &plan.R_WH_at(&p));
         prev = ik
             .solve_checked(&target, &prev, &rp.config.ik_tolerance)
             .unwrap();
@@ -110,7 +118,11 @@ fn schedules_are_within_5_percent_of_toppra() {
     let Some(peers) = common::peers::python(&["toppra"]) else {
         return;
     };
-    for (name, scene) in [("suitcase", suitcase()), ("small", small())] {
+    for (name, scene) in [
+        ("suitcase", suitcase()),
+        ("small", small()),
+        ("spotlight_pair", spotlight_pair()),
+    ] {
         let (ours, toppra) = against_toppra(&scene, &peers.python);
         eprintln!("{name}: ours {ours:.3} s, TOPP-RA {toppra:.3} s");
         assert!(
@@ -189,10 +201,11 @@ fn the_trapezoid_profile_keeps_the_papers_plan() {
     assert!(fast.observation_time_s < plan.observation_time_s);
 }
 
-/// `twin plan SCENE --compare [--json]`: the trapezoid and both time-optimal orientations,
-/// each checked on the arm, with the figures of the plans they are.
+/// `twin plan SCENE --compare [--json]`: every mode with the trapezoid and both time-optimal
+/// orientations, each checked on the arm, with the figures of the plans they are; a mode
+/// the arm cannot fly is refused with the constraint named.
 #[test]
-fn plan_compare_lists_every_profile_checked_on_the_arm() {
+fn plan_compare_lists_every_mode_and_profile_checked_on_the_arm() {
     let out = common::twin()
         .current_dir(repo())
         .args(["plan", "scenes/suitcase.toml", "--compare", "--json"])
@@ -203,20 +216,35 @@ fn plan_compare_lists_every_profile_checked_on_the_arm() {
     let rows = rows.as_array().unwrap();
     let key = |r: &serde_json::Value| {
         format!(
-            "{} {}",
+            "{} {} {}",
+            r["mode"].as_str().unwrap(),
             r["profile"].as_str().unwrap(),
             r["lines"].as_str().unwrap()
         )
     };
     let keys: Vec<String> = rows.iter().map(key).collect();
-    assert_eq!(
-        keys,
-        [
-            "trapezoid horizontal",
-            "time-optimal horizontal",
-            "time-optimal vertical"
-        ]
-    );
+    let want: Vec<String> = ["stripmap", "spotlight", "sliding"]
+        .iter()
+        .flat_map(|m| {
+            [
+                "trapezoid horizontal",
+                "time-optimal horizontal",
+                "time-optimal vertical",
+            ]
+            .map(|p| format!("{m} {p}"))
+        })
+        .collect();
+    assert_eq!(keys, want);
+    // The suitcase's 0.58 x 0.48 m aperture: a spotlight tilts the head past the hand's
+    // limit near the top corners; a sliding one (twice the aperture) leaves the reach.
+    for r in &rows[3..] {
+        assert_eq!(r["feasible"], false, "{r}");
+        let why = r["refusal"].as_str().unwrap();
+        assert!(
+            why.contains("cannot execute this plan") && why.contains(" at ["),
+            "{why}"
+        );
+    }
     // Each row is the plan itself: the default plan's observation time, and the arm's
     // check (the time law uses LIMIT_MARGIN = 90 % of the acceleration limits at most).
     let (plan, robot) = sim_core::plan_scene_with_robot(&suitcase()).unwrap();
@@ -239,7 +267,10 @@ fn plan_compare_lists_every_profile_checked_on_the_arm() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
-        text.contains("observation") && text.matches("stripmap").count() == 3,
+        text.contains("observation")
+            && ["stripmap", "spotlight", "sliding"]
+                .iter()
+                .all(|m| text.matches(m).count() == 3),
         "{text}"
     );
 }

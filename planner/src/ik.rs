@@ -43,9 +43,7 @@
 
 use crate::KinematicsError;
 use crate::robot::{JointKind, Robot};
-use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3,
-};
+use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 
 /// Desired head pose in the robot's root frame B.
@@ -74,17 +72,7 @@ impl HeadTarget {
         if n == 0.0 {
             return Err(KinematicsError::ZeroBoresight);
         }
-        let d = boresight_B / n;
-        let c = Vector3::z().cross(&d);
-        let y0 = if c.norm() > 1e-9 {
-            c.normalize()
-        } else {
-            Vector3::y()
-        };
-        let z0 = d.cross(&y0);
-        let R0 = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[d, y0, z0]));
-        let R = UnitQuaternion::from_rotation_matrix(&R0)
-            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll_rad);
+        let R = crate::steering::R_W_upright(&boresight_B, roll_rad);
         Ok(Self { p_BH, R_BH: R })
     }
 

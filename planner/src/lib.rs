@@ -1,7 +1,8 @@
 //! # planner
 //!
 //! Acquisition planning for a robot-carried SAR sensor: the source paper's sampling and
-//! resolution rules ([`rules`]), stripmap plans over a planar aperture ([`plan_stripmap`]):
+//! resolution rules ([`rules`]), plans over a planar aperture ([`plan_stripmap`]) in
+//! stripmap, spotlight or sliding mode ([`steering`]):
 //! the paper's meander of trapezoids ([`Trapezoid`]) or the time-optimal meander
 //! ([`meander`], timed by TOPP-RA in [`topp`] along [`path`]s, under the arm's joint limits
 //! with [`TimeOptimalPlanner`]); the arm itself: a
@@ -25,6 +26,7 @@ pub mod path;
 pub mod robot;
 pub mod rules;
 mod scan;
+pub mod steering;
 mod stripmap;
 pub mod time_optimal;
 pub mod topp;
@@ -40,6 +42,7 @@ pub use head::HeadGeometry;
 pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance, InverseKinematics};
 pub use robot::{Geometry, Joint, JointKind, JointLimits, Link, Robot, Shape};
 pub use scan::plan_stripmap;
+pub use steering::{Pointing, Steering};
 pub use stripmap::{
     LineAxis, MAX_PULSES, MAX_SLICES, Motion, Plan, PlannedPulse, Profile, SarSpec, Segment,
     StripmapRequest,

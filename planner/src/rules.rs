@@ -56,6 +56,27 @@ pub fn max_speed_mps(spacing_m: f64, prf_hz: f64) -> f64 {
     spacing_m * prf_hz
 }
 
+/// Angular aperture `Δθ = 2 atan(L / 2R)` (rad) of a line of length `L` (m) seen from a
+/// point at range `R` (m) in front of its middle: what a spotlight sees the target over.
+pub fn angular_aperture_rad(aperture_m: f64, range_m: f64) -> f64 {
+    2.0 * (0.5 * aperture_m / range_m).atan()
+}
+
+/// Spotlight cross-range resolution `δ = λ_c / (4 sin(Δθ/2))` (m) for an angular aperture
+/// `Δθ` (rad) seen from the target. Carrara, Goodman & Majewski, *Spotlight Synthetic
+/// Aperture Radar* (1995), eq. 2.37; for small Δθ it is the beam rule `λ_c / (2Δθ)`.
+pub fn cross_range_resolution_spotlight_m(wavelength_m: f64, angular_aperture_rad: f64) -> f64 {
+    wavelength_m / (4.0 * (0.5 * angular_aperture_rad).sin())
+}
+
+/// Angle over which a sliding-spotlight beam of width `Θ` (rad), turning about a pivot at
+/// `ρ` (m) beyond the aperture, sees a point at range `R` (m): `Θ ρ / (ρ − R)` (rad), the
+/// stripmap angle stretched by the inverse footprint-velocity factor `1 − R/ρ`
+/// (Mittermayer, Lord & Börner, EUSAR 2003). Infinite at `ρ = R` (spotlight).
+pub fn sliding_angular_aperture_rad(beamwidth_rad: f64, range_m: f64, pivot_range_m: f64) -> f64 {
+    beamwidth_rad * pivot_range_m / (pivot_range_m - range_m)
+}
+
 /// Number of height slices that cover a vertical aperture `L_y` (m) with pitch no wider
 /// than `Δ_y` (m): `ceil(L_y / Δ_y) + 1` (both edges scanned).
 pub fn slice_count(aperture_m: f64, spacing_m: f64) -> usize {
@@ -88,6 +109,24 @@ mod tests {
         assert!((l8 / 0.5 - 0.5).abs() < 0.01);
         let l3 = 0.5 * wavelength_m(3e9, 1.0) / (2.0 * range_resolution_m(4e9));
         assert!((l3 / 0.5 - 1.33).abs() < 0.01);
+    }
+
+    // facts.md: a 0.5 m line at R = 0.5 m gives about 2 cm at 8 GHz (λ/4 / sin(atan(0.5))
+    // = 2.096 cm); the small-angle limit is the beam rule; ρ → ∞ is stripmap.
+    #[test]
+    fn spotlight_and_sliding_figures() {
+        let lc = wavelength_m(8e9, 1.0);
+        let dth = angular_aperture_rad(0.5, 0.5);
+        assert!((dth - 2.0 * 0.5f64.atan()).abs() < 1e-15);
+        let d = cross_range_resolution_spotlight_m(lc, dth);
+        assert!((d - 0.020_96).abs() < 5e-5, "{d}");
+        let small = 1e-3;
+        let ratio = cross_range_resolution_spotlight_m(lc, small)
+            / cross_range_resolution_beam_m(lc, small);
+        assert!((ratio - 1.0).abs() < 1e-6);
+        let th = 20f64.to_radians();
+        assert!((sliding_angular_aperture_rad(th, 0.5, 1.0) - 2.0 * th).abs() < 1e-15);
+        assert!((sliding_angular_aperture_rad(th, 0.5, 1e12) - th).abs() < 1e-12);
     }
 
     #[test]

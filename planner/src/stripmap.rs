@@ -1,4 +1,5 @@
-//! Stripmap acquisition plans over a planar aperture.
+//! Acquisition plans over a planar aperture (stripmap, spotlight and sliding: the
+//! boresight law is [`crate::steering`]'s; this module is the motion and the rules).
 //!
 //! The head sweeps horizontal linear segments (world y), one per height slice (world z),
 //! in a meander, in the plane `x = x_target - R`, looking along +x. Each segment is a
@@ -9,6 +10,7 @@
 //! tick inside a segment, ramps included (they are oversampled, never undersampled).
 
 use crate::rules;
+use crate::steering::{Pointing, Steering};
 use crate::{PlanError, Trapezoid, Vec3};
 use nalgebra::UnitQuaternion;
 use serde::Serialize;
@@ -31,7 +33,7 @@ pub struct SarSpec {
     pub beamwidth_rad: [f64; 2],
 }
 
-/// A stripmap acquisition request.
+/// An acquisition request over a planar aperture (any [`Steering`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StripmapRequest {
     /// The radar.
@@ -57,6 +59,8 @@ pub struct StripmapRequest {
     pub profile: Profile,
     /// Line orientation of a time-optimal meander; `None`: whichever is faster.
     pub lines: Option<LineAxis>,
+    /// The acquisition mode: where the boresight points along the aperture.
+    pub steering: Steering,
 }
 
 /// How the head moves along the meander.
@@ -147,10 +151,11 @@ pub struct PlannedPulse {
     pub v_WH: Vec3,
 }
 
-/// A complete stripmap plan. Pairs are `[paper x (world y), paper y (world z)]`.
+/// A complete plan over a planar aperture. Pairs are `[paper x (world y), paper y (world
+/// z)]`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Plan {
-    /// Acquisition mode ("stripmap").
+    /// Acquisition mode: "stripmap", "spotlight" or "sliding".
     pub mode: String,
     /// Motion profile: "trapezoid" or "time-optimal".
     pub profile: String,
@@ -158,12 +163,23 @@ pub struct Plan {
     pub lines: String,
     /// c / 2B (m).
     pub range_resolution_m: f64,
-    /// The coarser of the aperture- and beam-limited cross-range resolutions (m).
+    /// Cross-range resolution of the mode (m): in stripmap the coarser of the aperture-
+    /// and beam-limited figures below; in spotlight and sliding λ_c / (4 sin(Δθ/2)) with
+    /// the angular aperture Δθ of `angular_aperture_rad`.
     pub cross_range_resolution_m: [f64; 2],
-    /// λ_c / 2Θ (m).
+    /// Stripmap rule λ_c / 2Θ (m).
     pub cross_range_resolution_beam_m: [f64; 2],
-    /// R λ_c / 2l with l the track length over which the target centre is in the beam (m).
+    /// Stripmap rule R λ_c / 2l with l the track length over which the target centre is
+    /// in the beam (m).
     pub cross_range_resolution_aperture_m: [f64; 2],
+    /// Angle over which the target centre is seen (rad): the beamwidth Θ (or the
+    /// aperture's angle, if smaller) in stripmap, `2 atan(L/2R)` in spotlight,
+    /// `min(Θ ρ/(ρ − R), 2 atan(L/2R))` in sliding.
+    pub angular_aperture_rad: [f64; 2],
+    /// Sliding only: distance ρ from the aperture plane to the beam's pivot (m).
+    pub pivot_range_m: Option<f64>,
+    /// The boresight law: the head orientation at every head position.
+    pub pointing: Pointing,
     /// R tan(Θ/2) (m).
     pub scan_extension_m: [f64; 2],
     /// Nyquist sample spacing limits (m).
@@ -242,9 +258,15 @@ fn positive(name: &'static str, v: f64) -> Result<f64, PlanError> {
 }
 
 impl Plan {
-    /// Fixed head orientation R_WH of this stripmap plan: boresight +x, rolled about it.
-    pub fn R_WH(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(&Vec3::x_axis(), self.head_roll_rad)
+    /// Planned head orientation R_WH with the head at `p_WH` (m, W): the mode's boresight,
+    /// rolled about it by the polarisation's head roll.
+    pub fn R_WH_at(&self, p_WH: &Vec3) -> UnitQuaternion<f64> {
+        self.pointing.R_WH(p_WH)
+    }
+
+    /// The centre of the aperture (m, W): the head position in front of the target centre.
+    pub fn aperture_center_W(&self) -> Vec3 {
+        Vec3::from(self.target_center_m) - Vec3::x() * self.standoff_m
     }
 
     /// Planned head position at time `t_s` (s), on segments and on the moves between
@@ -312,17 +334,15 @@ pub(crate) struct Sampling {
     pub beam: [f64; 2],
     /// Aperture-limited cross-range resolution (m).
     pub aper: [f64; 2],
+    /// The mode.
+    pub steering: Steering,
+    /// Angular aperture Δθ of the mode (rad).
+    pub angle: [f64; 2],
+    /// The mode's cross-range resolution (m).
+    pub res: [f64; 2],
 }
 
 impl Sampling {
-    /// Cross-range resolutions: the coarser of the beam and aperture limits (m).
-    pub fn cross_range_resolution_m(&self) -> [f64; 2] {
-        [
-            self.beam[0].max(self.aper[0]),
-            self.beam[1].max(self.aper[1]),
-        ]
-    }
-
     /// Largest speed along lines of `axis`: Δ along them · PRF (m/s).
     pub fn v_max_along(&self, axis: LineAxis) -> f64 {
         rules::max_speed_mps(self.spacing[axis.along()], self.prf)
@@ -346,13 +366,24 @@ impl Sampling {
         let coverage = self.coverage_lower_bound_s();
         let observation = flight.observation_time_s;
         Plan {
-            mode: "stripmap".into(),
+            mode: self.steering.name().into(),
             profile: flight.profile.into(),
             lines: flight.lines.name().into(),
             range_resolution_m: rules::range_resolution_m(self.bw),
-            cross_range_resolution_m: self.cross_range_resolution_m(),
+            cross_range_resolution_m: self.res,
             cross_range_resolution_beam_m: self.beam,
             cross_range_resolution_aperture_m: self.aper,
+            angular_aperture_rad: self.angle,
+            pivot_range_m: match self.steering {
+                Steering::Sliding { pivot_range_m } => Some(pivot_range_m),
+                _ => None,
+            },
+            pointing: Pointing::new(
+                self.steering,
+                &req.target_center_W,
+                self.r,
+                req.head_roll_rad,
+            ),
             scan_extension_m: self.ext,
             sample_spacing_m: self.spacing,
             pulse_spacing_m: flight.pulse_spacing_m,
@@ -458,12 +489,29 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
         rules::scan_extension_m(r, th[0]),
         rules::scan_extension_m(r, th[1]),
     ];
+    // Sliding stretches the stripmap aperture by ρ/(ρ − R) (crate::steering).
+    let stretch = match req.steering {
+        Steering::Sliding { pivot_range_m } => {
+            if !(pivot_range_m.is_finite() && pivot_range_m > r) {
+                return Err(PlanError::OutOfRange {
+                    name: "pivot_range_m",
+                    value: pivot_range_m,
+                    reason: "must be finite and beyond the standoff (the target centre)",
+                });
+            }
+            pivot_range_m / (pivot_range_m - r)
+        }
+        Steering::Stripmap | Steering::Spotlight => 1.0,
+    };
     let ap = match req.aperture_m {
         Some(a) => [
             positive("aperture_m[0]", a[0])?,
             positive("aperture_m[1]", a[1])?,
         ],
-        None => [d[0] + 2.0 * ext[0], d[1] + 2.0 * ext[1]],
+        None => [
+            (d[0] + 2.0 * ext[0]) * stretch,
+            (d[1] + 2.0 * ext[1]) * stretch,
+        ],
     };
     let lc = rules::wavelength_m(fc, 1.0);
     let lmin = rules::wavelength_m(fc + 0.5 * bw, req.permittivity);
@@ -508,6 +556,22 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
             ap[1].min(rules::illuminated_length_m(r, th[1])),
         ),
     ];
+    let aperture_angle = |k: usize| rules::angular_aperture_rad(ap[k], r);
+    let angle = |k: usize| match req.steering {
+        Steering::Stripmap => th[k].min(aperture_angle(k)),
+        Steering::Spotlight => aperture_angle(k),
+        Steering::Sliding { pivot_range_m } => {
+            rules::sliding_angular_aperture_rad(th[k], r, pivot_range_m).min(aperture_angle(k))
+        }
+    };
+    let angle = [angle(0), angle(1)];
+    let res = match req.steering {
+        Steering::Stripmap => [beam[0].max(aper[0]), beam[1].max(aper[1])],
+        Steering::Spotlight | Steering::Sliding { .. } => [
+            rules::cross_range_resolution_spotlight_m(lc, angle[0]),
+            rules::cross_range_resolution_spotlight_m(lc, angle[1]),
+        ],
+    };
     Ok(Sampling {
         bw,
         prf,
@@ -522,6 +586,9 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
         speed,
         beam,
         aper,
+        steering: req.steering,
+        angle,
+        res,
     })
 }
 
@@ -649,6 +716,7 @@ mod tests {
             head_roll_rad: 0.0,
             profile: Profile::Trapezoid,
             lines: None,
+            steering: Steering::Stripmap,
         }
     }
 

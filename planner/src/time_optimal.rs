@@ -1,14 +1,16 @@
 //! The time-optimal meander under the arm's own limits: a planner built from the robot
 //! model, as Drake builds `InverseKinematics(plant)` (the model does not know its planner).
 //!
-//! Along the meander's path ([`crate::meander`]) with the plan's fixed head orientation,
+//! Along the meander's path ([`crate::meander`]) with the mode's head orientation
+//! `R_WH(p)` ([`crate::steering`]: fixed in stripmap, turning in spotlight and sliding),
 //! the joints follow `q(s)` (IK seeded by continuity from [`FeasibilityConfig::seed_q`],
 //! as [`check_plan`](crate::check_plan) does). With J the 6 × 6 head Jacobian in the base
-//! frame B and the orientation fixed (ω = 0):
+//! frame B, `ω′` the head's angular velocity per unit arc length and `ω″` its derivative
+//! ([`Pointing::omega_along`]; both 0 in stripmap):
 //!
 //! ```text
-//! J q′ = [R_BW p′; 0]        J q″ = [R_BW p″; 0] − J̇(q′) q′
-//! q̇ = q′ ṡ                   q̈ = q′ s̈ + q″ ṡ²
+//! J q′ = R_BW [p′; ω′]        J q″ = R_BW [p″; ω″] − J̇(q′) q′
+//! q̇ = q′ ṡ                    q̈ = q′ s̈ + q″ ṡ²
 //! ```
 //!
 //! `J̇(q′) q′`, the change of J along q′, is a central difference of J at `q ± h q′`. Each
@@ -21,10 +23,11 @@ use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
 use crate::meander::PathLimits;
 use crate::path::HeadPath;
 use crate::robot::Robot;
+use crate::steering::Pointing;
 use crate::stripmap::{Profile, Sampling};
 use crate::topp::{PointLimits, Row};
 use crate::{Plan, PlanError, StripmapRequest, Vec3};
-use nalgebra::{Isometry3, UnitQuaternion, Vector6};
+use nalgebra::{Isometry3, Vector6};
 
 /// Fraction of each joint's speed and acceleration limit the time law may use: room for
 /// the arm's tracking lag and the feasibility check's finite differences.
@@ -73,7 +76,7 @@ impl<'a> TimeOptimalPlanner<'a> {
         })
     }
 
-    /// The time-optimal stripmap plan of `req` for this arm (its `profile` is ignored).
+    /// The time-optimal plan of `req` for this arm, in its mode (its `profile` is ignored).
     pub fn plan(&self, req: &StripmapRequest) -> Result<Plan, PlanError> {
         let req = StripmapRequest {
             profile: Profile::TimeOptimal,
@@ -82,16 +85,21 @@ impl<'a> TimeOptimalPlanner<'a> {
         let smp: Sampling = crate::stripmap::sampling(&req)?;
         let limits = ArmLimits {
             planner: self,
-            R_WH: UnitQuaternion::from_axis_angle(&Vec3::x_axis(), req.head_roll_rad),
+            pointing: Pointing::new(
+                req.steering,
+                &req.target_center_W,
+                req.standoff_m,
+                req.head_roll_rad,
+            ),
         };
         crate::meander::time_optimal_plan(&req, &smp, &limits)
     }
 }
 
-/// The arm's limits along a path at a fixed head orientation.
+/// The arm's limits along a path with the mode's head orientation.
 struct ArmLimits<'p, 'a> {
     planner: &'p TimeOptimalPlanner<'a>,
-    R_WH: UnitQuaternion<f64>,
+    pointing: Pointing,
 }
 
 impl ArmLimits<'_, '_> {
@@ -120,12 +128,13 @@ impl ArmLimits<'_, '_> {
         };
         let j = jac(q)?;
         let lu = j.lu();
-        let rhs = |v: Vec3| {
-            let v = R_BW * v;
-            Vector6::new(v.x, v.y, v.z, 0.0, 0.0, 0.0)
+        let (w1, w2) = self.pointing.omega_along(p, t_W, k_W);
+        let rhs = |v: Vec3, w: Vec3| {
+            let (v, w) = (R_BW * v, R_BW * w);
+            Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
         };
         let qp = lu
-            .solve(&rhs(*t_W))
+            .solve(&rhs(*t_W, w1))
             .ok_or_else(|| Self::fail(p, "the head Jacobian is singular"))?;
         let h = 1e-6;
         let shifted = |sign: f64| -> Vec<f64> {
@@ -136,7 +145,7 @@ impl ArmLimits<'_, '_> {
         };
         let jdot = (jac(&shifted(1.0))? - jac(&shifted(-1.0))?) / (2.0 * h);
         let qpp = lu
-            .solve(&(rhs(*k_W) - jdot * qp))
+            .solve(&(rhs(*k_W, w2) - jdot * qp))
             .ok_or_else(|| Self::fail(p, "the head Jacobian is singular"))?;
         Ok((qp.iter().copied().collect(), qpp.iter().copied().collect()))
     }
@@ -155,7 +164,7 @@ impl PathLimits for ArmLimits<'_, '_> {
         for &s in grid {
             let sides = path.sides(s);
             let (p, _, _) = sides[0];
-            let target = HeadTarget::from_world(&pl.X_WB, &p, &self.R_WH);
+            let target = HeadTarget::from_world(&pl.X_WB, &p, &self.pointing.R_WH(&p));
             let q = pl
                 .ik
                 .solve_checked(&target, &prev, &pl.tolerance)

@@ -1,15 +1,20 @@
 //! Pins plan feasibility on the R17: the suitcase scan (scenes/suitcase.toml) is feasible
 //! for the chosen placement, in both polarisations; plans that leave the joint limits,
 //! move too fast, cannot be reached or collide (with the scene or the arm itself) are
-//! refused with the first failing time, pose, joint or pair, and value.
+//! refused with the first failing time, pose, joint or pair, and value; a spotlight plan
+//! timed under the joint limits (the boresight turning) flies inside them with the head
+//! where and as the plan says.
 #![allow(non_snake_case, clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use planner::{
-    FeasibilityConfig, FeasibilityError, Obstacle, Plan, Profile, Robot, SarSpec, StripmapRequest,
-    check_plan, plan_stripmap,
+    FeasibilityConfig, FeasibilityError, Obstacle, Plan, Profile, Robot, Steering, StripmapRequest,
+    TimeOptimalPlanner, check_plan, plan_stripmap,
 };
 use std::f64::consts::FRAC_PI_2;
+
+mod common;
+use common::suitcase_request;
 
 /// The placement found for the suitcase scene: the R17 base 0.27 m behind the world
 /// origin on a 0.19 m table (the height of the suitcase's table), facing +x.
@@ -32,29 +37,6 @@ fn urdf_text() -> String {
 
 fn r17() -> Robot {
     Robot::from_urdf_str(&urdf_text()).unwrap()
-}
-
-/// scenes/suitcase.toml: 8 GHz, 4 GHz, PRF 12 Hz, 20° horns, target [0.845, 0, 0.40] of
-/// 0.40 x 0.30 m at R = 0.5 m, 2 s ramps, default speed and aperture.
-fn suitcase_request(head_roll_rad: f64) -> StripmapRequest {
-    StripmapRequest {
-        sar: SarSpec {
-            center_frequency_hz: 8e9,
-            bandwidth_hz: 4e9,
-            prf_hz: 12.0,
-            beamwidth_rad: [20f64.to_radians(); 2],
-        },
-        target_center_W: Vector3::new(0.845, 0.0, 0.40),
-        target_size_m: [0.40, 0.30],
-        standoff_m: 0.5,
-        speed_mps: None,
-        accel_time_s: 2.0,
-        aperture_m: None,
-        permittivity: 1.0,
-        head_roll_rad,
-        profile: Profile::Trapezoid,
-        lines: None,
-    }
 }
 
 fn base(xyz: [f64; 3]) -> Isometry3<f64> {
@@ -123,7 +105,8 @@ fn suitcase_scan_is_feasible_for_the_placement() {
         for (pulse, q) in p.pulse_list.iter().zip(&tr.pulse_q).step_by(37) {
             let X_WH = cfg.X_WB * r.head_pose(q).unwrap();
             assert!((X_WH.translation.vector - pulse.p_WH).norm() < 1e-9);
-            assert!(X_WH.rotation.angle_to(&p.R_WH()) < 1e-9);
+            let R_stripmap = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
+            assert!(X_WH.rotation.angle_to(&R_stripmap) < 1e-9);
         }
         // The grid trajectory is continuous (no branch switch): steps stay small.
         for w in tr.samples.windows(2) {
@@ -314,4 +297,47 @@ fn speed_and_acceleration_limits_are_enforced() {
         check_plan(&r, &p, &[], &bad),
         Err(FeasibilityError::InvalidInput { .. })
     ));
+}
+
+// scenes/spotlight_pair.toml: the time law accounts for the head's turning (ω′, ω″ in the
+// joint rates), so the check's own finite differences of the IK (10 ms grid) find the
+// binding joint at the planner's margin of its limit, 0.9, within the law's 2 %
+// collocation excess, and never above the limit.
+#[test]
+fn a_spotlight_plan_timed_on_the_arm_flies_inside_its_limits() {
+    let r = r17();
+    let cfg = config(BASE_XYZ_M);
+    let req = StripmapRequest {
+        target_size_m: [0.20, 0.10],
+        aperture_m: Some([0.5, 0.05]),
+        profile: Profile::TimeOptimal,
+        steering: Steering::Spotlight,
+        ..suitcase_request(0.0)
+    };
+    let p = TimeOptimalPlanner::new(&r, &cfg)
+        .unwrap()
+        .plan(&req)
+        .unwrap();
+    let obstacles = vec![
+        Obstacle::cuboid("floor", [0.0, 0.0, -0.05], [4.0, 4.0, 0.1]),
+        Obstacle::cuboid("robot_table", [-0.27, 0.0, 0.095], [0.30, 0.30, 0.19]),
+    ];
+    let tr = check_plan(&r, &p, &obstacles, &cfg).unwrap();
+    let peak = tr.peak_velocity_fraction.max(tr.peak_acceleration_fraction);
+    assert!(
+        (0.88..=0.9 * 1.02).contains(&peak),
+        "peak fractions {} / {}",
+        tr.peak_velocity_fraction,
+        tr.peak_acceleration_fraction
+    );
+    let c = Vector3::new(0.845, 0.0, 0.40);
+    for (pulse, q) in p.pulse_list.iter().zip(&tr.pulse_q) {
+        let X_WH = cfg.X_WB * r.head_pose(q).unwrap();
+        assert!((X_WH.translation.vector - pulse.p_WH).norm() < 1e-9);
+        let d = X_WH.rotation * Vector3::x();
+        assert!(
+            (d - (c - pulse.p_WH).normalize()).norm() < 1e-9,
+            "boresight {d}"
+        );
+    }
 }

@@ -7,7 +7,7 @@
 //! bound and is faster than the trapezoids.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use planner::{Profile, SarSpec, StripmapRequest, Vec3, plan_stripmap};
+use planner::{Profile, SarSpec, Steering, StripmapRequest, Vec3, plan_stripmap};
 
 fn requests() -> Vec<StripmapRequest> {
     let mut out = Vec::new();
@@ -35,6 +35,7 @@ fn requests() -> Vec<StripmapRequest> {
                         head_roll_rad: 0.0,
                         profile: Profile::Trapezoid,
                         lines: None,
+                        steering: Steering::Stripmap,
                     });
                 }
             }

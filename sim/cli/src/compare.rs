@@ -1,13 +1,13 @@
-//! `twin plan SCENE --compare`: every plan the planner can make for the scene, each checked
-//! on the scene's arm, side by side.
+//! `twin plan SCENE --compare`: every plan the planner can make for the scene (each mode,
+//! profile and line orientation), each checked on the scene's arm, side by side.
 
 use serde::Serialize;
-use sim_core::{LinesKey, ProfileKey, Scene};
+use sim_core::{LinesKey, Mode, ProfileKey, Scene};
 
 /// One candidate plan and how it fared.
 #[derive(Debug, Clone, Serialize)]
 pub struct CompareRow {
-    /// Acquisition mode ("stripmap").
+    /// Acquisition mode: "stripmap", "spotlight" or "sliding".
     pub mode: String,
     /// "trapezoid" or "time-optimal".
     pub profile: String,
@@ -31,34 +31,35 @@ pub struct CompareRow {
     pub peak_acceleration_fraction: Option<f64>,
 }
 
-/// The candidates: the paper's trapezoids, and the time-optimal meander with each line
-/// orientation.
-const CANDIDATES: [(ProfileKey, LinesKey); 3] = [
+/// The motions of each mode: the paper's trapezoids, and the time-optimal meander with
+/// each line orientation.
+const MOTIONS: [(ProfileKey, LinesKey); 3] = [
     (ProfileKey::Trapezoid, LinesKey::Horizontal),
     (ProfileKey::TimeOptimal, LinesKey::Horizontal),
     (ProfileKey::TimeOptimal, LinesKey::Vertical),
 ];
 
+/// The modes compared. A sliding candidate keeps the scene's pivot, or takes the default.
+const MODES: [Mode; 3] = [Mode::Stripmap, Mode::Spotlight, Mode::Sliding];
+
 /// Plan and check every candidate for `scene`.
 pub fn compare(scene: &Scene) -> Vec<CompareRow> {
-    CANDIDATES
+    MODES
         .iter()
-        .map(|&(profile, lines)| {
+        .flat_map(|&m| MOTIONS.iter().map(move |&(p, l)| (m, p, l)))
+        .map(|(mode, profile, lines)| {
             let mut s = scene.clone();
-            s.spec.acquisition.profile = Some(profile);
-            s.spec.acquisition.lines = (profile == ProfileKey::TimeOptimal).then_some(lines);
-            let name = |p: ProfileKey| match p {
-                ProfileKey::Trapezoid => "trapezoid",
-                ProfileKey::TimeOptimal => "time-optimal",
-            };
-            let lines_name = match lines {
-                LinesKey::Horizontal => "horizontal",
-                LinesKey::Vertical => "vertical",
-            };
+            let a = &mut s.spec.acquisition;
+            if mode != Mode::Sliding {
+                a.pivot_range_m = None;
+            }
+            a.mode = mode;
+            a.profile = Some(profile);
+            a.lines = (profile == ProfileKey::TimeOptimal).then_some(lines);
             let mut row = CompareRow {
-                mode: "stripmap".into(),
-                profile: name(profile).into(),
-                lines: lines_name.into(),
+                mode: mode.name().into(),
+                profile: profile.name().into(),
+                lines: lines.name().into(),
                 feasible: false,
                 refusal: None,
                 observation_time_s: None,

@@ -798,15 +798,33 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
         "  range resolution         {:8.2} cm         c/2B",
         cm(p.range_resolution_m)
     );
-    outln!(
-        "  cross-range resolution   {:8.2} x {:.2} cm  coarser of beam λc/2Θ ({:.2} x {:.2}) and aperture Rλc/2l ({:.2} x {:.2})",
-        cm(p.cross_range_resolution_m[0]),
-        cm(p.cross_range_resolution_m[1]),
-        cm(p.cross_range_resolution_beam_m[0]),
-        cm(p.cross_range_resolution_beam_m[1]),
-        cm(p.cross_range_resolution_aperture_m[0]),
-        cm(p.cross_range_resolution_aperture_m[1]),
-    );
+    let deg = |v: f64| v.to_degrees();
+    match p.pivot_range_m {
+        _ if p.pointing.aim_m.is_none() => outln!(
+            "  cross-range resolution   {:8.2} x {:.2} cm  coarser of beam λc/2Θ ({:.2} x {:.2}) and aperture Rλc/2l ({:.2} x {:.2})",
+            cm(p.cross_range_resolution_m[0]),
+            cm(p.cross_range_resolution_m[1]),
+            cm(p.cross_range_resolution_beam_m[0]),
+            cm(p.cross_range_resolution_beam_m[1]),
+            cm(p.cross_range_resolution_aperture_m[0]),
+            cm(p.cross_range_resolution_aperture_m[1]),
+        ),
+        None => outln!(
+            "  cross-range resolution   {:8.2} x {:.2} cm  spotlight λc/(4 sin(Δθ/2)), Δθ = 2 atan(L/2R) = {:.1} x {:.1}°",
+            cm(p.cross_range_resolution_m[0]),
+            cm(p.cross_range_resolution_m[1]),
+            deg(p.angular_aperture_rad[0]),
+            deg(p.angular_aperture_rad[1]),
+        ),
+        Some(rho) => outln!(
+            "  cross-range resolution   {:8.2} x {:.2} cm  sliding λc/(4 sin(Δθ/2)), Δθ = min(Θρ/(ρ-R), 2 atan(L/2R)) = {:.1} x {:.1}°, pivot ρ = {:.3} m",
+            cm(p.cross_range_resolution_m[0]),
+            cm(p.cross_range_resolution_m[1]),
+            deg(p.angular_aperture_rad[0]),
+            deg(p.angular_aperture_rad[1]),
+            rho,
+        ),
+    }
     outln!(
         "  scan extension per side  {:8.2} x {:.2} cm  R tan(Θ/2)",
         cm(p.scan_extension_m[0]),

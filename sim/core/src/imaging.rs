@@ -85,21 +85,19 @@ pub fn image_grids(scene: &Scene, plan: &Plan) -> Result<(Grid, Option<Grid>), S
     }
 }
 
-/// Where each non-box object should image. In stripmap every object is seen broadside-on
-/// from the aperture point straight in front of it (its own synthetic aperture is centred
-/// there), so its reference is taken from that viewpoint: a sphere's front, a link's
-/// front line.
+/// Where each non-box object should image: its reference (a sphere's front, a link's front
+/// line) seen from the middle of its synthetic aperture ([`crate::viewpoint_W`]: in
+/// stripmap the aperture point straight in front of it).
 pub fn metric_objects(scene: &Scene, plan: &Plan) -> Vec<MetricObject> {
-    let boresight = plan.R_WH() * Vec3::x();
     scene
         .scatterers()
         .into_iter()
         .filter_map(|(_, o)| {
-            let p_WV = o.anchor() - boresight * plan.standoff_m;
-            o.reference_seen_from(&p_WV).map(|reference| MetricObject {
-                name: o.name().to_string(),
-                reference,
-            })
+            o.reference_seen_from(&crate::plan::viewpoint_W(plan, &o.anchor()))
+                .map(|reference| MetricObject {
+                    name: o.name().to_string(),
+                    reference,
+                })
         })
         .collect()
 }

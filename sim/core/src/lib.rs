@@ -43,8 +43,8 @@ pub use imaging::{
 };
 pub use output::{MARKER, OutputError, Staging};
 pub use plan::{
-    RobotPlan, echo_model, horn, plan_scene, plan_scene_with_robot, robot_plan, stripmap_request,
-    world_beamwidths_rad,
+    RobotPlan, echo_model, horn, plan_scene, plan_scene_with_robot, robot_plan, steering,
+    stripmap_request, viewpoint_W, world_beamwidths_rad,
 };
 pub use progress::{NoProgress, Progress};
 pub use rcs::{RCS_MAX_POINTS, RcsError, SphereRcs, sphere_rcs};

@@ -1,9 +1,9 @@
 //! Scene → plan: the planner's request, the robot's check, the radar model of a scene.
 
-use crate::scene::{Algorithm, LinesKey, ProfileKey, Scene, SceneError};
+use crate::scene::{Algorithm, LinesKey, Mode, ProfileKey, Scene, SceneError};
 use planner::{
-    LineAxis, Plan, PlanError, Profile, SarSpec, StripmapRequest, TimeOptimalPlanner, Vec3,
-    plan_stripmap,
+    LineAxis, Plan, PlanError, Profile, SarSpec, Steering, StripmapRequest, TimeOptimalPlanner,
+    Vec3, plan_stripmap,
 };
 use radar_model::{
     EchoModel, HornPattern, NoiseSpec, RadarScene, SPEED_OF_LIGHT_MPS, Scatterer, Waveform,
@@ -37,6 +37,19 @@ pub fn stripmap_request(scene: &Scene) -> StripmapRequest {
             LinesKey::Horizontal => LineAxis::Horizontal,
             LinesKey::Vertical => LineAxis::Vertical,
         }),
+        steering: steering(scene),
+    }
+}
+
+/// The scene's acquisition mode as the planner's steering.
+pub fn steering(scene: &Scene) -> Steering {
+    let a = &scene.spec.acquisition;
+    match a.mode {
+        Mode::Stripmap => Steering::Stripmap,
+        Mode::Spotlight => Steering::Spotlight,
+        Mode::Sliding => Steering::Sliding {
+            pivot_range_m: a.pivot_range_m.unwrap_or(2.0 * a.standoff_m),
+        },
     }
 }
 
@@ -101,7 +114,9 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
         ),
         PlanError::OutOfRange { name, .. } => {
             let key = match *name {
-                "standoff_m" | "accel_time_s" | "permittivity" => format!("acquisition.{name}"),
+                "standoff_m" | "accel_time_s" | "permittivity" | "pivot_range_m" => {
+                    format!("acquisition.{name}")
+                }
                 n if n.starts_with("aperture_m") => format!("acquisition.{n}"),
                 n if n.starts_with("target") => format!("target.{}", &n[7..]),
                 n => format!("radar.{n}"),
@@ -111,12 +126,31 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
     }
 }
 
+/// Where an object at `anchor_W` (m) is seen from in the middle of its synthetic aperture
+/// (m, W): in stripmap straight in front of it at the standoff; in spotlight the aperture
+/// centre (every object is seen over the whole aperture); in sliding the point of the
+/// aperture plane on the line from the pivot through the object (where the beam's centre
+/// crosses it), or the aperture centre for an object at the pivot's depth.
+pub fn viewpoint_W(plan: &Plan, anchor_W: &Vec3) -> Vec3 {
+    let centre = plan.aperture_center_W();
+    match (plan.pointing.aim_m, plan.pivot_range_m) {
+        (None, _) => anchor_W - Vec3::x() * plan.standoff_m,
+        (Some(_), None) => centre,
+        (Some(a), Some(_)) => {
+            let a = Vec3::from(a);
+            let depth = anchor_W.x - a.x;
+            if depth.abs() < 1e-6 {
+                return centre;
+            }
+            a + (anchor_W - a) * ((centre.x - a.x) / depth)
+        }
+    }
+}
+
 /// Every object in front of the radar, inside the half-power beam of at least one pulse
 /// and, if point-like, in sight of one.
 fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
     let pattern = horn(scene);
-    let R_WH = plan.R_WH();
-    let boresight = R_WH * Vec3::x();
     let all: Vec<(String, Scatterer)> = scene.scatterers();
     let radar_scene = RadarScene {
         objects: all.iter().map(|(_, o)| o.clone()).collect(),
@@ -141,7 +175,7 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
         let in_front = plan
             .pulse_list
             .iter()
-            .any(|p| probes.iter().any(|q| (q - p.p_WH).dot(&boresight) > 0.0));
+            .any(|p| probes.iter().any(|q| (q - p.p_WH).x > 0.0));
         if !in_front {
             return Err(scene.error(
                 &place,
@@ -153,7 +187,9 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
             ));
         }
         let in_beam = |p_WH: &Vec3, q: &Vec3| {
-            let d_H = R_WH.inverse_transform_vector(&(q - p_WH).normalize());
+            let d_H = plan
+                .R_WH_at(p_WH)
+                .inverse_transform_vector(&(q - p_WH).normalize());
             pattern.in_half_power_beam(&d_H)
         };
         let lit = plan
@@ -172,7 +208,7 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
         // Point-like objects must also be in sight: not hidden inside or behind an opaque
         // box for every pulse. Their reference point (a sphere's front) is what the radar
         // sees.
-        let seen = match o.reference_seen_from(&(o.anchor() - boresight * plan.standoff_m)) {
+        let seen = match o.reference_seen_from(&viewpoint_W(plan, &o.anchor())) {
             Some(radar_model::Reference::Point(p)) => vec![p],
             Some(radar_model::Reference::Segment(a, b)) => vec![a, b, 0.5 * (a + b)],
             None => Vec::new(),

@@ -4,7 +4,7 @@
 //!
 //! It delivers the recorded pulses in their recorded order with their measured positions,
 //! echoes, time stamps and truth (where recorded), and the recorded waveform; the
-//! orientation, which files do not keep, is the plan's. A recording that had ended early
+//! orientation, which files do not keep, is the plan's at the recorded head position. A recording that had ended early
 //! ends the same way ([`Ending::Partial`] with the recorded reason). The scene's
 //! `[errors]` phase-centre error is not added again ([`Rig::replays_recording`]).
 
@@ -57,7 +57,7 @@ impl ReplayRig {
 /// The stream of a replay: the recorded pulses, one at a time.
 struct ReplayStream<'a> {
     recording: &'a Recording,
-    R_WH: nalgebra::UnitQuaternion<f64>,
+    plan: &'a Plan,
     next: usize,
     stopped: bool,
     progress: &'a (dyn Fn(usize, usize) + Sync),
@@ -78,7 +78,7 @@ impl PulseStream for ReplayStream<'_> {
         }
         let k = self.next;
         let mut record = self.recording.pulses.get(k)?.clone();
-        record.R_WH = self.R_WH;
+        record.R_WH = self.plan.R_WH_at(&record.p_WMid());
         let truth = self
             .recording
             .truth
@@ -86,7 +86,7 @@ impl PulseStream for ReplayStream<'_> {
             .and_then(|t| t.get(k))
             .map(|t| {
                 let mut t = *t;
-                t.R_WH = self.R_WH;
+                t.R_WH = self.plan.R_WH_at(&(0.5 * (t.p_WTx + t.p_WRx)));
                 t
             });
         self.next += 1;
@@ -133,7 +133,7 @@ impl Rig for ReplayRig {
     ) -> Result<Box<dyn PulseStream + 'a>, RigError> {
         Ok(Box::new(ReplayStream {
             recording: &self.recording,
-            R_WH: plan.R_WH(),
+            plan,
             next: 0,
             stopped: false,
             progress,

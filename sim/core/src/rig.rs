@@ -536,12 +536,11 @@ impl Rig for IdealRig {
         if plan.pulse_list.is_empty() {
             return Err(RigError::EmptyPlan);
         }
-        let R_WH = plan.R_WH();
         let poses: Vec<PulsePose> = plan
             .pulse_list
             .iter()
             .map(|p| {
-                let X = Isometry3::from_parts(p.p_WH.into(), R_WH);
+                let X = Isometry3::from_parts(p.p_WH.into(), plan.R_WH_at(&p.p_WH));
                 PulsePose {
                     t_fired_s: p.t_s,
                     t_stamp_s: p.t_s,

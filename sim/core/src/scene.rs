@@ -122,20 +122,28 @@ pub struct RadarSection {
     pub samples: Option<usize>,
 }
 
-/// Acquisition mode.
+/// Acquisition mode: where the boresight points while the head flies the aperture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
-    /// Linear segments, boresight fixed along +x.
+    /// Boresight fixed along +x.
     Stripmap,
+    /// Boresight on the target centre from every head position.
+    Spotlight,
+    /// Boresight through a pivot `pivot_range_m` beyond the aperture plane, behind the
+    /// target centre: between stripmap and spotlight.
+    Sliding,
 }
 
 /// `[acquisition]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AcquisitionSection {
-    /// "stripmap".
+    /// "stripmap", "spotlight" or "sliding".
     pub mode: Mode,
+    /// Sliding only: distance from the aperture plane to the beam's pivot, beyond the
+    /// standoff (m); default twice the standoff (a point is seen over twice the beamwidth).
+    pub pivot_range_m: Option<f64>,
     /// Range R from the aperture plane to the target centre (m).
     pub standoff_m: f64,
     /// Cruise speed (m/s); default: the highest safe speed below v_max (90 %).
@@ -170,6 +178,16 @@ pub enum ProfileKey {
     TimeOptimal,
 }
 
+impl ProfileKey {
+    /// The key's value as a scene file spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ProfileKey::Trapezoid => "trapezoid",
+            ProfileKey::TimeOptimal => "time-optimal",
+        }
+    }
+}
+
 /// `[acquisition] lines`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -178,6 +196,27 @@ pub enum LinesKey {
     Horizontal,
     /// Along world z.
     Vertical,
+}
+
+impl LinesKey {
+    /// The key's value as a scene file spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            LinesKey::Horizontal => "horizontal",
+            LinesKey::Vertical => "vertical",
+        }
+    }
+}
+
+impl Mode {
+    /// The key's value as a scene file spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Stripmap => "stripmap",
+            Mode::Spotlight => "spotlight",
+            Mode::Sliding => "sliding",
+        }
+    }
 }
 
 /// `[target]`: the area of interest.
@@ -1100,6 +1139,30 @@ impl Scene {
             all_pos(&format!("obstacles[{i}].size_m"), &o.size_m)?;
         }
         let im = &s.imaging;
+        if let Some(p) = s.acquisition.pivot_range_m {
+            if s.acquisition.mode != Mode::Sliding {
+                return Err(self.error(
+                    "acquisition.pivot_range_m",
+                    "only a sliding acquisition has a pivot: set mode = \"sliding\" or drop the key",
+                ));
+            }
+            if !(p.is_finite() && p > s.acquisition.standoff_m) {
+                return Err(self.error(
+                    "acquisition.pivot_range_m",
+                    format!(
+                        "must be finite and beyond the standoff {} m (got {p})",
+                        s.acquisition.standoff_m
+                    ),
+                ));
+            }
+        }
+        if im.algorithm == Algorithm::Rma && s.acquisition.mode != Mode::Stripmap {
+            return Err(self.error(
+                "imaging.algorithm",
+                "range migration models a fixed boresight over a plane: a steered beam \
+                 (spotlight, sliding) is imaged by backprojection",
+            ));
+        }
         if im.algorithm == Algorithm::Rma
             && (s.acquisition.profile == Some(ProfileKey::TimeOptimal)
                 || s.acquisition.lines.is_some())

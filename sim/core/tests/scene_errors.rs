@@ -39,6 +39,7 @@ fn the_shipped_scenes_are_valid() {
     check(GOOD).unwrap();
     check(include_str!("../../../scenes/paper.toml")).unwrap();
     check(include_str!("../../../scenes/through_wall.toml")).unwrap();
+    check(include_str!("../../../scenes/spotlight_pair.toml")).unwrap();
 }
 
 #[test]
