@@ -11,7 +11,8 @@
 //! joined the run folders later (issue 12, replay and CPHD) as new keys only: every other
 //! fingerprint stayed as it was. The modes (issue 13) added `angular_aperture_rad`,
 //! `pivot_range_m` and `pointing` to every `plan.json` (only those files changed) and moved
-//! `scenes/through_wall.toml` to sliding mode (its run re-taken). A change that *means* to change outputs
+//! `scenes/through_wall.toml` to sliding mode (its run re-taken); then `pointing.level` (the arc
+//! modes) joined every `plan.json`, and no other file changed. A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
 //! `TWIN_BLESS=1 cargo test --release --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ
@@ -93,19 +94,9 @@ fn strip_key(v: &mut serde_json::Value, key: &str) {
     }
 }
 
-/// `twin run` from the repository root (files record the scene path as given).
+/// `twin run` from the repository root, which must succeed.
 fn run(scene: &Path, out: &Path, extra: &[&str]) {
-    let o = twin()
-        .current_dir(repo())
-        .arg("run")
-        .arg(scene)
-        .arg("--out")
-        .arg(out)
-        .args(["--quiet", "--no-rrd"])
-        .args(extra)
-        .output()
-        .unwrap();
-    ok(&o);
+    ok(&common::twin_run(scene, out, extra));
 }
 
 #[test]

@@ -167,17 +167,19 @@ fn equal_targets_8_cm_apart_dip_3_db() {
 }
 
 /// Theory for any pointing (the backprojection docs' derivation, summed instead of
-/// integrated in closed form): the image of a point at `p_t` along world y is the Fourier
+/// integrated in closed form): the image of a point at `p_t` along world axis `axis` (0, 1,
+/// 2: x, y, z) is the Fourier
 /// transform of its spatial-frequency support, one term per pulse and frequency,
-/// `Σ_n Σ_f w_f a_f G_n / r_n² · exp(j 2 k_f u_n,y y)`, with `u_n` the unit vector from the
+/// `Σ_n Σ_f w_f a_f G_n / r_n² · exp(j 2 k_f u_n,a a)`, with `u_n` the unit vector from the
 /// head to the point, `r_n` its distance (two-way spreading), `G_n` the horn's power gain
 /// toward it with the head as the plan turns it (one factor per horn, so the voltage goes as
 /// `G`), `a_f ∝ 1/f` a point's echo amplitude and `w_f` the range window. Returns the 3 dB
 /// full width (m).
-fn cross_range_width_of_plan(
+fn width_of_plan(
     plan: &planner::Plan,
     scene: &sim_core::Scene,
     p_t: planner::Vec3,
+    axis: usize,
 ) -> f64 {
     let pattern = sim_core::horn(scene);
     let wf = radar_model::Waveform::new(8e9, 4e9, 64).unwrap();
@@ -192,7 +194,7 @@ fn cross_range_width_of_plan(
             let w = &w;
             (0..wf.samples).map(move |n| {
                 let f = wf.frequency_hz(n);
-                (w[n] / f * g / (r * r), 2.0 * 2.0 * PI * f / C * u.y)
+                (w[n] / f * g / (r * r), 2.0 * 2.0 * PI * f / C * u[axis])
             })
         })
         .collect();
@@ -244,7 +246,7 @@ fn each_mode_images_a_point_with_the_width_of_its_angular_spectrum() {
     ] {
         let (m, plan, scene) = image_scene(&steered_point_scene(mode));
         let got = m.objects[0].widths_3db_m["y"].unwrap();
-        let theory = cross_range_width_of_plan(&plan, &scene, planner::Vec3::new(0.85, 0.0, 0.40));
+        let theory = width_of_plan(&plan, &scene, planner::Vec3::new(0.85, 0.0, 0.40), 1);
         assert!(
             (got / theory - 1.0).abs() < 0.03,
             "{}: y width {got} vs theory {theory} (resolution figure {})",
@@ -254,4 +256,27 @@ fn each_mode_images_a_point_with_the_width_of_its_angular_spectrum() {
         widths.push(got);
     }
     assert!(widths[2] < widths[1] && widths[1] < widths[0], "{widths:?}");
+}
+
+// The 3-D point-spread function of a cylinder of arcs (spanning 1 rad, 0.2 m of height)
+// imaged as a volume: its 3 dB widths along x (range), y (across the arcs) and z (height)
+// are each that of the angular spectrum the path gives the point, within 3 % (measured:
+// 4.89 cm against 5.01 in range, 1.292 against 1.292 across, 4.50 against 4.48 in
+// height; the sum's frequency weighting, a point's 1/f, is the model's, not the imager's
+// interpolated range profile).
+#[test]
+fn a_cylinder_of_arcs_images_a_point_with_its_3d_spectrum() {
+    let text = steered_point_scene("mode = \"cylinder\"")
+        .replace("aperture_m = [0.5, 0.05]", "aperture_m = [0.5, 0.2]");
+    let (m, plan, scene) = image_scene(&text);
+    assert_eq!(plan.mode, "cylinder");
+    assert!(plan.slices >= 4, "{} arcs", plan.slices);
+    for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+        let got = m.objects[0].widths_3db_m[*name].unwrap();
+        let theory = width_of_plan(&plan, &scene, planner::Vec3::new(0.85, 0.0, 0.40), axis);
+        assert!(
+            (got / theory - 1.0).abs() < 0.03,
+            "{name}: width {got} vs theory {theory}"
+        );
+    }
 }

@@ -1,6 +1,6 @@
 //! Pins the acquisition modes end to end through `twin run` on the physics twin: the two
 //! equal spheres 5 cm apart of scenes/spotlight_pair.toml, which a 20° stripmap merges,
-//! resolve in spotlight (>= 3 dB dip) and in sliding; the twin flies the turning head with
+//! resolve in spotlight (>= 3 dB dip), in sliding, on one arc and on a cylinder of arcs; the twin flies the turning head with
 //! today's pose error; the plan reports each mode's resolution; scenes/through_wall.toml
 //! images in sliding mode; mode keys that cannot work are refused by key with exit code 2.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -45,7 +45,8 @@ fn dip(metrics: &serde_json::Value) -> (f64, bool) {
 
 // The figures: stripmap's beam limit λ_c / 2Θ = 5.37 cm, spotlight's λ_c / (4 sin(Δθ/2))
 // with Δθ = 2 atan(0.25 / 0.5): 2.10 cm (facts.md: "about 2 cm"), sliding (ρ = 2R)
-// Δθ = 2Θ: 2.74 cm. Measured dips on the twin: 0.9, 17.9 and 23.0 dB. The pose error is
+// Δθ = 2Θ: 2.74 cm; arcs spanning 1 rad: 1.96 cm. Measured dips on the twin: 0.9, 17.9,
+// 23.0, 28.5 (arc) and 19.3 dB (cylinder). The pose error is
 // the twin's as in stripmap: encoder quantisation through the head Jacobian (tests/twin.rs),
 // about 0.05 mm RMS; a turning head must not add to it.
 #[test]
@@ -69,6 +70,9 @@ fn spotlight_and_sliding_separate_the_pair_that_stripmap_merges() {
             true,
             lc / (4.0 * 20f64.to_radians().sin()),
         ),
+        // The scene's 0.5 m of aperture as arc length at R = 0.5 m: a span of 1 rad.
+        ("mode = \"arc\"", true, lc / (4.0 * 0.5f64.sin())),
+        ("mode = \"cylinder\"", true, lc / (4.0 * 0.5f64.sin())),
     ] {
         let dir = tmp.path().join(&mode[8..mode.len() - 1]);
         std::fs::create_dir_all(&dir).unwrap();
@@ -127,37 +131,31 @@ fn through_the_wall_images_in_sliding_mode() {
 fn impossible_mode_keys_are_refused_by_key() {
     let tmp = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(repo().join("scenes/spotlight_pair.toml")).unwrap();
-    for (edit, key) in [
-        (
-            base.replace(
-                "mode = \"spotlight\"",
-                "mode = \"spotlight\"\npivot_range_m = 1.0",
+    common::assert_plan_refused(
+        tmp.path(),
+        &[
+            (
+                base.replace(
+                    "mode = \"spotlight\"",
+                    "mode = \"spotlight\"\npivot_range_m = 1.0",
+                ),
+                "acquisition.pivot_range_m",
             ),
-            "acquisition.pivot_range_m",
-        ),
-        (
-            base.replace(
-                "mode = \"spotlight\"",
-                "mode = \"sliding\"\npivot_range_m = 0.4",
+            (
+                base.replace(
+                    "mode = \"spotlight\"",
+                    "mode = \"sliding\"\npivot_range_m = 0.4",
+                ),
+                "acquisition.pivot_range_m",
             ),
-            "acquisition.pivot_range_m",
-        ),
-        (
-            base.replace("algorithm = \"backprojection\"", "algorithm = \"rma\""),
-            "imaging.algorithm",
-        ),
-        (
-            base.replace("mode = \"spotlight\"", "mode = \"circular\""),
-            "acquisition.mode",
-        ),
-    ] {
-        let scene = common::write(tmp.path(), "bad.toml", &edit);
-        let o = twin().arg("plan").arg(&scene).output().unwrap();
-        assert_eq!(o.status.code(), Some(2), "{key}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            err.contains("bad.toml:") && err.contains(key),
-            "{key}: {err}"
-        );
-    }
+            (
+                base.replace("algorithm = \"backprojection\"", "algorithm = \"rma\""),
+                "imaging.algorithm",
+            ),
+            (
+                base.replace("mode = \"spotlight\"", "mode = \"circular\""),
+                "acquisition.mode",
+            ),
+        ],
+    );
 }

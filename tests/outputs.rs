@@ -263,6 +263,58 @@ fn steered_runs_match_their_schemas() {
     }
 }
 
+/// Validates `polarimetry.json` (argv: file, schema folder) and checks the schema rejects a
+/// copy without `passes` and one with an unknown channel; exits 1 with the problems.
+const PY_POLARIMETRY: &str = r#"
+import copy, json, pathlib, sys
+from jsonschema import Draft202012Validator
+doc = json.loads(pathlib.Path(sys.argv[1]).read_text())
+s = json.loads((pathlib.Path(sys.argv[2]) / "polarimetry.schema.json").read_text())
+Draft202012Validator.check_schema(s)
+v = Draft202012Validator(s)
+problems = [e.message for e in v.iter_errors(doc)]
+a = copy.deepcopy(doc); del a["passes"]
+b = copy.deepcopy(doc); b["passes"][0]["channel"] = "XX"
+problems += [f"accepts {w}" for w, m in [("no passes", a), ("channel XX", b)] if v.is_valid(m)]
+sys.exit("\n".join(problems) if problems else 0)
+"#;
+
+/// A polarimetric run: every pass folder reads and validates as a run folder, and
+/// `polarimetry.json` matches its schema.
+#[test]
+fn a_polarimetric_run_matches_its_schemas() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("scenes/spotlight_pair.toml"))
+        .unwrap()
+        .replace("polarisation = \"VV\"", "polarisations = [\"VV\", \"HH\"]");
+    let scene = dir.path().join("pair.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let o = twin()
+        .arg("run")
+        .arg(&scene)
+        .args(["--rig", "ideal", "--quiet", "--no-rrd", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    ok(&o);
+    for ch in ["VV", "HH"] {
+        if read_with_peers(&out.join(ch)).is_none() {
+            return;
+        }
+    }
+    let Some(peers) = common::peers::python(&["jsonschema"]) else {
+        return;
+    };
+    let o = std::process::Command::new(&peers.python)
+        .args(["-c", PY_POLARIMETRY])
+        .arg(out.join("polarimetry.json"))
+        .arg(repo().join("sim/core/schemas"))
+        .output()
+        .unwrap();
+    ok(&o);
+}
+
 #[test]
 fn a_volume_and_stacked_slices_read_as_the_readme_states() {
     let dir = tempfile::tempdir().unwrap();

@@ -223,7 +223,7 @@ fn plan_compare_lists_every_mode_and_profile_checked_on_the_arm() {
         )
     };
     let keys: Vec<String> = rows.iter().map(key).collect();
-    let want: Vec<String> = ["stripmap", "spotlight", "sliding"]
+    let mut want: Vec<String> = ["stripmap", "spotlight", "sliding"]
         .iter()
         .flat_map(|m| {
             [
@@ -234,14 +234,25 @@ fn plan_compare_lists_every_mode_and_profile_checked_on_the_arm() {
             .map(|p| format!("{m} {p}"))
         })
         .collect();
+    want.extend(["arc", "cylinder"].map(|m| format!("{m} time-optimal horizontal")));
     assert_eq!(keys, want);
     // The suitcase's 0.58 x 0.48 m aperture: a spotlight tilts the head past the hand's
-    // limit near the top corners; a sliding one (twice the aperture) leaves the reach.
-    for r in &rows[3..] {
+    // limit near the top corners; a sliding one (twice the aperture) leaves the reach; arcs
+    // aimed at the axis never light sphere1, 14 cm off it (15.8° off the boresight at
+    // best, against the 20° horn's 10°).
+    for r in &rows[3..9] {
         assert_eq!(r["feasible"], false, "{r}");
         let why = r["refusal"].as_str().unwrap();
         assert!(
             why.contains("cannot execute this plan") && why.contains(" at ["),
+            "{why}"
+        );
+    }
+    for r in &rows[9..] {
+        assert_eq!(r["feasible"], false, "{r}");
+        let why = r["refusal"].as_str().unwrap();
+        assert!(
+            why.contains("sphere1") && why.contains("half-power beam"),
             "{why}"
         );
     }
@@ -270,7 +281,9 @@ fn plan_compare_lists_every_mode_and_profile_checked_on_the_arm() {
         text.contains("observation")
             && ["stripmap", "spotlight", "sliding"]
                 .iter()
-                .all(|m| text.matches(m).count() == 3),
+                .all(|m| text.matches(m).count() == 3)
+            && text.contains("arc ")
+            && text.contains("cylinder "),
         "{text}"
     );
 }

@@ -4,7 +4,8 @@
 //! # Trajectory
 //! The head path `p_WH(t)` of a [`Plan`] (segments and the moves between them) is sampled
 //! on a uniform grid `t_k = k Δt`, `k = 0..=⌈T/Δt⌉` (T: the plan's observation time), with
-//! the plan's fixed orientation `R_WH`. Each sample is solved by IK seeded with the
+//! the plan's orientation `R_WH` at each head position ([`Plan::R_WH_at`]: fixed in stripmap,
+//! turning in spotlight and sliding). Each sample is solved by IK seeded with the
 //! previous sample (the first with [`FeasibilityConfig::seed_q`]), so the branch is chosen
 //! by continuity. Joint rates and accelerations are finite differences on the grid:
 //!
@@ -236,7 +237,7 @@ impl JointTrajectory {
 
 /// The speed and acceleration limit of each actuated joint (rad/s, rad/s² or m/s, m/s²):
 /// the URDF's velocity limits, and `cfg.accel_limits` or velocity / [`DEFAULT_ACCEL_RAMP_S`].
-pub(crate) fn joint_limits(
+pub fn joint_limits(
     robot: &Robot,
     cfg: &FeasibilityConfig,
 ) -> Result<(Vec<f64>, Vec<f64>), FeasibilityError> {

@@ -44,8 +44,8 @@ pub use robot::{Geometry, Joint, JointKind, JointLimits, Link, Robot, Shape};
 pub use scan::plan_stripmap;
 pub use steering::{Pointing, Steering};
 pub use stripmap::{
-    LineAxis, MAX_PULSES, MAX_SLICES, Motion, Plan, PlannedPulse, Profile, SarSpec, Segment,
-    StripmapRequest,
+    LineAxis, MAX_PIVOT_RANGES, MAX_PULSES, MAX_SLICES, Motion, Plan, PlannedPulse, Profile,
+    SarSpec, Segment, StripmapRequest,
 };
 pub use time_optimal::TimeOptimalPlanner;
 pub use trapezoid::Trapezoid;

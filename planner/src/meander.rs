@@ -9,6 +9,11 @@
 //! the lines, not beyond them as in the trapezoid plan); they are oversampled, never
 //! undersampled, since speed never exceeds v_max = Δ_along · PRF anywhere on the path.
 //!
+//! In the arc modes ([`crate::steering`]) the lines are horizontal arcs of radius R about the
+//! vertical axis through the target centre, spanning the arc length L_along, one per height
+//! (one for "arc"), joined by half-turns of radius pitch/2 in the vertical plane of the arc's
+//! end tangent.
+//!
 //! # Time law
 //! TOPP-RA ([`crate::topp`]) from rest to rest along the whole path under: ṡ ≤ the cruise
 //! speed (v_max or the requested speed), and the carrier's limits ([`PathLimits`]): a head
@@ -112,25 +117,16 @@ pub(crate) fn meander(
     smp: &Sampling,
     axis: LineAxis,
 ) -> Result<Meander, PlanError> {
+    if req.steering.is_circular() {
+        return arcs(req, smp);
+    }
     let (e_along, e_across) = match axis {
         LineAxis::Horizontal => (Vec3::y(), Vec3::z()),
         LineAxis::Vertical => (Vec3::z(), Vec3::y()),
     };
     let (along_k, across_k) = (axis.along(), 1 - axis.along());
     let (along, across) = (smp.ap[along_k], smp.ap[across_k]);
-    let lines = rules::slice_count(across, smp.spacing[across_k]);
-    if lines as f64 > MAX_SLICES {
-        return Err(PlanError::TooLarge {
-            what: "slices",
-            value: lines as f64,
-            limit: MAX_SLICES,
-        });
-    }
-    let pitch = if lines > 1 {
-        across / (lines - 1) as f64
-    } else {
-        0.0
-    };
+    let (lines, pitch) = lines_across(across, smp.spacing[across_k])?;
     let c = req.target_center_W - Vec3::x() * smp.r;
     let mut path = HeadPath::new();
     for i in 0..lines {
@@ -147,6 +143,62 @@ pub(crate) fn meander(
                 radius_m: 0.5 * pitch,
                 u: e_along * dir,
                 v: e_across,
+                start_rad: -FRAC_PI_2,
+                sweep_rad: PI,
+            });
+        }
+    }
+    Ok(Meander {
+        path,
+        lines,
+        pitch_m: pitch,
+    })
+}
+
+/// How many lines cover `across` (m) at most `spacing` (m) apart, both edges flown, and
+/// their pitch (m; 0 for one line).
+fn lines_across(across: f64, spacing: f64) -> Result<(usize, f64), PlanError> {
+    let lines = rules::slice_count(across, spacing);
+    if lines as f64 > MAX_SLICES {
+        return Err(PlanError::TooLarge {
+            what: "slices",
+            value: lines as f64,
+            limit: MAX_SLICES,
+        });
+    }
+    let pitch = if lines > 1 {
+        across / (lines - 1) as f64
+    } else {
+        0.0
+    };
+    Ok((lines, pitch))
+}
+
+/// The arcs of the arc modes (module docs): arc i at height `z_c − L_z/2 + i · pitch`, from
+/// φ = ∓span/2 to ±span/2 about the axis (φ = 0 in front of the target, at −x), alternating.
+fn arcs(req: &StripmapRequest, smp: &Sampling) -> Result<Meander, PlanError> {
+    let (span, height) = (smp.ap[0] / smp.r, smp.ap[1]);
+    let (lines, pitch) = lines_across(height, smp.spacing[1])?;
+    let c = req.target_center_W;
+    let mut path = HeadPath::new();
+    for i in 0..lines {
+        let dir = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let arc = Piece::Arc {
+            center: c + Vec3::z() * (-0.5 * height + i as f64 * pitch),
+            radius_m: smp.r,
+            u: -Vec3::x(),
+            v: Vec3::y(),
+            start_rad: -dir * 0.5 * span,
+            sweep_rad: dir * span,
+        };
+        path.push(arc);
+        if i + 1 < lines {
+            let (end, tangent, _) = arc.at(arc.length_m());
+            path.push(Piece::Arc {
+                center: end + Vec3::z() * (0.5 * pitch),
+                radius_m: 0.5 * pitch,
+                u: tangent,
+                v: Vec3::z(),
                 start_rad: -FRAC_PI_2,
                 sweep_rad: PI,
             });
@@ -203,9 +255,17 @@ pub(crate) fn time_optimal_plan(
     smp: &Sampling,
     limits: &dyn PathLimits,
 ) -> Result<Plan, PlanError> {
-    let axes = match req.lines {
-        Some(a) => vec![a],
-        None => vec![LineAxis::Horizontal, LineAxis::Vertical],
+    let axes = match (req.lines, req.steering.is_circular()) {
+        (Some(LineAxis::Vertical), true) => {
+            return Err(PlanError::OutOfRange {
+                name: "lines",
+                value: f64::NAN,
+                reason: "an arc mode flies horizontal arcs: drop lines or set \"horizontal\"",
+            });
+        }
+        (_, true) => vec![LineAxis::Horizontal],
+        (Some(a), false) => vec![a],
+        (None, false) => vec![LineAxis::Horizontal, LineAxis::Vertical],
     };
     let mut best: Option<Plan> = None;
     let mut first_err = None;
@@ -326,7 +386,6 @@ fn pulses(timed: &TimedPath, prf: f64, ticks: usize) -> Vec<PlannedPulse> {
 fn segments(timed: &TimedPath, pulses: &[PlannedPulse], lines: usize) -> Vec<Segment> {
     (0..lines)
         .map(|i| {
-            let piece = &timed.path.pieces()[2 * i];
             let (s0, s1) = (
                 timed.path.piece_start_m(2 * i),
                 timed.path.piece_start_m(2 * i + 1),
@@ -334,10 +393,8 @@ fn segments(timed: &TimedPath, pulses: &[PlannedPulse], lines: usize) -> Vec<Seg
             let (t0, t1) = (timed.law.time_at_s(s0), timed.law.time_at_s(s1));
             let first = pulses.partition_point(|p| p.segment < i);
             let count = pulses[first..].partition_point(|p| p.segment == i);
-            let (a, b) = match *piece {
-                Piece::Line { from, to } => (from, to),
-                Piece::Arc { .. } => (Vec3::zeros(), Vec3::zeros()),
-            };
+            let piece = &timed.path.pieces()[2 * i];
+            let (a, b) = (piece.at(0.0).0, piece.at(piece.length_m()).0);
             Segment {
                 index: i,
                 start_m: a.into(),

@@ -77,6 +77,16 @@ pub fn sliding_angular_aperture_rad(beamwidth_rad: f64, range_m: f64, pivot_rang
     beamwidth_rad * pivot_range_m / (pivot_range_m - range_m)
 }
 
+/// Largest spacing along an arc of radius `R` (m) about a target of radius `ρ` (m, < R)
+/// at the arc's centre: `R Δφ` with `Δφ = λ_min (R − ρ) / (4 R ρ)` (m), i.e.
+/// `λ_min (R − ρ) / 4ρ`. A point at distance ρ from the axis changes its two-way path by at
+/// most `2 R ρ / (R − ρ)` per radian of arc; half a wavelength of phase per sample is
+/// Nyquist. The far-field limit `Δφ = λ_min / 4ρ` is the circular-SAR rule (Soumekh 1999,
+/// §5).
+pub fn arc_nyquist_spacing_m(wavelength_min_m: f64, radius_m: f64, target_radius_m: f64) -> f64 {
+    wavelength_min_m * (radius_m - target_radius_m) / (4.0 * target_radius_m)
+}
+
 /// Number of height slices that cover a vertical aperture `L_y` (m) with pitch no wider
 /// than `Δ_y` (m): `ceil(L_y / Δ_y) + 1` (both edges scanned).
 pub fn slice_count(aperture_m: f64, spacing_m: f64) -> usize {

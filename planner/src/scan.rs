@@ -14,6 +14,11 @@ use crate::stripmap::{Plan, Profile, StripmapRequest, sampling, trapezoid_plan};
 pub fn plan_stripmap(req: &StripmapRequest) -> Result<Plan, PlanError> {
     let smp = sampling(req)?;
     match req.profile {
+        Profile::Trapezoid if req.steering.is_circular() => Err(crate::PlanError::OutOfRange {
+            name: "profile",
+            value: f64::NAN,
+            reason: "the trapezoid plan flies straight lines: an arc mode is time-optimal",
+        }),
         Profile::Trapezoid => trapezoid_plan(req, &smp),
         Profile::TimeOptimal => {
             let limits = CartesianLimits {

@@ -18,6 +18,21 @@
 //!   footprint-velocity factor), and an aperture of `(D + 2 R tan(Θ/2)) ρ/(ρ − R)` gives
 //!   every point of the target extent D that angle. ρ → ∞ is stripmap, ρ = R spotlight.
 //!
+//! Two modes leave the plane (the paper's future work, "non-linear trajectories around a
+//! target"): the head flies horizontal arcs of radius R about the vertical axis through the
+//! target centre, its boresight level and on the axis:
+//!
+//! - **arc**: one arc at the target centre's height; the target is seen over the arc's
+//!   span Δφ, `δ = λ_c / (4 sin(Δφ/2))` across (the spotlight rule, exact for a circle);
+//! - **cylinder**: arcs at several heights, a vertical Nyquist pitch apart, for 3-D imaging;
+//!   vertically the beam stays level, so the height resolution follows stripmap's rule.
+//!
+//! Along an arc the sampling rule is one of angle: a point at distance ρ from the axis
+//! changes its two-way path by at most `2 R ρ / (R − ρ)` per radian of φ, so pulses must be
+//! at most `Δφ = λ_min (R − ρ) / (4 R ρ)` apart ([`crate::rules::arc_nyquist_spacing_m`]:
+//! the circular-SAR rule `λ_min / 4ρ` of Soumekh, *Synthetic Aperture Radar Signal
+//! Processing*, 1999, §5, with the near-field factor).
+//!
 //! The head frame follows [`R_W_upright`]: the baseline stays horizontal while the
 //! boresight turns, rolled by the polarisation's head roll about the boresight.
 
@@ -38,6 +53,10 @@ pub enum Steering {
         /// Distance ρ from the aperture plane to the pivot, along +x (m, > the standoff).
         pivot_range_m: f64,
     },
+    /// One horizontal arc about the target's vertical axis, the boresight level on it.
+    Arc,
+    /// Horizontal arcs at several heights, the boresight level on the axis.
+    Cylinder,
 }
 
 impl Steering {
@@ -47,7 +66,14 @@ impl Steering {
             Steering::Stripmap => "stripmap",
             Steering::Spotlight => "spotlight",
             Steering::Sliding { .. } => "sliding",
+            Steering::Arc => "arc",
+            Steering::Cylinder => "cylinder",
         }
+    }
+
+    /// True for the modes that fly arcs about the target's axis.
+    pub fn is_circular(self) -> bool {
+        matches!(self, Steering::Arc | Steering::Cylinder)
     }
 }
 
@@ -74,6 +100,9 @@ pub fn R_W_upright(boresight_W: &Vec3, roll_rad: f64) -> UnitQuaternion<f64> {
 pub struct Pointing {
     /// The point every boresight passes through, in W (m); `None`: fixed along +x.
     pub aim_m: Option<[f64; 3]>,
+    /// True when the aim point rises and falls with the head (the arc modes): the boresight
+    /// stays level, on the vertical axis through `aim_m`.
+    pub level: bool,
     /// Head roll about the boresight (rad).
     pub roll_rad: f64,
 }
@@ -92,18 +121,27 @@ impl Pointing {
             Steering::Sliding { pivot_range_m } => {
                 Some(target_center_W + Vec3::x() * (pivot_range_m - standoff_m))
             }
+            Steering::Arc | Steering::Cylinder => Some(*target_center_W),
         };
         Self {
             aim_m: aim.map(Into::into),
+            level: steering.is_circular(),
             roll_rad,
         }
     }
 
-    /// The boresight at head position `p_WH` (unit, W).
+    /// The boresight at head position `p_WH` (unit, W); +x for a head at the aim point
+    /// itself (no plan puts it there: the aim lies beyond the aperture plane).
     pub fn boresight_W(&self, p_WH: &Vec3) -> Vec3 {
         match self.aim_m {
             None => Vec3::x(),
-            Some(a) => (Vec3::from(a) - p_WH).normalize(),
+            Some(a) => {
+                let mut a = Vec3::from(a);
+                if self.level {
+                    a.z = p_WH.z;
+                }
+                (a - p_WH).try_normalize(1e-12).unwrap_or_else(Vec3::x)
+            }
         }
     }
 
@@ -113,11 +151,16 @@ impl Pointing {
     }
 
     /// `A(p) v`: the head's angular velocity in W (rad/s) when it moves at `v` (m/s) through
-    /// `p`, a central difference `log(R(p + h v) R(p − h v)ᵀ) / 2h`.
+    /// `p`, a central difference `log(R(p + h v̂) R(p − h v̂)ᵀ) |v| / 2h` (steps of `h`
+    /// whatever |v|: a half-turn's curvature vector is long).
     fn omega(&self, p: &Vec3, v: &Vec3) -> Vec3 {
-        let h = H_INNER_M;
-        let dR = self.R_WH(&(p + v * h)) * self.R_WH(&(p - v * h)).inverse();
-        dR.scaled_axis() / (2.0 * h)
+        let n = v.norm();
+        if n == 0.0 {
+            return Vec3::zeros();
+        }
+        let (h, u) = (H_INNER_M, v / n);
+        let dR = self.R_WH(&(p + u * h)) * self.R_WH(&(p - u * h)).inverse();
+        dR.scaled_axis() * (n / (2.0 * h))
     }
 
     /// Along a path through `p` with unit tangent `t` and curvature vector `k` (W): the

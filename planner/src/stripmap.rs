@@ -17,6 +17,9 @@ use serde::Serialize;
 
 /// Most height slices a plan may have.
 pub const MAX_SLICES: f64 = 1e5;
+/// Farthest sliding pivot, in standoffs: beyond it the beam turns by less than a
+/// thousandth of stripmap's angle, and the boresight's arithmetic loses its digits.
+pub const MAX_PIVOT_RANGES: f64 = 1000.0;
 /// Most pulses a plan may have (10 million: about 10 days at 12 Hz).
 pub const MAX_PULSES: f64 = 1e7;
 
@@ -49,7 +52,7 @@ pub struct StripmapRequest {
     /// Duration of each speed ramp (s).
     pub accel_time_s: f64,
     /// Aperture L at constant speed, [horizontal, vertical] (m); `None`: target + 2 ×
-    /// scan extension.
+    /// scan extension, stretched by ρ/(ρ − R) in sliding mode.
     pub aperture_m: Option<[f64; 2]>,
     /// Relative permittivity of the propagation medium for the sampling rule (1: air).
     pub permittivity: f64,
@@ -165,7 +168,9 @@ pub struct Plan {
     pub range_resolution_m: f64,
     /// Cross-range resolution of the mode (m): in stripmap the coarser of the aperture-
     /// and beam-limited figures below; in spotlight and sliding λ_c / (4 sin(Δθ/2)) with
-    /// the angular aperture Δθ of `angular_aperture_rad`.
+    /// the angular aperture Δθ of `angular_aperture_rad`; in the arc modes that across
+    /// (Δθ the arcs' span) and, vertically, stripmap's rule (cylinder) or the beam's
+    /// footprint 2R tan(Θ/2) (one arc: no height resolution).
     pub cross_range_resolution_m: [f64; 2],
     /// Stripmap rule λ_c / 2Θ (m).
     pub cross_range_resolution_beam_m: [f64; 2],
@@ -349,13 +354,17 @@ impl Sampling {
     }
 
     /// Coverage lower bound of a meander (s): lines needed at the Nyquist pitch × line
-    /// length / v_max along the line, the shorter of horizontal and vertical lines.
+    /// length / v_max along the line, the shorter of horizontal and vertical lines (the arc
+    /// modes fly horizontal arcs only).
     pub fn coverage_lower_bound_s(&self) -> f64 {
         let bound = |axis: LineAxis| {
             let (along, across) = (axis.along(), 1 - axis.along());
             rules::slice_count(self.ap[across], self.spacing[across]) as f64 * self.ap[along]
                 / self.v_max_along(axis)
         };
+        if self.steering.is_circular() {
+            return bound(LineAxis::Horizontal);
+        }
         bound(LineAxis::Horizontal).min(bound(LineAxis::Vertical))
     }
 
@@ -492,33 +501,52 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
     // Sliding stretches the stripmap aperture by ρ/(ρ − R) (crate::steering).
     let stretch = match req.steering {
         Steering::Sliding { pivot_range_m } => {
-            if !(pivot_range_m.is_finite() && pivot_range_m > r) {
+            if !(pivot_range_m > r && pivot_range_m <= MAX_PIVOT_RANGES * r) {
                 return Err(PlanError::OutOfRange {
                     name: "pivot_range_m",
                     value: pivot_range_m,
-                    reason: "must be finite and beyond the standoff (the target centre)",
+                    reason: "must lie beyond the standoff (the target centre) and within 1000 standoffs (beyond that it is stripmap)",
                 });
             }
             pivot_range_m / (pivot_range_m - r)
         }
-        Steering::Stripmap | Steering::Spotlight => 1.0,
+        _ => 1.0,
     };
     let ap = match req.aperture_m {
         Some(a) => [
             positive("aperture_m[0]", a[0])?,
             positive("aperture_m[1]", a[1])?,
         ],
+        // Arcs: the spotlight line's angle 2 atan((D/2 + ext)/R), as arc length.
+        None if req.steering.is_circular() => [
+            2.0 * r * ((0.5 * d[0] + ext[0]) / r).atan(),
+            d[1] + 2.0 * ext[1],
+        ],
         None => [
             (d[0] + 2.0 * ext[0]) * stretch,
             (d[1] + 2.0 * ext[1]) * stretch,
         ],
     };
+    // One arc has no height: its lines collapse to the target centre's.
+    let ap = match req.steering {
+        Steering::Arc => [ap[0], 0.0],
+        _ => ap,
+    };
     let lc = rules::wavelength_m(fc, 1.0);
     let lmin = rules::wavelength_m(fc + 0.5 * bw, req.permittivity);
-    let spacing = [
-        rules::nyquist_spacing_m(lmin, ap[0], d[0], r),
-        rules::nyquist_spacing_m(lmin, ap[1], d[1], r),
-    ];
+    let along = if req.steering.is_circular() {
+        if 0.5 * d[0] >= r {
+            return Err(PlanError::OutOfRange {
+                name: "target_size_m[0]",
+                value: d[0],
+                reason: "an arc mode needs the target inside the arc's circle (half its width below the standoff)",
+            });
+        }
+        rules::arc_nyquist_spacing_m(lmin, r, 0.5 * d[0])
+    } else {
+        rules::nyquist_spacing_m(lmin, ap[0], d[0], r)
+    };
+    let spacing = [along, rules::nyquist_spacing_m(lmin, ap[1], d[1], r)];
     let v_max = rules::max_speed_mps(spacing[0], prf);
     let speed = match req.speed_mps {
         Some(v) => {
@@ -557,20 +585,25 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
         ),
     ];
     let aperture_angle = |k: usize| rules::angular_aperture_rad(ap[k], r);
-    let angle = |k: usize| match req.steering {
-        Steering::Stripmap => th[k].min(aperture_angle(k)),
-        Steering::Spotlight => aperture_angle(k),
-        Steering::Sliding { pivot_range_m } => {
+    let angle = |k: usize| match (req.steering, k) {
+        (Steering::Stripmap, _) | (Steering::Cylinder, 1) => th[k].min(aperture_angle(k)),
+        (Steering::Spotlight, _) => aperture_angle(k),
+        (Steering::Sliding { pivot_range_m }, _) => {
             rules::sliding_angular_aperture_rad(th[k], r, pivot_range_m).min(aperture_angle(k))
         }
+        // Along an arc the angle is its span; one arc has no vertical aperture.
+        (Steering::Arc | Steering::Cylinder, 0) => ap[0] / r,
+        (Steering::Arc, _) => 0.0,
+        (Steering::Cylinder, _) => th[k].min(aperture_angle(k)),
     };
     let angle = [angle(0), angle(1)];
+    let spot = |k: usize| rules::cross_range_resolution_spotlight_m(lc, angle[k]);
     let res = match req.steering {
         Steering::Stripmap => [beam[0].max(aper[0]), beam[1].max(aper[1])],
-        Steering::Spotlight | Steering::Sliding { .. } => [
-            rules::cross_range_resolution_spotlight_m(lc, angle[0]),
-            rules::cross_range_resolution_spotlight_m(lc, angle[1]),
-        ],
+        Steering::Spotlight | Steering::Sliding { .. } => [spot(0), spot(1)],
+        Steering::Cylinder => [spot(0), beam[1].max(aper[1])],
+        // No height resolution: a point smears over the beam's vertical footprint.
+        Steering::Arc => [spot(0), rules::illuminated_length_m(r, th[1])],
     };
     Ok(Sampling {
         bw,

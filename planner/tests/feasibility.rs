@@ -305,39 +305,49 @@ fn speed_and_acceleration_limits_are_enforced() {
 // collocation excess, and never above the limit.
 #[test]
 fn a_spotlight_plan_timed_on_the_arm_flies_inside_its_limits() {
-    let r = r17();
-    let cfg = config(BASE_XYZ_M);
-    let req = StripmapRequest {
-        target_size_m: [0.20, 0.10],
-        aperture_m: Some([0.5, 0.05]),
-        profile: Profile::TimeOptimal,
-        steering: Steering::Spotlight,
-        ..suitcase_request(0.0)
-    };
-    let p = TimeOptimalPlanner::new(&r, &cfg)
-        .unwrap()
-        .plan(&req)
-        .unwrap();
-    let obstacles = vec![
-        Obstacle::cuboid("floor", [0.0, 0.0, -0.05], [4.0, 4.0, 0.1]),
-        Obstacle::cuboid("robot_table", [-0.27, 0.0, 0.095], [0.30, 0.30, 0.19]),
-    ];
-    let tr = check_plan(&r, &p, &obstacles, &cfg).unwrap();
-    let peak = tr.peak_velocity_fraction.max(tr.peak_acceleration_fraction);
-    assert!(
-        (0.88..=0.9 * 1.02).contains(&peak),
-        "peak fractions {} / {}",
-        tr.peak_velocity_fraction,
-        tr.peak_acceleration_fraction
-    );
-    let c = Vector3::new(0.845, 0.0, 0.40);
-    for (pulse, q) in p.pulse_list.iter().zip(&tr.pulse_q) {
-        let X_WH = cfg.X_WB * r.head_pose(q).unwrap();
-        assert!((X_WH.translation.vector - pulse.p_WH).norm() < 1e-9);
-        let d = X_WH.rotation * Vector3::x();
+    // The base turned too (15° of yaw), so that the base frame B differs from W: the
+    // head's turning enters the joint rates as R_BW ω′.
+    for yaw_deg in [0.0, 15.0] {
+        let r = r17();
+        let cfg = FeasibilityConfig {
+            X_WB: Isometry3::from_parts(
+                Translation3::new(BASE_XYZ_M[0], BASE_XYZ_M[1], BASE_XYZ_M[2]),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f64::to_radians(yaw_deg)),
+            ),
+            ..config(BASE_XYZ_M)
+        };
+        let req = StripmapRequest {
+            target_size_m: [0.20, 0.10],
+            aperture_m: Some([0.5, 0.05]),
+            profile: Profile::TimeOptimal,
+            steering: Steering::Spotlight,
+            ..suitcase_request(0.0)
+        };
+        let p = TimeOptimalPlanner::new(&r, &cfg)
+            .unwrap()
+            .plan(&req)
+            .unwrap();
+        let obstacles = vec![
+            Obstacle::cuboid("floor", [0.0, 0.0, -0.05], [4.0, 4.0, 0.1]),
+            Obstacle::cuboid("robot_table", [-0.27, 0.0, 0.095], [0.30, 0.30, 0.19]),
+        ];
+        let tr = check_plan(&r, &p, &obstacles, &cfg).unwrap();
+        let peak = tr.peak_velocity_fraction.max(tr.peak_acceleration_fraction);
         assert!(
-            (d - (c - pulse.p_WH).normalize()).norm() < 1e-9,
-            "boresight {d}"
+            (0.88..=0.9 * 1.02).contains(&peak),
+            "yaw {yaw_deg}°: peak fractions {} / {}",
+            tr.peak_velocity_fraction,
+            tr.peak_acceleration_fraction
         );
+        let c = Vector3::new(0.845, 0.0, 0.40);
+        for (pulse, q) in p.pulse_list.iter().zip(&tr.pulse_q) {
+            let X_WH = cfg.X_WB * r.head_pose(q).unwrap();
+            assert!((X_WH.translation.vector - pulse.p_WH).norm() < 1e-9);
+            let d = X_WH.rotation * Vector3::x();
+            assert!(
+                (d - (c - pulse.p_WH).normalize()).norm() < 1e-9,
+                "boresight {d}"
+            );
+        }
     }
 }

@@ -3,7 +3,9 @@
 //! boresight passes through the target centre (spotlight) or the pivot (sliding) with the
 //! baseline rolled as the polarisation says; the resolution reported is
 //! λ_c / (4 sin(Δθ/2)) of the angle the target is seen over; sliding stretches the default
-//! aperture by ρ / (ρ − R); a pivot not beyond the target is refused by its name.
+//! aperture by ρ / (ρ − R); a pivot not beyond the target is refused by its name; the arc
+//! modes fly level arcs R about the target's axis, looking at it, within the angular
+//! Nyquist rule, and refuse vertical lines, trapezoids and a target wider than their circle.
 #![allow(non_snake_case, clippy::unwrap_used, clippy::expect_used)]
 
 use planner::{Plan, PlanError, Profile, Steering, StripmapRequest, Vec3, plan_stripmap};
@@ -137,7 +139,7 @@ fn sliding_stretches_the_default_aperture() {
 
 #[test]
 fn a_pivot_short_of_the_target_is_refused_by_name() {
-    for rho in [0.5, 0.2, f64::NAN, f64::INFINITY] {
+    for rho in [0.5, 0.2, f64::NAN, f64::INFINITY, 600.0] {
         let e = plan_stripmap(&pair_request(
             Steering::Sliding { pivot_range_m: rho },
             Profile::TimeOptimal,
@@ -155,4 +157,87 @@ fn a_pivot_short_of_the_target_is_refused_by_name() {
             "{rho}: {e}"
         );
     }
+}
+
+/// The arc modes: arcs of radius R about the vertical axis through the target centre.
+fn arc_request(steering: Steering, height_m: f64) -> StripmapRequest {
+    StripmapRequest {
+        aperture_m: Some([0.5, height_m]),
+        ..pair_request(steering, Profile::TimeOptimal, 0.0)
+    }
+}
+
+// Every pulse on an arc is R from the axis, level, looking at it; consecutive pulses on
+// one arc are at most Δφ = λ_min (R − ρ)/(4 R ρ) apart (rules::arc_nyquist_spacing_m:
+// the two-way path of a point ρ from the axis changes by at most 2Rρ/(R − ρ) per radian);
+// the arcs are a vertical Nyquist pitch apart; one arc flies at the centre's height.
+#[test]
+fn arcs_circle_the_axis_looking_at_it_within_the_angular_nyquist_rule() {
+    let c = Vec3::new(0.845, 0.0, 0.40);
+    let lmin = C / 10e9;
+    let dphi = lmin * (0.5 - 0.10) / (4.0 * 0.5 * 0.10);
+    for (m, height) in [(Steering::Arc, 0.05), (Steering::Cylinder, 0.2)] {
+        let p = plan_stripmap(&arc_request(m, height)).unwrap();
+        assert_eq!(p.mode, m.name());
+        let heights: Vec<f64> = p.segments.iter().map(|s| s.start_m[2]).collect();
+        match m {
+            Steering::Arc => assert_eq!(heights, [0.40]),
+            _ => {
+                assert!(heights.len() >= 2);
+                let pitch = (heights[1] - heights[0]).abs();
+                assert!(
+                    pitch <= p.sample_spacing_m[1] * (1.0 + 1e-12),
+                    "pitch {pitch}"
+                );
+            }
+        }
+        let mut on_arc = Vec::new();
+        for q in &p.pulse_list {
+            let r = q.p_WH - c;
+            let rho = r.x.hypot(r.y);
+            if heights.iter().any(|h| (q.p_WH.z - h).abs() < 1e-9) && (rho - 0.5).abs() < 1e-9 {
+                on_arc.push(q);
+            }
+            let d = p.R_WH_at(&q.p_WH) * Vec3::x();
+            let want = Vec3::new(-r.x, -r.y, 0.0).normalize();
+            assert!((d - want).norm() < 1e-12, "{m:?}: boresight {d}");
+        }
+        assert!(on_arc.len() > p.pulse_list.len() / 2, "{m:?}");
+        for w in on_arc.windows(2) {
+            if (w[0].p_WH.z - w[1].p_WH.z).abs() < 1e-9 {
+                let angle = ((w[1].p_WH - c).y.atan2(-(w[1].p_WH - c).x)
+                    - (w[0].p_WH - c).y.atan2(-(w[0].p_WH - c).x))
+                .abs();
+                assert!(angle <= dphi * (1.0 + 1e-9), "{m:?}: {angle} > {dphi}");
+            }
+        }
+        // Across: the spotlight rule of the arcs' span, here 0.5 m / 0.5 m = 1 rad.
+        assert!((p.angular_aperture_rad[0] - 1.0).abs() < 1e-12);
+        let want = C / 8e9 / (4.0 * 0.5f64.sin());
+        assert!((p.cross_range_resolution_m[0] - want).abs() < 1e-12 * want);
+    }
+}
+
+#[test]
+fn arc_modes_refuse_what_they_cannot_fly_by_name() {
+    let e = |req: StripmapRequest| match plan_stripmap(&req).unwrap_err() {
+        PlanError::OutOfRange { name, .. } => name,
+        e => panic!("{e}"),
+    };
+    let base = arc_request(Steering::Cylinder, 0.2);
+    let vertical = StripmapRequest {
+        lines: Some(planner::LineAxis::Vertical),
+        ..base
+    };
+    assert_eq!(e(vertical), "lines");
+    let trapezoid = StripmapRequest {
+        profile: Profile::Trapezoid,
+        ..base
+    };
+    assert_eq!(e(trapezoid), "profile");
+    let wide = StripmapRequest {
+        target_size_m: [1.2, 0.1],
+        ..base
+    };
+    assert_eq!(e(wide), "target_size_m[0]");
 }

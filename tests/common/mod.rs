@@ -81,6 +81,36 @@ name = "p"
 center_m = [0.85, 0.0, 0.40]
 rcs_m2 = 0.01"#;
 
+/// `twin run SCENE --out OUT --quiet --no-rrd EXTRA...` from the repository root (files
+/// record the scene path as given).
+pub fn twin_run(scene: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    twin()
+        .current_dir(repo())
+        .arg("run")
+        .arg(scene)
+        .arg("--out")
+        .arg(out)
+        .args(["--quiet", "--no-rrd"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// `twin plan` of each scene text (written to `dir/bad.toml`) fails with exit code 2 and an
+/// error naming the file and the key paired with it.
+pub fn assert_plan_refused(dir: &Path, cases: &[(String, &str)]) {
+    for (text, key) in cases {
+        let scene = write(dir, "bad.toml", text);
+        let o = twin().arg("plan").arg(&scene).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{key}: {err}");
+        assert!(
+            err.contains("bad.toml:") && err.contains(key),
+            "{key}: {err}"
+        );
+    }
+}
+
 /// Write `text` to `dir/name` and return the path.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);

@@ -40,13 +40,26 @@ const MOTIONS: [(ProfileKey, LinesKey); 3] = [
 ];
 
 /// The modes compared. A sliding candidate keeps the scene's pivot, or takes the default.
-const MODES: [Mode; 3] = [Mode::Stripmap, Mode::Spotlight, Mode::Sliding];
+const MODES: [Mode; 5] = [
+    Mode::Stripmap,
+    Mode::Spotlight,
+    Mode::Sliding,
+    Mode::Arc,
+    Mode::Cylinder,
+];
 
-/// Plan and check every candidate for `scene`.
+/// Plan and check every candidate for `scene`: each planar mode with every motion, the
+/// arc modes time-optimal along their horizontal arcs.
 pub fn compare(scene: &Scene) -> Vec<CompareRow> {
     MODES
         .iter()
-        .flat_map(|&m| MOTIONS.iter().map(move |&(p, l)| (m, p, l)))
+        .flat_map(|&m| {
+            let motions = match m {
+                Mode::Arc | Mode::Cylinder => &MOTIONS[1..2],
+                _ => &MOTIONS[..],
+            };
+            motions.iter().map(move |&(p, l)| (m, p, l))
+        })
         .map(|(mode, profile, lines)| {
             let mut s = scene.clone();
             let a = &mut s.spec.acquisition;

@@ -377,27 +377,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             compare: false,
         } => {
             let scene = Scene::load(&scene)?;
+            if scene.channels().len() > 1 {
+                return print_polarimetric_plan(&scene, json);
+            }
             let (plan, robot) = sim_core::plan_scene_with_robot(&scene)?;
             if json {
                 outln!("{}", sim_core::pretty(&plan));
             } else {
                 print_plan(&scene, &plan)?;
-                match &robot {
-                    Some(r) => {
-                        let t = &r.trajectory;
-                        outln!(
-                            "  robot                    feasible: peak joint speed {:.0} % and acceleration {:.0} % of the limits",
-                            100.0 * t.peak_velocity_fraction,
-                            100.0 * t.peak_acceleration_fraction
-                        );
-                        if let Some((d, a, b)) = &t.min_clearance {
-                            outln!("  closest approach         {:.1} mm, {a} to {b}", d * 1e3);
-                        }
-                    }
-                    None => outln!(
-                        "  robot                    none in the scene: not checked against an arm"
-                    ),
-                }
+                print_robot_check(robot.as_ref())?;
             }
             Ok(())
         }
@@ -438,56 +426,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 Err(e) if is_scene_error(&e) => return Err(e),
                 Err(e) => return Err(e.context(format!("twin run {}", scene.file.display()))),
             };
-            let m = &summary.metrics;
-            outln!(
-                "wrote {} ({} pulses, {} rig)",
-                summary.out_dir.display(),
-                summary.plan.pulses,
-                summary.rig
-            );
-            if opts.visual.file {
-                outln!(
-                    "  visual log {} (open with `rerun`)",
-                    summary.out_dir.join(sim_viz::visual::RRD_FILE).display()
-                );
+            for pass in &summary.passes {
+                print_pass(pass, opts.visual.file)?;
             }
-            for o in &m.objects {
+            if let Some(pol) = &summary.polarimetry {
                 outln!(
-                    "  {:<12} peak error {:>7} mm  {}",
-                    o.name,
-                    o.position_error_m
-                        .map_or("-".into(), |e| format!("{:.1}", e * 1e3)),
-                    if o.within_quarter_cell { "ok" } else { "OFF" }
+                    "wrote {} ({} passes, {:.1} s with {:.1} s of moves between them{})",
+                    summary.out_dir.display(),
+                    pol.passes.len(),
+                    pol.observation_time_s,
+                    pol.transition_s.iter().sum::<f64>(),
+                    if pol.pauli { "; image_pauli.png" } else { "" }
                 );
-            }
-            for p in &m.pairs {
-                outln!(
-                    "  {:<12} ~ {:<12} {:>5.1} cm apart, dip {:>6} dB  {}",
-                    p.a,
-                    p.b,
-                    p.separation_m * 100.0,
-                    p.dip_db.map_or("-".into(), |d| format!("{d:.1}")),
-                    if p.resolved {
-                        "resolved"
-                    } else {
-                        "NOT resolved"
-                    }
-                );
-            }
-            outln!("  entropy {:.3}", m.entropy);
-            if let Some(p) = &summary.pose.pose_error {
-                outln!(
-                    "  pose error (estimate - truth) RMS {:.3} mm, max per axis {:.3?} mm",
-                    p.rms_3d_m * 1e3,
-                    p.max_m.map(|v| v * 1e3)
-                );
-            }
-            if let Some(p) = &summary.pose.tracking_error {
-                outln!(
-                    "  tracking error (truth - plan) RMS {:.3} mm, max per axis {:.3?} mm",
-                    p.rms_3d_m * 1e3,
-                    p.max_m.map(|v| v * 1e3)
-                );
+                for o in &pol.objects {
+                    outln!(
+                        "  {:<12} HH/VV {:>7} dB",
+                        o.name,
+                        o.hh_over_vv_db.map_or("-".into(), |d| format!("{d:+.1}"))
+                    );
+                }
             }
             Ok(())
         }
@@ -784,6 +741,116 @@ fn print_sphere_rcs(radius_m: f64, r: &sim_core::SphereRcs) -> anyhow::Result<()
     Ok(())
 }
 
+/// The arm's check of a plan, as `twin plan` prints it.
+fn print_robot_check(robot: Option<&sim_core::RobotPlan>) -> anyhow::Result<()> {
+    match robot {
+        Some(r) => {
+            let t = &r.trajectory;
+            outln!(
+                "  robot                    feasible: peak joint speed {:.0} % and acceleration {:.0} % of the limits",
+                100.0 * t.peak_velocity_fraction,
+                100.0 * t.peak_acceleration_fraction
+            );
+            if let Some((d, a, b)) = &t.min_clearance {
+                outln!("  closest approach         {:.1} mm, {a} to {b}", d * 1e3);
+            }
+        }
+        None => outln!("  robot                    none in the scene: not checked against an arm"),
+    }
+    Ok(())
+}
+
+/// `twin plan` of a scene of several polarisations: every pass, then the totals.
+fn print_polarimetric_plan(scene: &Scene, json: bool) -> anyhow::Result<()> {
+    let pp = sim_core::polarimetry::plan_passes(scene, scene.seed())?;
+    if json {
+        outln!("{}", sim_core::pretty(&pp.json()));
+        return Ok(());
+    }
+    for pass in &pp.passes {
+        outln!("channel {}", pass.channel.name());
+        print_plan(&pass.scene, &pass.plan)?;
+        print_robot_check(pass.robot.as_ref())?;
+    }
+    let i = &pp.interleave;
+    outln!(
+        "polarimetric: {} passes, {:.1} s observed with {:.1} s of moves between them; interleaving {}",
+        pp.passes.len(),
+        pp.observation_time_s(),
+        pp.transition_s.iter().sum::<f64>(),
+        match i.roll_flip_s {
+            Some(t) if i.possible => format!(
+                "possible (a π/2 roll takes {t:.2} s, pulses {:.3} s apart)",
+                i.pulse_interval_s
+            ),
+            Some(t) => format!(
+                "not possible (a π/2 roll takes {t:.2} s, pulses {:.3} s apart)",
+                i.pulse_interval_s
+            ),
+            None => "not possible without an arm model".to_string(),
+        }
+    );
+    Ok(())
+}
+
+/// The lines `twin run` prints for one pass.
+fn print_pass(pass: &run::PassReport, rrd: bool) -> anyhow::Result<()> {
+    let m = &pass.metrics;
+    outln!(
+        "wrote {} ({} pulses, {} rig{})",
+        pass.out_dir.display(),
+        pass.plan.pulses,
+        pass.rig,
+        pass.channel
+            .map_or(String::new(), |c| format!(", channel {c}"))
+    );
+    if rrd {
+        outln!(
+            "  visual log {} (open with `rerun`)",
+            pass.out_dir.join(sim_viz::visual::RRD_FILE).display()
+        );
+    }
+    for o in &m.objects {
+        outln!(
+            "  {:<12} peak error {:>7} mm  {}",
+            o.name,
+            o.position_error_m
+                .map_or("-".into(), |e| format!("{:.1}", e * 1e3)),
+            if o.within_quarter_cell { "ok" } else { "OFF" }
+        );
+    }
+    for p in &m.pairs {
+        outln!(
+            "  {:<12} ~ {:<12} {:>5.1} cm apart, dip {:>6} dB  {}",
+            p.a,
+            p.b,
+            p.separation_m * 100.0,
+            p.dip_db.map_or("-".into(), |d| format!("{d:.1}")),
+            if p.resolved {
+                "resolved"
+            } else {
+                "NOT resolved"
+            }
+        );
+    }
+    outln!("  entropy {:.3}", m.entropy);
+    if let Some(p) = &pass.pose.pose_error {
+        outln!(
+            "  pose error (estimate - truth) RMS {:.3} mm, max per axis {:.3?} mm",
+            p.rms_3d_m * 1e3,
+            p.max_m.map(|v| v * 1e3)
+        );
+    }
+    if let Some(p) = &pass.pose.tracking_error {
+        outln!(
+            "  tracking error (truth - plan) RMS {:.3} mm, max per axis {:.3?} mm",
+            p.rms_3d_m * 1e3,
+            p.max_m.map(|v| v * 1e3)
+        );
+    }
+    Ok(())
+}
+
 fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
     let cm = |v: f64| v * 100.0;
     let mm = |v: f64| v * 1000.0;
@@ -800,6 +867,18 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
     );
     let deg = |v: f64| v.to_degrees();
     match p.pivot_range_m {
+        _ if p.pointing.level => outln!(
+            "  cross-range resolution   {:8.2} x {:.2} cm  {} λc/(4 sin(Δφ/2)), arcs of span Δφ = {:.1}° about the target's axis; vertically {}",
+            cm(p.cross_range_resolution_m[0]),
+            cm(p.cross_range_resolution_m[1]),
+            p.mode,
+            deg(p.angular_aperture_rad[0]),
+            if p.slices > 1 {
+                "the stripmap rule"
+            } else {
+                "the beam's footprint 2R tan(Θ/2) (one arc)"
+            }
+        ),
         _ if p.pointing.aim_m.is_none() => outln!(
             "  cross-range resolution   {:8.2} x {:.2} cm  coarser of beam λc/2Θ ({:.2} x {:.2}) and aperture Rλc/2l ({:.2} x {:.2})",
             cm(p.cross_range_resolution_m[0]),

@@ -4,9 +4,10 @@ use crate::progress::Bars;
 use crate::rigs::{RunRig, load_replay, make_rig};
 use planner::Plan;
 use radar_model::metrics::Metrics;
+use sim_core::polarimetry::{self, PolarimetrySummary};
 use sim_core::{
-    ExecuteOptions, FormedImage, LiveImage, PoseReport, RunError, Scene, Staging, execute_planned,
-    plan_scene_with_robot, stage_outputs,
+    ExecuteOptions, FormedImage, LiveImage, PoseReport, RunError, RunProducts, Scene, Staging,
+    execute_planned, plan_scene_with_robot, stage_outputs,
 };
 use sim_viz::visual::{self, VisualSinks};
 use std::path::{Path, PathBuf};
@@ -29,10 +30,12 @@ pub struct RunOptions {
     pub live_image_every: Option<usize>,
 }
 
-/// What a finished run reports.
+/// What one pass of a finished run reports.
 #[derive(Debug, Clone)]
-pub struct RunSummary {
-    /// Where the files are.
+pub struct PassReport {
+    /// The polarimetric channel, in a run of several; `None` for a single-channel run.
+    pub channel: Option<&'static str>,
+    /// Where its files are.
     pub out_dir: PathBuf,
     /// The plan.
     pub plan: Plan,
@@ -44,9 +47,25 @@ pub struct RunSummary {
     pub pose: PoseReport,
 }
 
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    /// Where the files are.
+    pub out_dir: PathBuf,
+    /// Each pass: one, or one per polarimetric channel.
+    pub passes: Vec<PassReport>,
+    /// The polarimetric summary (`polarimetry.json`) of a run of several channels.
+    pub polarimetry: Option<PolarimetrySummary>,
+}
+
 /// Run a scene end to end and write its outputs: the files are staged and moved into place
-/// when every one is written.
+/// when every one is written. A scene of several polarisations flies one pass per channel,
+/// each into its own sub-folder, then combines them (`polarimetry.json`, `pauli.npy`,
+/// `image_pauli.png`).
 pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    if scene.channels().len() > 1 {
+        return run_polarimetric(scene, opts);
+    }
     // A scene the planner refuses touches no file.
     let (plan, robot) = plan_scene_with_robot(scene)?;
     // A replay is read and checked whole before any file is touched; it keeps the seed
@@ -62,11 +81,44 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
             (make_rig(*arg, scene, &plan, robot.as_ref(), seed)?, seed)
         }
     };
-    let out_dir = opts
-        .out_dir
+    let staging = Staging::new(&out_dir(scene, opts)).map_err(RunError::from)?;
+    let products = run_pass(scene, plan, robot, rig.as_mut(), seed, &staging, opts)?;
+    let out_dir = staging.commit().map_err(RunError::from)?;
+    Ok(RunSummary {
+        passes: vec![report(None, out_dir.clone(), products)],
+        out_dir,
+        polarimetry: None,
+    })
+}
+
+fn out_dir(scene: &Scene, opts: &RunOptions) -> PathBuf {
+    opts.out_dir
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scene.spec.name));
-    let staging = Staging::new(&out_dir).map_err(RunError::from)?;
+        .unwrap_or_else(|| Path::new("out").join(&scene.spec.name))
+}
+
+fn report(channel: Option<&'static str>, out_dir: PathBuf, p: RunProducts) -> PassReport {
+    PassReport {
+        channel,
+        out_dir,
+        rig: p.acq.rig.clone(),
+        plan: p.plan,
+        metrics: p.metrics,
+        pose: p.pose,
+    }
+}
+
+/// One pass into `staging`: the rig's acquisition, the image, the metrics, every file and
+/// the visual log.
+fn run_pass(
+    scene: &Scene,
+    plan: Plan,
+    robot: Option<sim_core::RobotPlan>,
+    rig: &mut dyn sim_core::Rig,
+    seed: u64,
+    staging: &Staging,
+    opts: &RunOptions,
+) -> anyhow::Result<RunProducts> {
     // The recording lands with the other files (staged); streams need no staging. The
     // scene goes out at once, so a spawned or connected viewer shows it while the rig runs.
     let rrd = staging.path(visual::RRD_FILE);
@@ -92,7 +144,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
         scene,
         plan,
         robot,
-        rig.as_mut(),
+        rig,
         ExecuteOptions {
             seed,
             progress: &bars,
@@ -102,18 +154,88 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     if let Some(e) = live_err {
         return Err(e.into());
     }
-    stage_outputs(&products, &staging)?;
-    sim_viz::stage_pngs(scene, &products, &staging)?;
+    stage_outputs(&products, staging)?;
+    sim_viz::stage_pngs(scene, &products, staging)?;
     if let Some(rec) = rec {
         visual::log_results(&rec, scene, &products)?;
         visual::close(rec)?;
     }
+    Ok(products)
+}
+
+/// Every channel of `scene` (sim_core::polarimetry): all passes planned and checked
+/// before any file is touched, each flown into its own sub-folder (a complete run folder
+/// of its single-channel scene), then the Pauli image and `polarimetry.json`.
+fn run_polarimetric(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
+    let arg = match &opts.rig {
+        RunRig::Sim(arg) => *arg,
+        RunRig::Replay(_) => {
+            return Err(scene
+                .error(
+                    "radar.polarisations",
+                    "a replay re-images one recorded pass: replay a channel's folder with a single-channel scene (polarisation = \"HH\", ...)",
+                )
+                .into());
+        }
+    };
+    let seed = opts.seed.unwrap_or_else(|| scene.seed());
+    let pp = polarimetry::plan_passes(scene, seed)?;
+    let staging = Staging::new(&out_dir(scene, opts)).map_err(RunError::from)?;
+    let mut done = Vec::with_capacity(pp.passes.len());
+    for pass in &pp.passes {
+        let sub = Staging::new(&staging.path(pass.channel.name())).map_err(RunError::from)?;
+        let mut rig = make_rig(arg, &pass.scene, &pass.plan, pass.robot.as_ref(), pass.seed)?;
+        let products = run_pass(
+            &pass.scene,
+            pass.plan.clone(),
+            pass.robot.clone(),
+            rig.as_mut(),
+            pass.seed,
+            &sub,
+            opts,
+        )?;
+        sub.commit().map_err(RunError::from)?;
+        done.push(products);
+    }
+    let images: Vec<_> = pp
+        .passes
+        .iter()
+        .zip(&done)
+        .map(|(p, d)| (p.channel, &d.formed))
+        .collect();
+    let pauli = polarimetry::pauli(&images)?;
+    if let Some(p) = &pauli {
+        p.write_npy(&staging.path(PAULI_NPY))
+            .map_err(RunError::from)?;
+        sim_viz::png::write_pauli_png(
+            p,
+            &done[0].object_markers(),
+            &scene.spec.name,
+            &staging.path(PAULI_PNG),
+        )?;
+    }
+    let metrics: Vec<&Metrics> = done.iter().map(|d| &d.metrics).collect();
+    let summary = PolarimetrySummary::new(&pp, &metrics, pauli.is_some());
+    staging
+        .write_text(POLARIMETRY_JSON, &sim_core::pretty(&summary))
+        .map_err(RunError::from)?;
     let out_dir = staging.commit().map_err(RunError::from)?;
+    let passes = pp
+        .passes
+        .iter()
+        .zip(done)
+        .map(|(p, d)| report(Some(p.channel.name()), out_dir.join(p.channel.name()), d))
+        .collect();
     Ok(RunSummary {
         out_dir,
-        rig: products.acq.rig.clone(),
-        plan: products.plan,
-        metrics: products.metrics,
-        pose: products.pose,
+        passes,
+        polarimetry: Some(summary),
     })
 }
+
+/// The polarimetric run's summary file.
+pub const POLARIMETRY_JSON: &str = "polarimetry.json";
+/// The Pauli magnitudes, float32 (3, image shape): |HH − VV|/√2, √2|HV|, |HH + VV|/√2.
+pub const PAULI_NPY: &str = "pauli.npy";
+/// The Pauli image: red |HH − VV|, green |HV|, blue |HH + VV|.
+pub const PAULI_PNG: &str = "image_pauli.png";

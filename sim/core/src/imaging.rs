@@ -102,11 +102,14 @@ pub fn metric_objects(scene: &Scene, plan: &Plan) -> Vec<MetricObject> {
         .collect()
 }
 
-/// The metrics settings of a plan: the resolution cell is the coarser cross-range
-/// resolution.
+/// The metrics settings of a plan: the resolution cell is the finer cross-range
+/// resolution, so an object's peak is looked for within a quarter of the sharpest cell (a
+/// steered or arc plan resolves 2 cm across and 19 cm in height: a quarter of the coarser
+/// would take a neighbour 5 cm away for the object's own peak). Equal for the shipped
+/// stripmap scenes, whose beams are round.
 pub fn metrics_config(plan: &Plan) -> MetricsConfig {
     MetricsConfig {
-        resolution_cell_m: plan.cross_range_resolution_m[0].max(plan.cross_range_resolution_m[1]),
+        resolution_cell_m: plan.cross_range_resolution_m[0].min(plan.cross_range_resolution_m[1]),
         ..MetricsConfig::default()
     }
 }

@@ -20,6 +20,7 @@ mod imaging;
 pub mod npy;
 mod output;
 mod plan;
+pub mod polarimetry;
 mod progress;
 mod rcs;
 mod recording;

@@ -26,7 +26,7 @@ pub fn stripmap_request(scene: &Scene) -> StripmapRequest {
         accel_time_s: s.acquisition.accel_time_s,
         aperture_m: s.acquisition.aperture_m,
         permittivity: s.acquisition.permittivity.unwrap_or(1.0),
-        head_roll_rad: s.radar.polarisation.head_roll_rad(),
+        head_roll_rad: scene.polarisation().head_roll_rad(),
         profile: match (s.acquisition.profile, s.imaging.algorithm) {
             (Some(ProfileKey::Trapezoid), _) | (None, Algorithm::Rma) => Profile::Trapezoid,
             (Some(ProfileKey::TimeOptimal), _) | (None, Algorithm::Backprojection) => {
@@ -50,6 +50,8 @@ pub fn steering(scene: &Scene) -> Steering {
         Mode::Sliding => Steering::Sliding {
             pivot_range_m: a.pivot_range_m.unwrap_or(2.0 * a.standoff_m),
         },
+        Mode::Arc => Steering::Arc,
+        Mode::Cylinder => Steering::Cylinder,
     }
 }
 
@@ -57,7 +59,7 @@ pub fn steering(scene: &Scene) -> Steering {
 /// upright; a head rolled by 90° (H transmit) swaps them.
 pub fn world_beamwidths_rad(scene: &Scene) -> [f64; 2] {
     let b = scene.spec.radar.beamwidth_deg;
-    let roll = scene.spec.radar.polarisation.head_roll_rad();
+    let roll = scene.polarisation().head_roll_rad();
     if roll.sin().abs() > 0.5 {
         [b[1].to_radians(), b[0].to_radians()]
     } else {
@@ -114,7 +116,8 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
         ),
         PlanError::OutOfRange { name, .. } => {
             let key = match *name {
-                "standoff_m" | "accel_time_s" | "permittivity" | "pivot_range_m" => {
+                "standoff_m" | "accel_time_s" | "permittivity" | "pivot_range_m" | "profile"
+                | "lines" => {
                     format!("acquisition.{name}")
                 }
                 n if n.starts_with("aperture_m") => format!("acquisition.{n}"),
@@ -130,7 +133,8 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
 /// (m, W): in stripmap straight in front of it at the standoff; in spotlight the aperture
 /// centre (every object is seen over the whole aperture); in sliding the point of the
 /// aperture plane on the line from the pivot through the object (where the beam's centre
-/// crosses it), or the aperture centre for an object at the pivot's depth.
+/// crosses it), clamped to the aperture, or the aperture centre for an object at the pivot's
+/// depth.
 pub fn viewpoint_W(plan: &Plan, anchor_W: &Vec3) -> Vec3 {
     let centre = plan.aperture_center_W();
     match (plan.pointing.aim_m, plan.pivot_range_m) {
@@ -142,7 +146,15 @@ pub fn viewpoint_W(plan: &Plan, anchor_W: &Vec3) -> Vec3 {
             if depth.abs() < 1e-6 {
                 return centre;
             }
-            a + (anchor_W - a) * ((centre.x - a.x) / depth)
+            // On the aperture: an object near the pivot's depth or far off the axis is
+            // seen from the aperture's edge, not from beyond it.
+            let p = a + (anchor_W - a) * ((centre.x - a.x) / depth);
+            let half = [0.5 * plan.aperture_m[0], 0.5 * plan.aperture_m[1]];
+            Vec3::new(
+                centre.x,
+                p.y.clamp(centre.y - half[0], centre.y + half[0]),
+                p.z.clamp(centre.z - half[1], centre.z + half[1]),
+            )
         }
     }
 }

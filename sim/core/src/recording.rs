@@ -96,7 +96,21 @@ pub struct Recording {
     /// Extent of the imaged area along world y and z (m): `plan.json`'s
     /// `target_size_m`, a CPHD file's `SceneCoordinates/ImageArea`; `None` if not known.
     pub area_m: Option<[f64; 2]>,
+    /// The acquisition mode it was recorded in ("stripmap", "spotlight", "sliding"):
+    /// `plan.json`'s `mode`, a CPHD file's `RadarMode/ModeType`; `None` if not known.
+    pub mode: Option<String>,
 }
+
+/// The CPHD `RadarMode/ModeType` of an acquisition mode (the arcs keep the beam on the
+/// target: SPOTLIGHT); read back, the first mode of a type (a twin file also says
+/// `twin.mode`).
+pub(crate) const CPHD_MODES: [(&str, &str); 5] = [
+    ("stripmap", "STRIPMAP"),
+    ("spotlight", "SPOTLIGHT"),
+    ("sliding", "DYNAMIC STRIPMAP"),
+    ("arc", "SPOTLIGHT"),
+    ("cylinder", "SPOTLIGHT"),
+];
 
 /// The keys of `acquisition.json` a replay reads.
 #[derive(Deserialize)]
@@ -118,6 +132,7 @@ struct AcquisitionFile {
 struct PlanFile {
     target_center_m: [f64; 3],
     target_size_m: [f64; 2],
+    mode: Option<String>,
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(file: &Path) -> Result<(T, String), RecordingError> {
@@ -292,6 +307,7 @@ impl Recording {
                 .iter()
                 .all(|d| d.is_finite())
                 .then_some(plan.target_size_m),
+            mode: plan.mode,
         })
     }
 
@@ -324,6 +340,19 @@ impl Recording {
                     format!("the recording's radar has {got} Hz, the scene's {want} Hz"),
                 ));
             }
+        }
+        // The orientation a replay delivers is the plan's (files keep none): the modes
+        // must agree.
+        if let Some(m) = &self.mode
+            && *m != plan.mode
+        {
+            return Err(mismatch(
+                "acquisition.mode",
+                format!(
+                    "the recording was made in {m} mode, the scene plans {}",
+                    plan.mode
+                ),
+            ));
         }
         if scene.spec.imaging.algorithm == Algorithm::Rma
             && self.pulses.len() != plan.pulse_list.len()

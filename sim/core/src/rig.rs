@@ -316,7 +316,7 @@ impl IdealRig {
         Ok(Self {
             radar: echo_model(scene, plan)?,
             head: scene.head_geometry(),
-            cross_polarised: scene.spec.radar.polarisation.is_cross(),
+            cross_polarised: scene.polarisation().is_cross(),
             seed,
         })
     }

@@ -96,6 +96,16 @@ impl Polarisation {
     pub fn is_cross(self) -> bool {
         matches!(self, Polarisation::HV | Polarisation::VH)
     }
+
+    /// "VV", "HH", "HV" or "VH".
+    pub fn name(self) -> &'static str {
+        match self {
+            Polarisation::VV => "VV",
+            Polarisation::HH => "HH",
+            Polarisation::HV => "HV",
+            Polarisation::VH => "VH",
+        }
+    }
 }
 
 /// `[radar]`.
@@ -113,8 +123,11 @@ pub struct RadarSection {
     pub beamwidth_deg: [f64; 2],
     /// Distance between the Tx and Rx phase centres (m).
     pub tx_rx_offset_m: f64,
-    /// "VV", "HH", "HV" or "VH".
-    pub polarisation: Polarisation,
+    /// One channel: "VV", "HH", "HV" or "VH". Give this or `polarisations`.
+    pub polarisation: Option<Polarisation>,
+    /// Several channels, one pass each (the head rolled, the Rx horn turned for a cross
+    /// channel, between passes), e.g. `["VV", "HH", "HV"]`.
+    pub polarisations: Option<Vec<Polarisation>>,
     /// Single-pulse SNR after range compression (rectangular window) of a 1 m² point
     /// scatterer at the target centre on boresight at the standoff (dB).
     pub snr_db: f64,
@@ -133,13 +146,18 @@ pub enum Mode {
     /// Boresight through a pivot `pivot_range_m` beyond the aperture plane, behind the
     /// target centre: between stripmap and spotlight.
     Sliding,
+    /// One horizontal arc of radius `standoff_m` about the target's vertical axis, the
+    /// boresight level on the axis.
+    Arc,
+    /// Horizontal arcs at several heights about the target's axis: 3-D imaging.
+    Cylinder,
 }
 
 /// `[acquisition]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AcquisitionSection {
-    /// "stripmap", "spotlight" or "sliding".
+    /// "stripmap", "spotlight", "sliding", "arc" or "cylinder".
     pub mode: Mode,
     /// Sliding only: distance from the aperture plane to the beam's pivot, beyond the
     /// standoff (m); default twice the standoff (a point is seen over twice the beamwidth).
@@ -151,7 +169,7 @@ pub struct AcquisitionSection {
     /// Duration of each speed ramp (s).
     pub accel_time_s: f64,
     /// Aperture at constant speed [horizontal, vertical] (m); default: target size plus the
-    /// scan extension on each side.
+    /// scan extension on each side, stretched by ρ/(ρ − R) in sliding mode.
     #[serde(default, deserialize_with = "exact::opt")]
     pub aperture_m: Option<[f64; 2]>,
     /// Relative permittivity of the medium for the sampling rule (default 1, air).
@@ -215,6 +233,8 @@ impl Mode {
             Mode::Stripmap => "stripmap",
             Mode::Spotlight => "spotlight",
             Mode::Sliding => "sliding",
+            Mode::Arc => "arc",
+            Mode::Cylinder => "cylinder",
         }
     }
 }
@@ -867,6 +887,34 @@ impl Scene {
 
     fn validate(&self) -> Result<(), SceneError> {
         let s = &self.spec;
+        match (&s.radar.polarisation, &s.radar.polarisations) {
+            (Some(_), Some(_)) => {
+                return Err(self.error(
+                    "radar.polarisations",
+                    "give either polarisation (one channel) or polarisations (one pass each), not both",
+                ));
+            }
+            (None, None) => {
+                return Err(self.error(
+                    "radar",
+                    "missing polarisation (\"VV\", \"HH\", \"HV\" or \"VH\") or polarisations = [...]",
+                ));
+            }
+            (None, Some(list)) => {
+                if list.is_empty() {
+                    return Err(self.error("radar.polarisations", "must list at least one channel"));
+                }
+                for (i, p) in list.iter().enumerate() {
+                    if list[..i].contains(p) {
+                        return Err(self.error(
+                            "radar.polarisations",
+                            format!("{} is listed twice", p.name()),
+                        ));
+                    }
+                }
+            }
+            (Some(_), None) => {}
+        }
         let pos = |key: &str, v: f64| -> Result<(), SceneError> {
             if !v.is_finite() {
                 Err(self.error(key, format!("must be a finite number (got {v})")))
@@ -1146,12 +1194,13 @@ impl Scene {
                     "only a sliding acquisition has a pivot: set mode = \"sliding\" or drop the key",
                 ));
             }
-            if !(p.is_finite() && p > s.acquisition.standoff_m) {
+            let r = s.acquisition.standoff_m;
+            if !(p > r && p <= planner::MAX_PIVOT_RANGES * r) {
                 return Err(self.error(
                     "acquisition.pivot_range_m",
                     format!(
-                        "must be finite and beyond the standoff {} m (got {p})",
-                        s.acquisition.standoff_m
+                        "must lie beyond the standoff {r} m and within {} standoffs (got {p})",
+                        planner::MAX_PIVOT_RANGES
                     ),
                 ));
             }
@@ -1413,6 +1462,30 @@ impl Scene {
         planner::HeadGeometry {
             tx_rx_offset_m: self.spec.radar.tx_rx_offset_m,
         }
+    }
+
+    /// The channel of a single-channel scene, or the first of `polarisations`.
+    pub fn polarisation(&self) -> Polarisation {
+        let r = &self.spec.radar;
+        r.polarisation
+            .or_else(|| r.polarisations.as_ref().and_then(|p| p.first().copied()))
+            .unwrap_or(Polarisation::VV)
+    }
+
+    /// Every channel the scene asks for, in order.
+    pub fn channels(&self) -> Vec<Polarisation> {
+        let r = &self.spec.radar;
+        r.polarisations
+            .clone()
+            .unwrap_or_else(|| vec![self.polarisation()])
+    }
+
+    /// The single-channel scene of one pass: this scene with `polarisation = channel`.
+    pub fn channel_scene(&self, channel: Polarisation) -> Scene {
+        let mut s = self.clone();
+        s.spec.radar.polarisation = Some(channel);
+        s.spec.radar.polarisations = None;
+        s
     }
 
     /// Seed of the run (`--seed` wins over the file; default 0).

@@ -149,6 +149,14 @@ impl Study {
             reason: format!("cannot read the scene file: {e}"),
         })?;
         let scene = Scene::parse(path, &text)?;
+        if scene.channels().len() > 1 {
+            return Err(scene
+                .error(
+                    "radar.polarisations",
+                    "a study varies one channel: set polarisation = \"VV\" (or the channel to study)",
+                )
+                .into());
+        }
         let vary: Vec<Vary> = vary
             .iter()
             .map(|a| Vary::parse(a))

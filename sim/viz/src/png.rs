@@ -41,8 +41,25 @@ pub fn write_image_png(
     title: &str,
     path: &Path,
 ) -> Result<(), RasterError> {
-    let g = &image.grid;
-    let max = image.max().max(f32::MIN_POSITIVE);
+    write_planes_png(&[image], markers, title, path)
+}
+
+/// Render one image in the colour map, or three on one grid as red, green and blue (each in
+/// dB below the largest value of the three); 2-D as they are, 3-D as maximum projections.
+fn write_planes_png(
+    planes: &[&Image],
+    markers: &[(Vec3, String)],
+    title: &str,
+    path: &Path,
+) -> Result<(), RasterError> {
+    let Some(first) = planes.first() else {
+        return Err(RasterError::NoPanels);
+    };
+    let g = &first.grid;
+    let max = planes
+        .iter()
+        .map(|p| p.max())
+        .fold(f32::MIN_POSITIVE, f32::max);
     let range = (-PNG_DYNAMIC_RANGE_DB, 0.0);
     let label = |a: &GridAxis| format!("{} [m]", a.world.name());
     let extent = |a: &GridAxis| (a.coord(0), a.coord(a.len.saturating_sub(1)));
@@ -52,37 +69,33 @@ pub fn write_image_png(
             .map(|(p, n)| (p[hw.index()], p[vw.index()], n.clone()))
             .collect()
     };
-    if g.axes.len() == 2 {
-        let (v_ax, h_ax) = (&g.axes[0], &g.axes[1]);
-        let db = to_db(&image.values, max);
-        let m = mk(h_ax.world, v_ax.world);
-        let (hl, vl) = (label(h_ax), label(v_ax));
-        return raster::save_png(
-            &[Heatmap {
-                values_db: &db,
-                rows: v_ax.len,
-                cols: h_ax.len,
-                h_range_m: extent(h_ax),
-                v_range_m: extent(v_ax),
-                h_label: &hl,
-                v_label: &vl,
-                title,
-                db_range: range,
-                markers: &m,
-            }],
-            path,
-        );
-    }
-    // 3-D: project along the slowest axis and along the middle one.
-    let views: Vec<(Vec<f32>, [usize; 2], String)> = [0usize, 1]
-        .iter()
-        .filter(|_| g.axes.len() == 3)
-        .map(|&drop| {
-            let (v, keep) = max_projection(image, drop);
-            let t = format!("{title}: max over {}", g.axes[drop].world.name());
-            (to_db(&v, max), keep, t)
-        })
-        .collect();
+    // One view per projection (2-D: the image itself): each plane in dB, the kept axes
+    // (vertical, horizontal) and the title.
+    let views: Vec<(Vec<Vec<f32>>, [usize; 2], String)> = if g.axes.len() == 2 {
+        let db = planes.iter().map(|p| to_db(&p.values, max)).collect();
+        vec![(db, [0, 1], title.to_string())]
+    } else {
+        [0usize, 1]
+            .iter()
+            .filter(|_| g.axes.len() == 3)
+            .map(|&drop| {
+                let mut keep = [0, 0];
+                let db = planes
+                    .iter()
+                    .map(|p| {
+                        let (v, k) = max_projection(p, drop);
+                        keep = k;
+                        to_db(&v, max)
+                    })
+                    .collect();
+                (
+                    db,
+                    keep,
+                    format!("{title}: max over {}", g.axes[drop].world.name()),
+                )
+            })
+            .collect()
+    };
     let labels: Vec<(String, String, Markers)> = views
         .iter()
         .map(|(_, keep, _)| {
@@ -96,7 +109,7 @@ pub fn write_image_png(
         .map(|((db, keep, t), (hl, vl, m))| {
             let (va, ha) = (&g.axes[keep[0]], &g.axes[keep[1]]);
             Heatmap {
-                values_db: db,
+                values_db: &db[0],
                 rows: va.len,
                 cols: ha.len,
                 h_range_m: extent(ha),
@@ -106,10 +119,39 @@ pub fn write_image_png(
                 title: t,
                 db_range: range,
                 markers: m,
+                rgb_db: match db.as_slice() {
+                    [r, g, b] => Some([r.as_slice(), g.as_slice(), b.as_slice()]),
+                    _ => None,
+                },
             }
         })
         .collect();
     raster::save_png(&panels, path)
+}
+
+/// `image_pauli.png`: the Pauli decomposition (`sim_core::polarimetry`) as red `|HH − VV|`,
+/// green `|HV|`, blue `|HH + VV|`, each over [`PNG_DYNAMIC_RANGE_DB`] below the largest of
+/// the three, with the objects marked.
+pub fn write_pauli_png(
+    pauli: &sim_core::polarimetry::Pauli,
+    markers: &[(Vec3, String)],
+    name: &str,
+    path: &Path,
+) -> Result<(), PngError> {
+    let plane = |values: &Vec<f32>| Image {
+        grid: pauli.grid.clone(),
+        values: values.clone(),
+    };
+    let planes = [plane(&pauli.red), plane(&pauli.green), plane(&pauli.blue)];
+    let title = format!("{name} Pauli: R |HH-VV|, G |HV|, B |HH+VV| ({PNG_DYNAMIC_RANGE_DB} dB)");
+    write_planes_png(&[&planes[0], &planes[1], &planes[2]], markers, &title, path).map_err(
+        |source| PngError {
+            file: path
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+            source,
+        },
+    )
 }
 
 /// Why a PNG could not be written.

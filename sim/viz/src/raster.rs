@@ -81,6 +81,11 @@ pub struct Heatmap<'a> {
     /// Markers: (horizontal m, vertical m, label), drawn as white open circles with a dark
     /// outline and the label beside them. Markers outside the plot or non-finite are skipped.
     pub markers: &'a [(f64, f64, String)],
+    /// An RGB panel instead: three planes in dB, each shaped like `values_db`, drawn as the
+    /// red, green and blue intensities (black at `db_range.0`, full at `db_range.1`); the
+    /// colour bar is then a grey ramp (a channel's intensity), and `values_db` only sets
+    /// the shape.
+    pub rgb_db: Option<[&'a [f32]; 3]>,
 }
 
 /// Errors from [`render`] and [`save_png`].
@@ -437,12 +442,15 @@ fn validate(panel: &Heatmap<'_>, index: usize) -> Result<(AxisMap, AxisMap), Ras
         });
     }
     let expected = panel.rows.saturating_mul(panel.cols);
-    if panel.values_db.len() != expected {
-        return Err(RasterError::ShapeMismatch {
-            panel: index,
-            expected,
-            got: panel.values_db.len(),
-        });
+    let planes = panel.rgb_db.iter().flatten();
+    for v in std::iter::once(&panel.values_db).chain(planes) {
+        if v.len() != expected {
+            return Err(RasterError::ShapeMismatch {
+                panel: index,
+                expected,
+                got: v.len(),
+            });
+        }
     }
     let (lo, hi) = panel.db_range;
     if !(lo.is_finite() && hi.is_finite()) {
@@ -494,6 +502,8 @@ struct BarLayout {
     lo: f32,
     hi: f32,
     ticks: Vec<Tick>,
+    /// A grey ramp (an RGB panel's channel intensity) instead of the colour map.
+    grey: bool,
 }
 
 /// Placement of everything on the canvas.
@@ -578,9 +588,9 @@ fn layout(panels: &[Heatmap<'_>]) -> Result<Layout, RasterError> {
         height = height.max(top + plot_h + bottom_margin);
         group_plot_h = group_plot_h.max(plot_h);
 
-        let next_differs = panels
-            .get(i + 1)
-            .is_none_or(|n| n.db_range != panel.db_range);
+        let next_differs = panels.get(i + 1).is_none_or(|n| {
+            n.db_range != panel.db_range || n.rgb_db.is_some() != panel.rgb_db.is_some()
+        });
         if next_differs {
             let (lo, hi) = panel.db_range;
             let ticks = nice_ticks(f64::from(lo), f64::from(hi));
@@ -596,6 +606,7 @@ fn layout(panels: &[Heatmap<'_>]) -> Result<Layout, RasterError> {
                 lo,
                 hi,
                 ticks,
+                grey: panel.rgb_db.is_some(),
             });
             group_plot_h = 0;
         }
@@ -710,13 +721,33 @@ pub(crate) fn colormap(v: f32, lo: f32, hi: f32) -> Rgb<u8> {
     Rgb(VIRIDIS.get(index).copied().unwrap_or(VIRIDIS[last]))
 }
 
-/// Bilinearly interpolated value at fractional (row, column), after clamping samples to the
-/// colour range; falls back to the nearest sample if a contributing sample is NaN.
-fn sample(panel: &Heatmap<'_>, fr: f64, fc: f64) -> f32 {
+/// Grey level of `v` on the scale `[lo, hi]`: 0 at or below `lo`, 255 at or above `hi`;
+/// NaN is mid-grey.
+fn intensity(v: f32, lo: f32, hi: f32) -> u8 {
+    if v.is_nan() {
+        return NAN_GREY.0[0];
+    }
+    let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+    (t * 255.0).round() as u8
+}
+
+/// The pixel colour at fractional (row, column): the colour map of `values_db`, or the
+/// three planes of an RGB panel as intensities.
+fn colour_at(panel: &Heatmap<'_>, fr: f64, fc: f64) -> Rgb<u8> {
+    let (lo, hi) = panel.db_range;
+    match panel.rgb_db {
+        None => colormap(sample(panel, panel.values_db, fr, fc), lo, hi),
+        Some(planes) => Rgb(planes.map(|p| intensity(sample(panel, p, fr, fc), lo, hi))),
+    }
+}
+
+/// Bilinearly interpolated value of `values` (shaped as `panel`) at fractional (row,
+/// column), after clamping samples to the colour range; falls back to the nearest sample if
+/// a contributing sample is NaN.
+fn sample(panel: &Heatmap<'_>, values: &[f32], fr: f64, fc: f64) -> f32 {
     let (lo, hi) = panel.db_range;
     let at = |r: usize, c: usize| -> f32 {
-        let v = panel
-            .values_db
+        let v = values
             .get(r.saturating_mul(panel.cols).saturating_add(c))
             .copied()
             .unwrap_or(f32::NAN);
@@ -824,8 +855,7 @@ fn draw_panel(root: &Area<'_>, panel: &Heatmap<'_>, lay: &PanelLayout) -> Result
     );
     let inner = canvas(w, hgt, |area| {
         blit(area, (0, 0), (plot.w, plot.h), |x, y| {
-            let (fr, fc) = (frs[y as usize], fcs[x as usize]);
-            colormap(sample(panel, fr, fc), panel.db_range.0, panel.db_range.1)
+            colour_at(panel, frs[y as usize], fcs[x as usize])
         })?;
         draw_markers(area, panel, lay)
     })?;
@@ -977,7 +1007,13 @@ fn draw_colour_bar(root: &Area<'_>, bar: &BarLayout) -> Result<(), RasterError> 
     let line_h = text::line_height(TEXT_PX)?;
     blit(root, (r.x, r.y), (r.w, r.h), |_, y| {
         let t = 1.0 - (y as f64 + 0.5) / r.h as f64;
-        colormap((lo + t * (hi - lo)) as f32, bar.lo, bar.hi)
+        let v = (lo + t * (hi - lo)) as f32;
+        if bar.grey {
+            let g = intensity(v, bar.lo, bar.hi);
+            Rgb([g, g, g])
+        } else {
+            colormap(v, bar.lo, bar.hi)
+        }
     })?;
     frame(root, r, BLACK)?;
     let axis = AxisMap {
@@ -1090,6 +1126,7 @@ mod tests {
             title: "test",
             db_range: (-40.0, 0.0),
             markers: &[],
+            rgb_db: None,
         }
     }
 

@@ -34,7 +34,9 @@
 //! | `SIGNAL` (27, 1, I8) | 1 |
 //!
 //! XML: `CollectionID` (`CollectorName` = the rig, `CoreName` = the run folder's name,
-//! MONOSTATIC, STRIPMAP, UNCLASSIFIED; `Parameter`s `twin.seed`, and for a partial
+//! MONOSTATIC, `RadarMode/ModeType` STRIPMAP, SPOTLIGHT (spotlight and the arc modes) or
+//! DYNAMIC STRIPMAP (sliding) from the run's mode, UNCLASSIFIED; `Parameter`s `twin.seed`,
+//! `twin.mode`, and for a partial
 //! acquisition `twin.complete` = false and `twin.stop_reason`), `Global` (FX, SGN -1,
 //! `CollectionStart` 1970-01-01T00:00:00Z as the time origin since runs keep no absolute
 //! time, `TxTime1`/`TxTime2` the first and last time stamps clamped at 0, `FxBand`,
@@ -112,6 +114,7 @@ mod tests {
             ending,
             p_WSrp: Vec3::new(0.85, 0.0, 0.4),
             area_m: Some([0.4, 0.3]),
+            mode: Some("spotlight".into()),
         }
     }
 
@@ -167,6 +170,7 @@ mod tests {
         assert_eq!(back.waveform.start_frequency_hz, 6e9);
         assert!((back.waveform.bandwidth_hz - 4e9).abs() <= 4e9 * 1e-15);
         assert_eq!((back.p_WSrp, back.area_m), (rec.p_WSrp, rec.area_m));
+        assert_eq!(back.mode.as_deref(), Some("spotlight"));
         for (a, b) in rec.pulses.iter().zip(&back.pulses) {
             assert_eq!((a.t_s, a.p_WTx, a.p_WRx), (b.t_s, b.p_WTx, b.p_WRx));
             for (x, y) in a.echo.iter().zip(&b.echo) {

@@ -330,8 +330,9 @@ fn metadata<'a>(file: &'a Path, bytes: &[u8], h: &Header) -> Result<Meta<'a>, Cp
     Ok(Meta { root, src })
 }
 
-/// How a twin-written file says its acquisition ended; complete for any other file.
-fn ending(m: &Meta<'_>) -> (Ending, Option<u64>) {
+/// How a twin-written file says its acquisition ended (complete for any other file), its
+/// seed and its mode (`twin.mode`), where it says them.
+fn ending(m: &Meta<'_>) -> (Ending, Option<u64>, Option<String>) {
     let params: Vec<(String, String)> = find(&m.root, "CollectionID")
         .map(|c| {
             children(c)
@@ -352,7 +353,11 @@ fn ending(m: &Meta<'_>) -> (Ending, Option<u64>) {
         },
         _ => Ending::Complete,
     };
-    (ending, get("twin.seed").and_then(|s| s.parse().ok()))
+    (
+        ending,
+        get("twin.seed").and_then(|s| s.parse().ok()),
+        get("twin.mode").map(|s| s.trim().to_string()),
+    )
 }
 
 /// The image area's extent (m), when the file states it.
@@ -472,7 +477,7 @@ pub fn read(file: &Path) -> Result<Recording, CphdError> {
     let pulses = (0..a.n)
         .map(|k| pulse(&p, &a, k, sample, f64::from(sgn), &waveform))
         .collect();
-    let (ending, seed) = ending(&m);
+    let (ending, seed, twin_mode) = ending(&m);
     Ok(Recording {
         source: PathBuf::from(file),
         rig: m
@@ -485,5 +490,15 @@ pub fn read(file: &Path) -> Result<Recording, CphdError> {
         ending,
         p_WSrp: p.srp_pos[0],
         area_m: area(&m),
+        mode: twin_mode.or_else(|| {
+            m.text("CollectionID/RadarMode/ModeType")
+                .ok()
+                .and_then(|t| {
+                    crate::recording::CPHD_MODES
+                        .iter()
+                        .find(|(_, c)| *c == t.trim())
+                        .map(|(m, _)| (*m).to_string())
+                })
+        }),
     })
 }

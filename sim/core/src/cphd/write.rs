@@ -105,7 +105,11 @@ fn collection_id(x: &mut XmlOut, v: &Vectors<'_>) {
         .leaf("CollectorName", &rec.rig)
         .leaf("CoreName", &core)
         .leaf("CollectType", "MONOSTATIC");
-    x.open("RadarMode").leaf("ModeType", "STRIPMAP").close();
+    let mode = crate::recording::CPHD_MODES
+        .iter()
+        .find(|(m, _)| Some(*m) == rec.mode.as_deref())
+        .map_or("STRIPMAP", |(_, t)| t);
+    x.open("RadarMode").leaf("ModeType", mode).close();
     x.leaf("Classification", "UNCLASSIFIED")
         .leaf("ReleaseInfo", "UNRESTRICTED");
     let param = |x: &mut XmlOut, k: &str, val: &str| {
@@ -113,6 +117,9 @@ fn collection_id(x: &mut XmlOut, v: &Vectors<'_>) {
     };
     if let Some(s) = rec.seed {
         param(x, "twin.seed", &s.to_string());
+    }
+    if let Some(m) = &rec.mode {
+        param(x, "twin.mode", m);
     }
     if let Some(reason) = rec.ending.stop_reason() {
         param(x, "twin.complete", "false");

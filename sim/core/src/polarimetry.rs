@@ -1,0 +1,479 @@
+//! Polarimetry: one pass per channel of `[radar] polarisations`, the Pauli decomposition
+//! of the channels' complex images, and `polarimetry.json`.
+//!
+//! # Passes
+//! The head's sixth axis rolls both horns about the boresight: V at roll 0, H at π/2; a
+//! cross channel (HV, VH) has the Rx horn turned 90° from the Tx horn. Each channel is flown
+//! as its own pass, a complete plan of the single-channel scene ([`Scene::channel_scene`])
+//! checked on the arm, with its own seed drawn from the run's (`named_rng(seed,
+//! "polarimetric pass", k) >> 1`), so the passes' noise is independent. Between passes the arm
+//! moves rest to rest from the last pose of one pass to the first of the next, every joint
+//! under its speed and acceleration limits (or, without an arm model, the head in a
+//! straight line at the plan's speed and acceleration): [`PolarimetricPlan::transition_s`].
+//!
+//! Interleaving the channels pulse by pulse along one pass would need the head to roll π/2
+//! between two pulses. [`Interleave`] reports how long the arm's head roll takes for that
+//! (rest to rest under its limits) against the pulse interval 1/PRF; twin flies passes
+//! (the R17's roll, 2 rad/s and 4 rad/s², needs 1.29 s against 83 ms at 12 Hz).
+//!
+//! # Pauli decomposition
+//! With the scattering matrix per voxel from the co-registered complex images (the passes
+//! share the image grid), the Pauli vector is `k = (HH + VV, HH − VV, 2 HV) / √2`
+//! (Cloude & Pottier 1996; Lee & Pottier, *Polarimetric Radar Imaging*, 2009, §3.5):
+//! `|HH + VV|/√2` (odd-bounce, compact objects such as spheres), `|HH − VV|/√2` (even bounce,
+//! and an elongated object's excess along one polarisation), `√2 |HV|` (depolarising,
+//! objects at an angle). The RGB image shows them as red `|HH − VV|`, green `|HV|`, blue
+//! `|HH + VV|`, in that scaling.
+
+use crate::imaging::FormedImage;
+use crate::plan::{RobotPlan, plan_scene_with_robot};
+use crate::rng::named_rng;
+use crate::scene::{Polarisation, Scene, SceneError};
+use planner::{Plan, Trapezoid};
+use radar_model::Grid;
+use rand_core::Rng;
+use serde::Serialize;
+
+/// One pass of a polarimetric acquisition.
+#[derive(Debug, Clone)]
+pub struct Pass {
+    /// The channel.
+    pub channel: Polarisation,
+    /// The single-channel scene of the pass.
+    pub scene: Scene,
+    /// Its plan.
+    pub plan: Plan,
+    /// Its check on the arm, with a `[robot]`.
+    pub robot: Option<RobotPlan>,
+    /// Its seed.
+    pub seed: u64,
+}
+
+/// Whether the channels could be interleaved pulse by pulse (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interleave {
+    /// Rest-to-rest time of a π/2 head roll under the roll joint's limits (s); `None`
+    /// without an arm model.
+    pub roll_flip_s: Option<f64>,
+    /// Time between two pulses, 1/PRF (s).
+    pub pulse_interval_s: f64,
+    /// True when the flip fits between two pulses.
+    pub possible: bool,
+}
+
+/// Every pass of a scene, checked, with the moves between them.
+#[derive(Debug, Clone)]
+pub struct PolarimetricPlan {
+    /// The passes, in the order of `polarisations`.
+    pub passes: Vec<Pass>,
+    /// Time of the move from the end of pass k to the start of pass k + 1 (s).
+    pub transition_s: Vec<f64>,
+    /// Whether interleaving was possible.
+    pub interleave: Interleave,
+}
+
+impl PolarimetricPlan {
+    /// Every pass's observation time plus the moves between passes (s).
+    pub fn observation_time_s(&self) -> f64 {
+        self.passes
+            .iter()
+            .map(|p| p.plan.observation_time_s)
+            .chain(self.transition_s.iter().copied())
+            .sum()
+    }
+}
+
+/// One pass in `twin plan --json` of a polarimetric scene.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassPlan<'a> {
+    /// The channel.
+    pub channel: &'static str,
+    /// Its plan.
+    pub plan: &'a Plan,
+}
+
+/// `twin plan --json` of a polarimetric scene: every pass's plan and the totals.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolarimetricPlanJson<'a> {
+    /// The passes, in the order flown.
+    pub passes: Vec<PassPlan<'a>>,
+    /// The moves between passes (s).
+    pub transition_s: &'a [f64],
+    /// Every pass plus the moves between them (s).
+    pub observation_time_s: f64,
+    /// Whether the channels could have been interleaved.
+    pub interleave: Interleave,
+}
+
+impl PolarimetricPlan {
+    /// The plan as `twin plan --json` prints it.
+    pub fn json(&self) -> PolarimetricPlanJson<'_> {
+        PolarimetricPlanJson {
+            passes: self
+                .passes
+                .iter()
+                .map(|p| PassPlan {
+                    channel: p.channel.name(),
+                    plan: &p.plan,
+                })
+                .collect(),
+            transition_s: &self.transition_s,
+            observation_time_s: self.observation_time_s(),
+            interleave: self.interleave,
+        }
+    }
+}
+
+/// Plan every channel of `scene` (module docs) with the run's `seed`. The first pass that
+/// cannot be planned or flown is refused with its channel named.
+pub fn plan_passes(scene: &Scene, seed: u64) -> Result<PolarimetricPlan, SceneError> {
+    let mut passes = Vec::new();
+    for (k, channel) in scene.channels().into_iter().enumerate() {
+        let s = scene.channel_scene(channel);
+        let (plan, robot) = plan_scene_with_robot(&s).map_err(|e| SceneError {
+            reason: format!("channel {}: {}", channel.name(), e.reason),
+            ..e
+        })?;
+        // 63 bits, as a study's run seeds: a scene file's `seed` (a TOML integer) can hold it.
+        let seed = named_rng(seed, "polarimetric pass", k as u64).next_u64() >> 1;
+        passes.push(Pass {
+            channel,
+            scene: s,
+            plan,
+            robot,
+            seed,
+        });
+    }
+    let transition_s = passes
+        .windows(2)
+        .map(|w| transition_s(&w[0], &w[1]))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|reason| scene.error("robot", reason))?;
+    let interleave = interleave(scene, passes.first().and_then(|p| p.robot.as_ref()))
+        .map_err(|reason| scene.error("robot", reason))?;
+    Ok(PolarimetricPlan {
+        passes,
+        transition_s,
+        interleave,
+    })
+}
+
+/// Rest-to-rest time of a move by `distance` under a speed and an acceleration limit (s).
+fn rest_to_rest_s(distance: f64, speed: f64, accel: f64) -> f64 {
+    if distance <= 0.0 {
+        0.0
+    } else {
+        Trapezoid::new(distance, speed, accel).duration_s()
+    }
+}
+
+/// The move from the last pose of `a` to the first of `b` (s): joint by joint on the arm,
+/// the slowest joint's time; without one, the head's straight line.
+fn transition_s(a: &Pass, b: &Pass) -> Result<f64, String> {
+    match (&a.robot, &b.robot) {
+        (Some(ra), Some(rb)) => {
+            let (v, acc) = planner::feasibility::joint_limits(&ra.robot, &ra.config)
+                .map_err(|e| e.to_string())?;
+            let (Some(from), Some(to)) =
+                (ra.trajectory.samples.last(), rb.trajectory.samples.first())
+            else {
+                return Ok(0.0);
+            };
+            Ok((0..v.len())
+                .map(|j| rest_to_rest_s((to.q[j] - from.q[j]).abs(), v[j], acc[j]))
+                .fold(0.0, f64::max))
+        }
+        _ => {
+            let (Some(from), Some(to)) = (a.plan.pulse_list.last(), b.plan.pulse_list.first())
+            else {
+                return Ok(0.0);
+            };
+            Ok(rest_to_rest_s(
+                (to.p_WH - from.p_WH).norm(),
+                a.plan.speed_mps,
+                a.plan.accel_mps2,
+            ))
+        }
+    }
+}
+
+/// How long a π/2 roll of the head takes against the pulse interval.
+fn interleave(scene: &Scene, robot: Option<&RobotPlan>) -> Result<Interleave, String> {
+    let pulse_interval_s = 1.0 / scene.spec.radar.prf_hz;
+    let roll_flip_s = match robot {
+        Some(r) => {
+            let (v, acc) = planner::feasibility::joint_limits(&r.robot, &r.config)
+                .map_err(|e| e.to_string())?;
+            // The head roll is the last actuated joint (it turns the head about the
+            // boresight: planner::ik).
+            match (v.last(), acc.last()) {
+                (Some(&v), Some(&a)) => Some(rest_to_rest_s(std::f64::consts::FRAC_PI_2, v, a)),
+                _ => None,
+            }
+        }
+        None => None,
+    };
+    Ok(Interleave {
+        roll_flip_s,
+        pulse_interval_s,
+        possible: roll_flip_s.is_some_and(|t| t <= pulse_interval_s),
+    })
+}
+
+/// Why channels' images cannot be combined.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PolarimetryError {
+    /// The passes' images are not on one grid.
+    #[error(
+        "the {a} and {b} images are on different grids; polarimetric channels must share the image grid"
+    )]
+    GridMismatch {
+        /// One channel.
+        a: &'static str,
+        /// The other.
+        b: &'static str,
+    },
+}
+
+/// The Pauli magnitudes on the channels' common grid (module docs): `|HH + VV|/√2`,
+/// `|HH − VV|/√2` and `√2 |HV|` per voxel, in the grid's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pauli {
+    /// The common grid.
+    pub grid: Grid,
+    /// `|HH − VV| / √2` (red).
+    pub red: Vec<f32>,
+    /// `√2 |HV|` (green); zeros when no cross channel was flown.
+    pub green: Vec<f32>,
+    /// `|HH + VV| / √2` (blue).
+    pub blue: Vec<f32>,
+}
+
+/// The Pauli decomposition of the HH, VV and (if flown) cross images; `None` without both
+/// HH and VV. HV and VH are one channel by reciprocity: HV is used when both were flown.
+pub fn pauli(images: &[(Polarisation, &FormedImage)]) -> Result<Option<Pauli>, PolarimetryError> {
+    let find = |p: Polarisation| images.iter().find(|(c, _)| *c == p).map(|(_, i)| *i);
+    let (Some(hh), Some(vv)) = (find(Polarisation::HH), find(Polarisation::VV)) else {
+        return Ok(None);
+    };
+    let cross = find(Polarisation::HV).or_else(|| find(Polarisation::VH));
+    let grid = &hh.image.grid;
+    for (c, im) in images {
+        if im.image.grid != *grid {
+            return Err(PolarimetryError::GridMismatch {
+                a: "HH",
+                b: c.name(),
+            });
+        }
+    }
+    let s = std::f32::consts::FRAC_1_SQRT_2;
+    let (red, blue) = hh
+        .complex
+        .iter()
+        .zip(&vv.complex)
+        .map(|(h, v)| ((h - v).norm() * s, (h + v).norm() * s))
+        .unzip();
+    let green = match cross {
+        Some(x) => x
+            .complex
+            .iter()
+            .map(|c| c.norm() * std::f32::consts::SQRT_2)
+            .collect(),
+        None => vec![0.0; hh.complex.len()],
+    };
+    Ok(Some(Pauli {
+        grid: grid.clone(),
+        red,
+        green,
+        blue,
+    }))
+}
+
+/// One pass in `polarimetry.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PassSummary {
+    /// The channel, e.g. "HH".
+    pub channel: &'static str,
+    /// The pass's run folder, relative to the polarimetric one.
+    pub folder: String,
+    /// Head roll about the boresight (rad).
+    pub head_roll_rad: f64,
+    /// True when the Rx horn is turned 90° from the Tx horn.
+    pub cross_polarised: bool,
+    /// The pass's seed.
+    pub seed: u64,
+    /// The pass's observation time (s).
+    pub observation_time_s: f64,
+}
+
+/// One object's peak in each channel, in `polarimetry.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ObjectChannels {
+    /// The object.
+    pub name: String,
+    /// Its peak magnitude per channel, in the order of `passes` (image units, one scale for
+    /// every channel); `None` where the channel's metrics found no peak.
+    pub peak_value: Vec<Option<f64>>,
+    /// 20 log10(HH peak / VV peak) (dB), when both were flown: > 0 for an object stronger
+    /// with E across world z (a horizontal wire), < 0 for one stronger along it.
+    pub hh_over_vv_db: Option<f64>,
+}
+
+/// `polarimetry.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PolarimetrySummary {
+    /// The passes, in the order flown.
+    pub passes: Vec<PassSummary>,
+    /// The moves between passes (s).
+    pub transition_s: Vec<f64>,
+    /// Every pass plus the moves between them (s).
+    pub observation_time_s: f64,
+    /// Whether the channels could have been interleaved.
+    pub interleave: Interleave,
+    /// Each object's peak in each channel.
+    pub objects: Vec<ObjectChannels>,
+    /// True when `pauli.npy` and `image_pauli.png` were written (HH and VV flown).
+    pub pauli: bool,
+}
+
+impl PolarimetrySummary {
+    /// The summary of `plan`'s passes, with the metrics each produced (same order).
+    pub fn new(
+        plan: &PolarimetricPlan,
+        metrics: &[&radar_model::metrics::Metrics],
+        pauli: bool,
+    ) -> Self {
+        let passes: Vec<PassSummary> = plan
+            .passes
+            .iter()
+            .map(|p| PassSummary {
+                channel: p.channel.name(),
+                folder: p.channel.name().to_string(),
+                head_roll_rad: p.channel.head_roll_rad(),
+                cross_polarised: p.channel.is_cross(),
+                seed: p.seed,
+                observation_time_s: p.plan.observation_time_s,
+            })
+            .collect();
+        let names: Vec<String> = metrics
+            .first()
+            .map(|m| m.objects.iter().map(|o| o.name.clone()).collect())
+            .unwrap_or_default();
+        let objects = names
+            .into_iter()
+            .map(|name| {
+                let peak_value: Vec<Option<f64>> = metrics
+                    .iter()
+                    .map(|m| {
+                        m.objects
+                            .iter()
+                            .find(|o| o.name == name)
+                            .and_then(|o| o.peak_value)
+                    })
+                    .collect();
+                let at = |c: Polarisation| {
+                    plan.passes
+                        .iter()
+                        .position(|p| p.channel == c)
+                        .and_then(|k| peak_value[k])
+                };
+                let hh_over_vv_db = match (at(Polarisation::HH), at(Polarisation::VV)) {
+                    (Some(h), Some(v)) if h > 0.0 && v > 0.0 => Some(20.0 * (h / v).log10()),
+                    _ => None,
+                };
+                ObjectChannels {
+                    name,
+                    peak_value,
+                    hh_over_vv_db,
+                }
+            })
+            .collect();
+        Self {
+            passes,
+            transition_s: plan.transition_s.clone(),
+            observation_time_s: plan.observation_time_s(),
+            interleave: plan.interleave,
+            objects,
+            pauli,
+        }
+    }
+}
+
+impl Pauli {
+    /// `pauli.npy`: float32 of shape (3, image shape), the planes red, green, blue
+    /// (`|HH − VV|/√2`, `√2 |HV|`, `|HH + VV|/√2`), C order; the grid is `image.json`'s of
+    /// any pass.
+    pub fn write_npy(&self, path: &std::path::Path) -> Result<(), crate::OutputError> {
+        let mut shape = vec![3];
+        shape.extend(self.grid.shape());
+        let data: Vec<f32> = [&self.red, &self.green, &self.blue]
+            .iter()
+            .flat_map(|v| v.iter().copied())
+            .collect();
+        crate::npy::write(path, &shape, &data).map_err(|source| crate::OutputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use radar_model::{Complex32, GridAxis, WorldAxis};
+
+    fn image(values: &[Complex32]) -> FormedImage {
+        let grid = Grid::new(
+            vec![GridAxis {
+                world: WorldAxis::Y,
+                origin_m: 0.0,
+                spacing_m: 0.01,
+                len: values.len(),
+            }],
+            vec![(WorldAxis::X, 0.8), (WorldAxis::Z, 0.4)],
+        )
+        .unwrap();
+        FormedImage::from_complex(&grid, values.to_vec())
+    }
+
+    // Odd bounce (HH = VV) is all blue, even bounce (HH = −VV) all red, a cross term green;
+    // the Pauli vector keeps the span |HH|² + |VV|² + 2|HV|² (Lee & Pottier 2009, eq. 3.63).
+    #[test]
+    fn pauli_planes_keep_the_span() {
+        let c = |re: f32, im: f32| Complex32::new(re, im);
+        let hh = image(&[c(1.0, 0.0), c(1.0, 0.0), c(0.3, 0.4)]);
+        let vv = image(&[c(1.0, 0.0), c(-1.0, 0.0), c(-0.2, 0.1)]);
+        let hv = image(&[c(0.0, 0.0), c(0.0, 0.0), c(0.5, -0.5)]);
+        let p = pauli(&[
+            (Polarisation::VV, &vv),
+            (Polarisation::HH, &hh),
+            (Polarisation::HV, &hv),
+        ])
+        .unwrap()
+        .unwrap();
+        let eps = 4.0 * f32::EPSILON;
+        assert!(p.red[0].abs() < eps && (p.blue[0] - 2f32.sqrt()).abs() < eps);
+        assert!(p.blue[1].abs() < eps && (p.red[1] - 2f32.sqrt()).abs() < eps);
+        for k in 0..3 {
+            let span = hh.complex[k].norm_sqr()
+                + vv.complex[k].norm_sqr()
+                + 2.0 * hv.complex[k].norm_sqr();
+            let pauli = p.red[k].powi(2) + p.green[k].powi(2) + p.blue[k].powi(2);
+            assert!(
+                (pauli - span).abs() < eps * span.max(1.0),
+                "{k}: {pauli} vs {span}"
+            );
+        }
+    }
+
+    #[test]
+    fn pauli_needs_hh_and_vv_on_one_grid() {
+        let a = image(&[Complex32::new(1.0, 0.0); 3]);
+        let b = image(&[Complex32::new(1.0, 0.0); 4]);
+        assert_eq!(pauli(&[(Polarisation::VV, &a)]).unwrap(), None);
+        assert!(matches!(
+            pauli(&[(Polarisation::HH, &a), (Polarisation::VV, &b)]),
+            Err(PolarimetryError::GridMismatch { .. })
+        ));
+    }
+}
