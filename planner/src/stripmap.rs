@@ -183,6 +183,13 @@ pub struct Plan {
     pub angular_aperture_rad: [f64; 2],
     /// Sliding only: distance ρ from the aperture plane to the beam's pivot (m).
     pub pivot_range_m: Option<f64>,
+    /// Extent of the area whose every point the half-power beam sweeps over completely, at
+    /// the target's range (m): `L − 2R tan(Θ/2)` in stripmap, `L (1 − R/ρ) − 2R tan(Θ/2)`
+    /// in sliding (the target size for the default apertures), the beam's footprint
+    /// `2R tan(Θ/2)` about the aim in spotlight and across the arcs, `L − 2R tan(Θ/2)` up a
+    /// cylinder, the footprint for one arc; never below 0. A target larger than this has
+    /// parts seen over less than the mode's angle (coarser there), or not at all.
+    pub imaged_area_m: [f64; 2],
     /// The boresight law: the head orientation at every head position.
     pub pointing: Pointing,
     /// R tan(Θ/2) (m).
@@ -348,6 +355,22 @@ pub(crate) struct Sampling {
 }
 
 impl Sampling {
+    /// [`Plan::imaged_area_m`] of these rules (m).
+    pub fn imaged_area_m(&self) -> [f64; 2] {
+        let area = |k: usize| {
+            let (l, e) = (self.ap[k], self.ext[k]);
+            let a = match (self.steering, k) {
+                (Steering::Stripmap, _) | (Steering::Cylinder, 1) => l - 2.0 * e,
+                (Steering::Sliding { pivot_range_m }, _) => {
+                    l * (1.0 - self.r / pivot_range_m) - 2.0 * e
+                }
+                _ => 2.0 * e,
+            };
+            a.max(0.0)
+        };
+        [area(0), area(1)]
+    }
+
     /// Largest speed along lines of `axis`: Δ along them · PRF (m/s).
     pub fn v_max_along(&self, axis: LineAxis) -> f64 {
         rules::max_speed_mps(self.spacing[axis.along()], self.prf)
@@ -383,6 +406,7 @@ impl Sampling {
             cross_range_resolution_beam_m: self.beam,
             cross_range_resolution_aperture_m: self.aper,
             angular_aperture_rad: self.angle,
+            imaged_area_m: self.imaged_area_m(),
             pivot_range_m: match self.steering {
                 Steering::Sliding { pivot_range_m } => Some(pivot_range_m),
                 _ => None,

@@ -113,6 +113,9 @@ fn resolution_is_that_of_the_angle_the_target_is_seen_over() {
     }
     assert_eq!(slide.pivot_range_m, Some(rho));
     assert_eq!(spot.pivot_range_m, None);
+    // A spotlight images the beam's footprint about the centre, 2R tan(Θ/2).
+    let footprint = 2.0 * 0.5 * 10f64.to_radians().tan();
+    assert!((spot.imaged_area_m[0] - footprint).abs() < 1e-12);
 }
 
 #[test]
@@ -131,6 +134,17 @@ fn sliding_stretches_the_default_aperture() {
         let stretch = rho / (rho - 0.5);
         assert!((p.aperture_m[0] - (0.20 + 2.0 * ext) * stretch).abs() < 1e-12);
         assert!((p.aperture_m[1] - (0.10 + 2.0 * ext) * stretch).abs() < 1e-12);
+        // The stretch is exactly what sweeps the whole beam over the whole target.
+        assert!(
+            (p.imaged_area_m[0] - 0.20).abs() < 1e-12,
+            "{:?}",
+            p.imaged_area_m
+        );
+        assert!(
+            (p.imaged_area_m[1] - 0.10).abs() < 1e-12,
+            "{:?}",
+            p.imaged_area_m
+        );
         // A point of the target is seen over the stretched beam, Θ ρ / (ρ − R).
         let want = (20f64.to_radians() * stretch).min(2.0 * (0.5 * p.aperture_m[0] / 0.5).atan());
         assert!((p.angular_aperture_rad[0] - want).abs() < 1e-12);

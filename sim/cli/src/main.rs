@@ -904,6 +904,15 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
             rho,
         ),
     }
+    if (0..2).any(|k| p.target_size_m[k] > p.imaged_area_m[k] * (1.0 + 1e-9)) {
+        outln!(
+            "  warning: the target ({:.1} x {:.1} cm) is larger than the area the beam sweeps over whole ({:.1} x {:.1} cm): its outer parts are seen over less than the mode's angle",
+            cm(p.target_size_m[0]),
+            cm(p.target_size_m[1]),
+            cm(p.imaged_area_m[0]),
+            cm(p.imaged_area_m[1])
+        );
+    }
     outln!(
         "  scan extension per side  {:8.2} x {:.2} cm  R tan(Θ/2)",
         cm(p.scan_extension_m[0]),
