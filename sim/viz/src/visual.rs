@@ -39,8 +39,10 @@
 //!   [`VOLUME_THRESHOLD_DB`] of the maximum, at most [`MAX_VOLUME_POINTS`] of them (the
 //!   strongest).
 //! - The beam drawn is the gate of [`radar_model::HornPattern::in_half_power_beam`]:
-//!   `|atan(y_H/x_H)| ≤ Θ_h/2`, `|atan(z_H/x_H)| ≤ Θ_v/2`, which meets the plane at
-//!   distance R along the boresight in the rectangle `±R tan(Θ_h/2) × ±R tan(Θ_v/2)`.
+//!   `|atan(y_H/x_H)| ≤ Θ_h/2`, `|atan(z_H/x_H)| ≤ Θ_v/2`: its four corner rays, drawn to
+//!   where they meet the target's plane (x = x_target over a planar aperture, whatever the
+//!   boresight's tilt; the plane through the target centre facing the head on an arc). With
+//!   the boresight along +x that is the rectangle `±R tan(Θ_h/2) × ±R tan(Θ_v/2)`.
 //! - The arm is drawn from the twin's telemetry (true joint angles); without telemetry
 //!   (the ideal rig), from the planned joint trajectory.
 //!
@@ -783,20 +785,36 @@ fn log_paths(
             err(&t[..n], &planned[..n]),
         )?;
     }
-    // The beam from the true head pose (as measured where there is no truth).
+    // The beam from the true head pose (as measured where there is no truth): its
+    // half-power corners where they meet the target's plane, x = x_target over a planar
+    // aperture (the boresight may be tilted: spotlight, sliding), the plane through the
+    // target centre facing the head on an arc.
     let pattern = horn(scene);
     let (th, tv) = (
         (0.5 * pattern.beamwidth_h_rad).tan(),
         (0.5 * pattern.beamwidth_v_rad).tan(),
     );
-    let R = products.plan.standoff_m;
+    let plan = &products.plan;
+    let c_W = Vec3::from(plan.target_center_m);
     let poses: Vec<(Vec3, UnitQuaternion<f64>)> = match &acq.truth {
         Some(t) => t.iter().map(|t| (t.p_WMid(), t.R_WH)).collect(),
         None => acq.pulses.iter().map(|p| (p.p_WMid(), p.R_WH)).collect(),
     };
     let mut strips: Vec<Vec<[f32; 3]>> = Vec::with_capacity(5 * poses.len());
     for (p, R_WH) in &poses {
-        let corner = |a: f64, b: f64| p + R_WH * (Vec3::new(1.0, a * th, b * tv) * R);
+        let n = match plan.pointing.level {
+            true => R_WH * Vec3::x(),
+            false => Vec3::x(),
+        };
+        let corner = |a: f64, b: f64| {
+            let ray = R_WH * Vec3::new(1.0, a * th, b * tv);
+            // A corner ray that misses the plane ahead is drawn at the standoff.
+            let t = match ray.dot(&n) {
+                d if d > 1e-9 => (c_W - p).dot(&n) / d,
+                _ => plan.standoff_m,
+            };
+            p + ray * t
+        };
         let c = [
             corner(1.0, 1.0),
             corner(-1.0, 1.0),
