@@ -128,31 +128,46 @@ pub(crate) fn meander(
     let (along, across) = (smp.ap[along_k], smp.ap[across_k]);
     let (lines, pitch) = lines_across(across, smp.spacing[across_k])?;
     let c = req.target_center_W - Vec3::x() * smp.r;
-    let mut path = HeadPath::new();
-    for i in 0..lines {
+    let lines_iter = (0..lines).map(|i| {
         let dir = if i % 2 == 0 { 1.0 } else { -1.0 };
         let mid = c + e_across * (-0.5 * across + i as f64 * pitch);
-        let to = mid + e_along * (dir * 0.5 * along);
-        path.push(Piece::Line {
+        Piece::Line {
             from: mid - e_along * (dir * 0.5 * along),
-            to,
-        });
-        if i + 1 < lines {
+            to: mid + e_along * (dir * 0.5 * along),
+        }
+    });
+    Ok(Meander {
+        path: joined_by_half_turns(lines_iter, e_across, pitch),
+        lines,
+        pitch_m: pitch,
+    })
+}
+
+/// A path of `lines` flown one after the other, each but the last ending in a half-turn of
+/// radius pitch/2 that leaves along its end tangent and lands `pitch` further along
+/// `across` heading back: piece 2i is line i, piece 2i + 1 the half-turn after it.
+fn joined_by_half_turns(
+    lines: impl ExactSizeIterator<Item = Piece>,
+    across: Vec3,
+    pitch: f64,
+) -> HeadPath {
+    let n = lines.len();
+    let mut path = HeadPath::new();
+    for (i, line) in lines.enumerate() {
+        path.push(line);
+        if i + 1 < n {
+            let (end, tangent, _) = line.at(line.length_m());
             path.push(Piece::Arc {
-                center: to + e_across * (0.5 * pitch),
+                center: end + across * (0.5 * pitch),
                 radius_m: 0.5 * pitch,
-                u: e_along * dir,
-                v: e_across,
+                u: tangent,
+                v: across,
                 start_rad: -FRAC_PI_2,
                 sweep_rad: PI,
             });
         }
     }
-    Ok(Meander {
-        path,
-        lines,
-        pitch_m: pitch,
-    })
+    path
 }
 
 /// How many lines cover `across` (m) at most `spacing` (m) apart, both edges flown, and
@@ -180,32 +195,19 @@ fn arcs(req: &StripmapRequest, smp: &Sampling) -> Result<Meander, PlanError> {
     let (span, height) = (smp.ap[0] / smp.r, smp.ap[1]);
     let (lines, pitch) = lines_across(height, smp.spacing[1])?;
     let c = req.target_center_W;
-    let mut path = HeadPath::new();
-    for i in 0..lines {
+    let arcs = (0..lines).map(|i| {
         let dir = if i % 2 == 0 { 1.0 } else { -1.0 };
-        let arc = Piece::Arc {
+        Piece::Arc {
             center: c + Vec3::z() * (-0.5 * height + i as f64 * pitch),
             radius_m: smp.r,
             u: -Vec3::x(),
             v: Vec3::y(),
             start_rad: -dir * 0.5 * span,
             sweep_rad: dir * span,
-        };
-        path.push(arc);
-        if i + 1 < lines {
-            let (end, tangent, _) = arc.at(arc.length_m());
-            path.push(Piece::Arc {
-                center: end + Vec3::z() * (0.5 * pitch),
-                radius_m: 0.5 * pitch,
-                u: tangent,
-                v: Vec3::z(),
-                start_rad: -FRAC_PI_2,
-                sweep_rad: PI,
-            });
         }
-    }
+    });
     Ok(Meander {
-        path,
+        path: joined_by_half_turns(arcs, Vec3::z(), pitch),
         lines,
         pitch_m: pitch,
     })

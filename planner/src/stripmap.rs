@@ -192,6 +192,9 @@ pub struct Plan {
     pub imaged_area_m: [f64; 2],
     /// The boresight law: the head orientation at every head position.
     pub pointing: Pointing,
+    /// The mode itself (`mode`, `pivot_range_m` and `pointing` are its serialised form).
+    #[serde(skip)]
+    pub steering: Steering,
     /// R tan(Θ/2) (m).
     pub scan_extension_m: [f64; 2],
     /// Nyquist sample spacing limits (m).
@@ -411,6 +414,7 @@ impl Sampling {
                 Steering::Sliding { pivot_range_m } => Some(pivot_range_m),
                 _ => None,
             },
+            steering: self.steering,
             pointing: Pointing::new(
                 self.steering,
                 &req.target_center_W,
@@ -610,15 +614,15 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
     ];
     let aperture_angle = |k: usize| rules::angular_aperture_rad(ap[k], r);
     let angle = |k: usize| match (req.steering, k) {
-        (Steering::Stripmap, _) | (Steering::Cylinder, 1) => th[k].min(aperture_angle(k)),
         (Steering::Spotlight, _) => aperture_angle(k),
         (Steering::Sliding { pivot_range_m }, _) => {
             rules::sliding_angular_aperture_rad(th[k], r, pivot_range_m).min(aperture_angle(k))
         }
-        // Along an arc the angle is its span; one arc has no vertical aperture.
+        // Along an arc the angle is its span; one arc has no vertical aperture; up a
+        // cylinder the level beam sees a point as stripmap does.
         (Steering::Arc | Steering::Cylinder, 0) => ap[0] / r,
         (Steering::Arc, _) => 0.0,
-        (Steering::Cylinder, _) => th[k].min(aperture_angle(k)),
+        (Steering::Stripmap | Steering::Cylinder, _) => th[k].min(aperture_angle(k)),
     };
     let angle = [angle(0), angle(1)];
     let spot = |k: usize| rules::cross_range_resolution_spotlight_m(lc, angle[k]);

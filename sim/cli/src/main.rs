@@ -866,8 +866,8 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
         cm(p.range_resolution_m)
     );
     let deg = |v: f64| v.to_degrees();
-    match p.pivot_range_m {
-        _ if p.pointing.level => outln!(
+    match p.steering {
+        planner::Steering::Arc | planner::Steering::Cylinder => outln!(
             "  cross-range resolution   {:8.2} x {:.2} cm  {} λc/(4 sin(Δφ/2)), arcs of span Δφ = {:.1}° about the target's axis; vertically {}",
             cm(p.cross_range_resolution_m[0]),
             cm(p.cross_range_resolution_m[1]),
@@ -879,7 +879,7 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
                 "the beam's footprint 2R tan(Θ/2) (one arc)"
             }
         ),
-        _ if p.pointing.aim_m.is_none() => outln!(
+        planner::Steering::Stripmap => outln!(
             "  cross-range resolution   {:8.2} x {:.2} cm  coarser of beam λc/2Θ ({:.2} x {:.2}) and aperture Rλc/2l ({:.2} x {:.2})",
             cm(p.cross_range_resolution_m[0]),
             cm(p.cross_range_resolution_m[1]),
@@ -888,20 +888,20 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
             cm(p.cross_range_resolution_aperture_m[0]),
             cm(p.cross_range_resolution_aperture_m[1]),
         ),
-        None => outln!(
+        planner::Steering::Spotlight => outln!(
             "  cross-range resolution   {:8.2} x {:.2} cm  spotlight λc/(4 sin(Δθ/2)), Δθ = 2 atan(L/2R) = {:.1} x {:.1}°",
             cm(p.cross_range_resolution_m[0]),
             cm(p.cross_range_resolution_m[1]),
             deg(p.angular_aperture_rad[0]),
             deg(p.angular_aperture_rad[1]),
         ),
-        Some(rho) => outln!(
+        planner::Steering::Sliding { pivot_range_m } => outln!(
             "  cross-range resolution   {:8.2} x {:.2} cm  sliding λc/(4 sin(Δθ/2)), Δθ = min(Θρ/(ρ-R), 2 atan(L/2R)) = {:.1} x {:.1}°, pivot ρ = {:.3} m",
             cm(p.cross_range_resolution_m[0]),
             cm(p.cross_range_resolution_m[1]),
             deg(p.angular_aperture_rad[0]),
             deg(p.angular_aperture_rad[1]),
-            rho,
+            pivot_range_m,
         ),
     }
     if (0..2).any(|k| p.target_size_m[k] > p.imaged_area_m[k] * (1.0 + 1e-9)) {

@@ -130,18 +130,19 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
 }
 
 /// Where an object at `anchor_W` (m) is seen from in the middle of its synthetic aperture
-/// (m, W): in stripmap straight in front of it at the standoff; in spotlight the aperture
-/// centre (every object is seen over the whole aperture); in sliding the point of the
+/// (m, W): in stripmap straight in front of it at the standoff; in spotlight and on arcs the
+/// aperture centre (every object is seen over the whole aperture); in sliding the point of the
 /// aperture plane on the line from the pivot through the object (where the beam's centre
 /// crosses it), clamped to the aperture, or the aperture centre for an object at the pivot's
 /// depth.
 pub fn viewpoint_W(plan: &Plan, anchor_W: &Vec3) -> Vec3 {
     let centre = plan.aperture_center_W();
-    match (plan.pointing.aim_m, plan.pivot_range_m) {
-        (None, _) => anchor_W - Vec3::x() * plan.standoff_m,
-        (Some(_), None) => centre,
-        (Some(a), Some(_)) => {
-            let a = Vec3::from(a);
+    match plan.steering {
+        Steering::Stripmap => anchor_W - Vec3::x() * plan.standoff_m,
+        Steering::Spotlight | Steering::Arc | Steering::Cylinder => centre,
+        Steering::Sliding { .. } => {
+            // The pivot: a sliding plan's aim point.
+            let a = plan.pointing.aim_m.map_or(centre, Vec3::from);
             let depth = anchor_W.x - a.x;
             if depth.abs() < 1e-6 {
                 return centre;

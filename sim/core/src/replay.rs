@@ -4,8 +4,8 @@
 //!
 //! It delivers the recorded pulses in their recorded order with their measured positions,
 //! echoes, time stamps and truth (where recorded), and the recorded waveform; the
-//! orientation, which files do not keep, is the plan's at the recorded head position. A recording that had ended early
-//! ends the same way ([`Ending::Partial`] with the recorded reason). The scene's
+//! orientation, which files do not keep, is the plan's at the recorded head position. A
+//! recording that had ended early ends the same way ([`Ending::Partial`] with the recorded reason). The scene's
 //! `[errors]` phase-centre error is not added again ([`Rig::replays_recording`]).
 
 use crate::cphd::CphdError;
