@@ -191,3 +191,128 @@ impl PoseEstimator {
         self.x.iter().all(|v| v.is_finite()) && self.p.iter().all(|v| v.is_finite())
     }
 }
+
+/// One reading as the head tracker takes it, in time order.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SensorEvent {
+    /// An IMU sample.
+    Imu(ImuSample),
+    /// A read-out of every joint encoder.
+    Encoders {
+        /// Time of the read-out (s).
+        t_s: f64,
+        /// One count per actuated joint (counts; `None` before an encoder's first reading).
+        counts: Vec<Option<i64>>,
+        /// Interval since the previous read-out (s): how far the attitude is pulled.
+        dt_s: f64,
+    },
+}
+
+/// Why the head tracker stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TrackError {
+    /// Forward kinematics of an encoder read-out failed.
+    #[error("forward kinematics of the encoder read-out at t = {t_s} s: {reason}")]
+    Kinematics {
+        /// Time of the read-out (s).
+        t_s: f64,
+        /// What failed.
+        reason: String,
+    },
+    /// The estimate is no longer finite.
+    #[error("the pose estimate went non-finite at t = {t_s} s")]
+    NonFinite {
+        /// Time of the read-out that made it so (s).
+        t_s: f64,
+    },
+}
+
+/// Converts an encoder count of joint `i` to its joint angle (rad).
+pub type CountsToRad<'a> = &'a dyn Fn(usize, i64) -> f64;
+
+/// The radar head's pose from the joint encoders and the head IMU: the [`PoseEstimator`]
+/// on the IMU point, the encoders through forward kinematics of the nominal arm, and the
+/// fixed offset from the IMU to the head. The physics twin and the real R17 both feed it
+/// ([`SensorEvent`]s in time order), so the imager is told the same kind of estimate on
+/// either.
+pub struct HeadTracker<'a> {
+    est: PoseEstimator,
+    robot: &'a planner::Robot,
+    X_WB: nalgebra::Isometry3<f64>,
+    imu_link: usize,
+    X_IH: nalgebra::Isometry3<f64>,
+    to_rad: CountsToRad<'a>,
+}
+
+impl<'a> HeadTracker<'a> {
+    /// A tracker starting from `est`, for `robot` standing at `X_WB`, the IMU on link
+    /// `imu_link` at `X_IH` from the head; `to_rad` converts counts to joint angles.
+    pub fn new(
+        est: PoseEstimator,
+        robot: &'a planner::Robot,
+        X_WB: nalgebra::Isometry3<f64>,
+        imu_link: usize,
+        X_IH: nalgebra::Isometry3<f64>,
+        to_rad: CountsToRad<'a>,
+    ) -> Self {
+        Self {
+            est,
+            robot,
+            X_WB,
+            imu_link,
+            X_IH,
+            to_rad,
+        }
+    }
+
+    /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics).
+    pub fn X_WI_of(
+        &self,
+        t_s: f64,
+        counts: &[Option<i64>],
+    ) -> Result<nalgebra::Isometry3<f64>, TrackError> {
+        let q: Vec<f64> = counts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
+            .collect();
+        let fk = self.robot.fk(&q).map_err(|e| TrackError::Kinematics {
+            t_s,
+            reason: e.to_string(),
+        })?;
+        let X_BI = fk
+            .get(self.imu_link)
+            .ok_or_else(|| TrackError::Kinematics {
+                t_s,
+                reason: format!("no link {}", self.imu_link),
+            })?;
+        Ok(self.X_WB * X_BI)
+    }
+
+    /// Take one reading.
+    pub fn apply(&mut self, ev: &SensorEvent) -> Result<(), TrackError> {
+        match ev {
+            SensorEvent::Imu(s) => self.est.predict(s),
+            SensorEvent::Encoders { t_s, counts, dt_s } => {
+                let X_WI = self.X_WI_of(*t_s, counts)?;
+                self.est
+                    .update_encoders(&X_WI.translation.vector, &X_WI.rotation, *dt_s);
+                if !self.est.is_finite() {
+                    return Err(TrackError::NonFinite { t_s: *t_s });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The estimated head pose X_WH at `t_s` (propagated from the latest state).
+    pub fn X_WH_at(&self, t_s: f64) -> nalgebra::Isometry3<f64> {
+        let (p_WI, R_WI) = self.est.pose_at(t_s);
+        nalgebra::Isometry3::from_parts(p_WI.into(), R_WI) * self.X_IH
+    }
+
+    /// Time of the latest reading taken (s).
+    pub fn time_s(&self) -> f64 {
+        self.est.time_s()
+    }
+}

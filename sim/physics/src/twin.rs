@@ -44,12 +44,12 @@
 //! pulse.
 
 use crate::arm::{ArmJoint, ArmModel, LinkInertia};
-use crate::arm_run::{self, ArmCache, ArmInput, BodyFrame};
+use crate::arm_run::{self, ArmCache, ArmInput, ArmRecording, BodyFrame};
 use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{JointKind, Plan, Robot};
 use radar_model::standard_normal;
-use sim_core::estimation::{EstimatorSpec, PoseEstimator};
+use sim_core::estimation::{EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
 use sim_core::sensors::encoder::{Encoder, EncoderSpec};
 use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
 use sim_core::{
@@ -478,12 +478,6 @@ impl SensorClock {
     }
 }
 
-struct TruePulse {
-    t_s: f64,
-    X_WH: Isometry3<f64>,
-    est_X_WH: Isometry3<f64>,
-}
-
 impl Rig for TwinRig {
     fn name(&self) -> &str {
         "twin"
@@ -504,6 +498,169 @@ impl Rig for TwinRig {
     }
 }
 
+/// What the twin's sensors read over a flight and where the head truly was at each
+/// trigger: the input of the estimator ([`SensorEvent`]s in the order it takes them) and of
+/// the echo synthesis. The virtual R17 serves the same readings over its ports.
+#[derive(Debug, Clone)]
+pub struct Sensed {
+    /// IMU samples and encoder read-outs, in time order (the IMU first on a tie).
+    pub events: Vec<SensorEvent>,
+    /// Per trigger, in trigger order: when it fired (s), the true head pose there, and how
+    /// many of `events` the estimator has taken when the pulse is reported.
+    pub triggers: Vec<SensedTrigger>,
+    /// The arm's telemetry (decimated).
+    pub telemetry: Telemetry,
+    /// The IMU's pose at the start of the settle (the estimator's start).
+    pub X_WI0: Isometry3<f64>,
+    /// The IMU's pose relative to the head, on the nominal arm.
+    pub X_IH: Isometry3<f64>,
+}
+
+/// One trigger as the twin saw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensedTrigger {
+    /// True firing time (s).
+    pub t_fired_s: f64,
+    /// True head pose X_WH there.
+    pub X_WH: Isometry3<f64>,
+    /// Sensor events taken before the pulse is reported.
+    pub events_before: usize,
+}
+
+/// The twin's sensors over a simulated arm motion `rec` (of `input`), for triggers at
+/// `triggers` (s, increasing): encoders and IMU on their own clocks, in time order, and the
+/// true head pose at each trigger. Reads the `"imu"` and `"encoder"` streams of `seed`.
+pub fn sense(
+    rp: &RobotPlan,
+    spec: &TwinSpec,
+    seed: u64,
+    input: &ArmInput,
+    rec: &ArmRecording,
+    triggers: &[f64],
+) -> Result<Sensed, RigError> {
+    let robot = &rp.robot;
+    // The estimator's kinematics and the head offset from the IMU (X_IH) stay nominal.
+    let (_, nominal_frames) = arm_model(
+        robot,
+        &rp.config.X_WB,
+        &spec.steppers,
+        spec.joint_friction_fraction,
+    )
+    .map_err(|e| physics(e.to_string()))?;
+    let (head_link, imu_idx) = head_and_imu(robot, spec)?;
+    let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
+    let dt = input.dt_s();
+    let mut encoders: Vec<Encoder> = spec.encoders.iter().map(|e| Encoder::new(*e)).collect();
+    let mut rng_imu = named_rng(seed, "imu", 0);
+    let mut rng_enc = named_rng(seed, "encoder", 0);
+    let mut imu = Imu::new(spec.imu.clone(), &mut rng_imu);
+    // Sensor clocks: the IMU samples at t = -settle_s + n / rate_hz, the encoders are
+    // read at t = -settle_s + n / encoder_hz, whatever the physics rate; a sample is
+    // taken at the end of the physics step its time falls in, from the true state
+    // interpolated to its time.
+    for (name, rate) in [("IMU", spec.imu.rate_hz), ("encoder", spec.encoder_hz)] {
+        if !(rate.is_finite() && rate > 0.0 && rate <= MAX_SENSOR_RATE_HZ) {
+            return Err(physics(format!(
+                "the {name} rate must be > 0 and at most {} Hz (got {rate})",
+                MAX_SENSOR_RATE_HZ
+            )));
+        }
+    }
+    let imu_clock = SensorClock::new(-spec.settle_s, spec.imu.rate_hz, dt);
+    let enc_clock = SensorClock::new(-spec.settle_s, spec.encoder_hz, dt);
+    let (mut n_imu, mut n_enc) = (1u64, 1u64);
+    let steps = rec.steps();
+    let tel_every = rec.telemetry_every;
+    let mut telemetry = Telemetry {
+        rate_hz: spec.physics_hz / tel_every as f64,
+        joint_names: input.trajectory.joint_names.clone(),
+        samples: Vec::with_capacity(steps / tel_every),
+    };
+    let mut events = Vec::with_capacity(
+        ((steps as f64 * dt) * (spec.imu.rate_hz + spec.encoder_hz)) as usize + 2,
+    );
+    let mut last_counts: Vec<Option<i64>> = vec![None; encoders.len()];
+    let mut last_imu = None;
+    let mut out = Vec::with_capacity(triggers.len());
+    // The IMU's previous sample instant: it reports the mean over (t_{n-1}, t_n].
+    let mut imu_from = rec.imu[0];
+    for k in 0..steps {
+        let (t0, t1) = (input.t_start_of_step(k), input.t_end_of_step(k));
+        let q = rec.q(k);
+        for (e, qj) in encoders.iter_mut().zip(q) {
+            e.record(t1, *qj);
+        }
+        let (imu_t0, imu_t1) = (&rec.imu[k], &rec.imu[k + 1]);
+        // Sensor samples due in (t0, t1], in time order (the IMU first on a tie).
+        loop {
+            let (t_i, t_e) = (imu_clock.time(n_imu), enc_clock.time(n_enc));
+            let imu_due = imu_clock.due(n_imu, t1);
+            let enc_due = enc_clock.due(n_enc, t1);
+            if imu_due && (!enc_due || t_i <= t_e + imu_clock.slack_s) {
+                // An integrating IMU: the mean specific force and rate over its sample
+                // interval T, from the velocity change Δv_WI and the attitude change.
+                let a = ((t_i - t0) / dt).clamp(0.0, 1.0);
+                let at = imu_t0.lerp(imu_t1, a);
+                let (a_W, w_I) = interval_motion(
+                    &imu_from.R_WI,
+                    &imu_from.v_WI,
+                    &at.R_WI,
+                    &at.v_WI,
+                    imu_clock.period_s,
+                );
+                imu_from = at;
+                let s = imu.sample(t_i, &a_W, &at.R_WI, &w_I, &mut rng_imu);
+                events.push(SensorEvent::Imu(s));
+                last_imu = Some(s);
+                n_imu += 1;
+            } else if enc_due {
+                // Read in joint order: the noise stream is drawn in the same order.
+                let counts: Vec<Option<i64>> =
+                    encoders.iter().map(|e| e.read(t_e, &mut rng_enc)).collect();
+                last_counts.clone_from(&counts);
+                events.push(SensorEvent::Encoders {
+                    t_s: t_e,
+                    counts,
+                    dt_s: enc_clock.period_s,
+                });
+                n_enc += 1;
+            } else {
+                break;
+            }
+        }
+        // Triggers that fall in (t0, t1]: interpolate the true pose.
+        let (head_t0, head_t1) = (&rec.head[k], &rec.head[k + 1]);
+        while let Some(&t) = triggers.get(out.len()).filter(|t| **t <= t1) {
+            let a = ((t - t0) / dt).clamp(0.0, 1.0);
+            out.push(SensedTrigger {
+                t_fired_s: t,
+                X_WH: head_t0.interpolate(head_t1, a, dt),
+                events_before: events.len(),
+            });
+        }
+        if let Some((q_cmd, drive_steps)) = rec.telemetry_after(k) {
+            telemetry.samples.push(TelemetrySample {
+                t_s: t1,
+                q_rad: q.to_vec(),
+                q_cmd_rad: q_cmd.to_vec(),
+                steps: drive_steps.to_vec(),
+                encoder_counts: last_counts.clone(),
+                imu: last_imu,
+            });
+        }
+    }
+    if out.len() < triggers.len() {
+        return Err(physics(format!("pulse {} never fired", out.len())));
+    }
+    Ok(Sensed {
+        events,
+        triggers: out,
+        telemetry,
+        X_WI0: rec.X_WI0,
+        X_IH,
+    })
+}
+
 impl TwinRig {
     /// Both phases for `plan`: the arm's true motion (simulated, or shared from the
     /// cache), then the sensors and the estimator over it. Returns every pulse's true and
@@ -521,7 +678,6 @@ impl TwinRig {
         }
         let spec = &self.spec;
         let rp = &self.robot;
-        let robot = &rp.robot;
         let input = arm_input(rp, spec, self.radar.seed, plan)?;
         // Phase 1: the true motion (shared with other runs of a study when it can be).
         let pulses_by = |t: f64| plan.pulse_list.partition_point(|p| p.t_s <= t);
@@ -530,163 +686,48 @@ impl TwinRig {
             Some(cache) => cache.recording(&input, &on_time),
             None => arm_run::simulate(&input, &on_time).map(Arc::new),
         }?;
-        // Phase 2: sensors, estimator and pulses over the recording. The estimator's
-        // kinematics and the head offset from the IMU (X_IH) stay nominal.
-        let (_, nominal_frames) = arm_model(
-            robot,
-            &rp.config.X_WB,
-            &spec.steppers,
-            spec.joint_friction_fraction,
-        )
-        .map_err(|e| physics(e.to_string()))?;
-        let (head_link, imu_idx) = head_and_imu(robot, spec)?;
-        let X_IH = nominal_frames[imu_idx].X_ML.inverse() * nominal_frames[head_link].X_ML;
-        let dt = input.dt_s();
-        let mut encoders: Vec<Encoder> = spec.encoders.iter().map(|e| Encoder::new(*e)).collect();
-        let mut rng_imu = named_rng(self.radar.seed, "imu", 0);
-        let mut rng_enc = named_rng(self.radar.seed, "encoder", 0);
+        // Phase 2: sensors over the recording, then the estimator over the sensors.
         let mut rng_jit = named_rng(self.radar.seed, "trigger-jitter", 0);
-        let mut imu = Imu::new(spec.imu.clone(), &mut rng_imu);
-        let X_WI0 = rec.X_WI0;
-        let mut est = PoseEstimator::new(
-            spec.estimator,
-            -spec.settle_s,
-            X_WI0.translation.vector,
-            X_WI0.rotation,
-            1e-3,
-            0.1,
-        );
-        // Sensor clocks: the IMU samples at t = -settle_s + n / rate_hz, the encoders are
-        // read at t = -settle_s + n / encoder_hz, whatever the physics rate; a sample is
-        // taken at the end of the physics step its time falls in, from the true state
-        // interpolated to its time.
-        for (name, rate) in [("IMU", spec.imu.rate_hz), ("encoder", spec.encoder_hz)] {
-            if !(rate.is_finite() && rate > 0.0 && rate <= MAX_SENSOR_RATE_HZ) {
-                return Err(physics(format!(
-                    "the {name} rate must be > 0 and at most {} Hz (got {rate})",
-                    MAX_SENSOR_RATE_HZ
-                )));
-            }
-        }
-        let imu_clock = SensorClock::new(-spec.settle_s, spec.imu.rate_hz, dt);
-        let enc_clock = SensorClock::new(-spec.settle_s, spec.encoder_hz, dt);
-        let (mut n_imu, mut n_enc) = (1u64, 1u64);
         let triggers: Vec<f64> = plan
             .pulse_list
             .iter()
             .map(|p| p.t_s + spec.trigger_jitter_s * standard_normal(&mut rng_jit))
             .collect();
-        let steps = rec.steps();
-        let tel_every = rec.telemetry_every;
-        let mut telemetry = Telemetry {
-            rate_hz: spec.physics_hz / tel_every as f64,
-            joint_names: rp.trajectory.joint_names.clone(),
-            samples: Vec::with_capacity(steps / tel_every),
-        };
-        let mut last_counts: Vec<Option<i64>> = vec![None; encoders.len()];
-        let mut last_imu = None;
-        let mut next = 0usize;
-        let mut truth: Vec<Option<TruePulse>> = (0..n_pulses).map(|_| None).collect();
-        // The IMU's previous sample instant: it reports the mean over (t_{n-1}, t_n].
-        let mut imu_from = rec.imu[0];
-        for k in 0..steps {
-            let (t0, t1) = (input.t_start_of_step(k), input.t_end_of_step(k));
-            let q = rec.q(k);
-            for (e, qj) in encoders.iter_mut().zip(q) {
-                e.record(t1, *qj);
-            }
-            let (imu_t0, imu_t1) = (&rec.imu[k], &rec.imu[k + 1]);
-            // Sensor samples due in (t0, t1], in time order (the IMU first on a tie).
-            loop {
-                let (t_i, t_e) = (imu_clock.time(n_imu), enc_clock.time(n_enc));
-                let imu_due = imu_clock.due(n_imu, t1);
-                let enc_due = enc_clock.due(n_enc, t1);
-                if imu_due && (!enc_due || t_i <= t_e + imu_clock.slack_s) {
-                    // An integrating IMU: the mean specific force and rate over its sample
-                    // interval T, from the velocity change Δv_WI and the attitude change.
-                    let a = ((t_i - t0) / dt).clamp(0.0, 1.0);
-                    let at = imu_t0.lerp(imu_t1, a);
-                    let (a_W, w_I) = interval_motion(
-                        &imu_from.R_WI,
-                        &imu_from.v_WI,
-                        &at.R_WI,
-                        &at.v_WI,
-                        imu_clock.period_s,
-                    );
-                    imu_from = at;
-                    let s = imu.sample(t_i, &a_W, &at.R_WI, &w_I, &mut rng_imu);
-                    est.predict(&s);
-                    last_imu = Some(s);
-                    n_imu += 1;
-                } else if enc_due {
-                    // Read in joint order: the noise stream is drawn in the same order.
-                    let counts: Vec<Option<i64>> =
-                        encoders.iter().map(|e| e.read(t_e, &mut rng_enc)).collect();
-                    let q_enc: Vec<f64> = encoders
-                        .iter()
-                        .zip(&counts)
-                        .map(|(e, c)| c.map_or(f64::NAN, |c| e.to_rad(c)))
-                        .collect();
-                    last_counts = counts;
-                    let fk = robot.fk(&q_enc).map_err(|e| physics(e.to_string()))?;
-                    let X_WIe = rp.config.X_WB * fk[imu_idx];
-                    est.update_encoders(
-                        &X_WIe.translation.vector,
-                        &X_WIe.rotation,
-                        enc_clock.period_s,
-                    );
-                    if !est.is_finite() {
-                        return Err(physics(format!(
-                            "the pose estimate went non-finite at t = {t_e} s"
-                        )));
-                    }
-                    n_enc += 1;
-                } else {
-                    break;
-                }
-            }
-            // Pulses whose true trigger falls in (t0, t1]: interpolate the true pose.
-            let (head_t0, head_t1) = (&rec.head[k], &rec.head[k + 1]);
-            while next < n_pulses && triggers[next] <= t1 {
-                let a = ((triggers[next] - t0) / dt).clamp(0.0, 1.0);
-                let X = head_t0.interpolate(head_t1, a, dt);
-                let (p_WI, R_WI) = est.pose_at(plan.pulse_list[next].t_s);
-                let est_X_WH = Isometry3::from_parts(p_WI.into(), R_WI) * X_IH;
-                truth[next] = Some(TruePulse {
-                    t_s: triggers[next],
-                    X_WH: X,
-                    est_X_WH,
-                });
-                next += 1;
-            }
-            if let Some((q_cmd, drive_steps)) = rec.telemetry_after(k) {
-                telemetry.samples.push(TelemetrySample {
-                    t_s: t1,
-                    q_rad: q.to_vec(),
-                    q_cmd_rad: q_cmd.to_vec(),
-                    steps: drive_steps.to_vec(),
-                    encoder_counts: last_counts.clone(),
-                    imu: last_imu,
-                });
-            }
-        }
+        let sensed = sense(rp, spec, self.radar.seed, &input, &rec, &triggers)?;
         drop(rec);
-        let truth: Vec<TruePulse> = truth
-            .into_iter()
-            .enumerate()
-            .map(|(i, t)| t.ok_or_else(|| physics(format!("pulse {i} never fired"))))
-            .collect::<Result<_, _>>()?;
-        let poses: Vec<PulsePose> = truth
-            .iter()
-            .zip(&plan.pulse_list)
-            .map(|(tp, p)| PulsePose {
-                t_fired_s: tp.t_s,
+        let (_, imu_idx) = head_and_imu(&rp.robot, spec)?;
+        let est = PoseEstimator::new(
+            spec.estimator,
+            -spec.settle_s,
+            sensed.X_WI0.translation.vector,
+            sensed.X_WI0.rotation,
+            1e-3,
+            0.1,
+        );
+        let to_rad = |i: usize, c: i64| spec.encoders[i].count_to_rad(c);
+        let mut tracker = HeadTracker::new(
+            est,
+            &rp.robot,
+            rp.config.X_WB,
+            imu_idx,
+            sensed.X_IH,
+            &to_rad,
+        );
+        let mut taken = 0;
+        let mut poses = Vec::with_capacity(n_pulses);
+        for (tr, p) in sensed.triggers.iter().zip(&plan.pulse_list) {
+            for ev in &sensed.events[taken..tr.events_before] {
+                tracker.apply(ev).map_err(|e| physics(e.to_string()))?;
+            }
+            taken = tr.events_before;
+            poses.push(PulsePose {
+                t_fired_s: tr.t_fired_s,
                 t_stamp_s: p.t_s,
-                X_true: tp.X_WH,
-                X_measured: tp.est_X_WH,
-            })
-            .collect();
-        Ok((poses, telemetry))
+                X_true: tr.X_WH,
+                X_measured: tracker.X_WH_at(p.t_s),
+            });
+        }
+        Ok((poses, sensed.telemetry))
     }
 }
 

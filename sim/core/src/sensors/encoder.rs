@@ -29,6 +29,11 @@ impl EncoderSpec {
     pub fn resolution_rad(&self) -> f64 {
         std::f64::consts::TAU / self.counts_per_rev
     }
+
+    /// A count in radians.
+    pub fn count_to_rad(&self, count: i64) -> f64 {
+        count as f64 * self.resolution_rad()
+    }
 }
 
 /// An encoder in operation: it remembers recent angles for its latency.
@@ -76,7 +81,7 @@ impl Encoder {
 
     /// A count in radians.
     pub fn to_rad(&self, count: i64) -> f64 {
-        count as f64 * self.spec.resolution_rad()
+        self.spec.count_to_rad(count)
     }
 }
 
