@@ -6,6 +6,7 @@ mod progress;
 mod rigs;
 mod robot_cmd;
 mod run;
+mod serve;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -53,10 +54,23 @@ enum Command {
         #[arg(long)]
         seed: Option<u64>,
         /// Which rig executes the plan: auto (the physics twin when the scene has a
-        /// [robot], else the ideal rig), twin, ideal, or replay:PATH (re-image a run
-        /// folder or a CPHD file with this scene's imaging settings, no re-scan).
+        /// [robot], else the ideal rig), twin, ideal, replay:PATH (re-image a run
+        /// folder or a CPHD file with this scene's imaging settings, no re-scan), or
+        /// r17:PORT (the arm over RoboForth: a serial device such as /dev/ttyUSB0, or
+        /// tcp://HOST:PORT, e.g. a `twin serve-r17`).
         #[arg(long, value_parser = rigs::parse_run_rig, default_value = "auto", value_name = "RIG")]
         rig: rigs::RunRig,
+        /// The R17 adapter's settings (counts, coupling, soft limits, timeouts, watchdog,
+        /// devices); README "Driving a real R17".
+        #[arg(long, value_name = "FILE.toml")]
+        r17_config: Option<PathBuf>,
+        /// The controller's clock runs K times faster than the wall (a `twin serve-r17
+        /// --time-scale K`): the adapter's timeouts and polls shrink with it.
+        #[arg(long, value_name = "K", default_value_t = 1.0)]
+        r17_time_scale: f64,
+        /// Calibrate and home the R17 at start-up (CALIBRATE, HOME).
+        #[arg(long)]
+        home: bool,
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
@@ -112,6 +126,44 @@ enum Command {
         quiet: bool,
         #[command(subcommand)]
         merge: Option<McCommand>,
+    },
+    /// The virtual R17: the physics twin behind a controller speaking the R17 adapter's
+    /// RoboForth subset, its radar on PORT+1 and head IMU on PORT+2 (README "Driving a
+    /// real R17").
+    ServeR17 {
+        /// Scene file (TOML) with a [robot]: the arm, its stand and the radar.
+        scene: PathBuf,
+        /// Listen on HOST:PORT (PORT 0: pick free ports; the address is printed).
+        #[arg(
+            long,
+            value_name = "HOST:PORT",
+            required_unless_present = "pty",
+            conflicts_with = "pty"
+        )]
+        tcp: Option<String>,
+        /// Speak over a pseudo-terminal (its path is printed: pass it as --rig r17:PATH);
+        /// the radar and IMU listen on --devices.
+        #[arg(long, requires = "devices")]
+        pty: bool,
+        /// With --pty: the radar on HOST:PORT, the IMU on PORT+1.
+        #[arg(long, value_name = "HOST:PORT")]
+        devices: Option<String>,
+        /// Run the scan's clock K times faster than the wall.
+        #[arg(long, value_name = "K", default_value_t = 1.0)]
+        time_scale: f64,
+        /// Inject a fault at a scan time: KIND@SECONDS, KIND one of no-reply, garbage,
+        /// error, disconnect, slow, missed-steps. Repeatable.
+        #[arg(long, value_name = "KIND@SECONDS")]
+        fault: Vec<sim_physics::Fault>,
+        /// Counts, coupling and encoders as the adapter has them (the same file).
+        #[arg(long, value_name = "FILE.toml")]
+        r17_config: Option<PathBuf>,
+        /// Seed of the twin (default: the scene's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Serve one session, then exit.
+        #[arg(long)]
+        once: bool,
     },
     /// Export a recorded run in another format.
     Export {
@@ -328,6 +380,17 @@ fn is_scene_error(e: &anyhow::Error) -> bool {
 
 /// Bad input: exit code 2 (as clap uses for bad arguments).
 const EXIT_BAD_INPUT: u8 = 2;
+/// A hardware fault (the arm controller, the radar, the IMU, the watchdog): exit code 3.
+const EXIT_HARDWARE: u8 = 3;
+
+/// True if `e` is a hardware fault.
+fn is_hardware_fault(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<run::HardwareFault>().is_some()
+        || matches!(
+            e.downcast_ref::<RunError>(),
+            Some(RunError::Rig(sim_core::RigError::Hardware { .. }))
+        )
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -346,9 +409,14 @@ fn main() -> ExitCode {
                 || e.downcast_ref::<sim_core::cphd::CphdError>()
                     .is_some_and(sim_core::cphd::CphdError::is_bad_input)
                 || e.downcast_ref::<sim_mc::McError>()
-                    .is_some_and(sim_mc::McError::is_bad_input);
+                    .is_some_and(sim_mc::McError::is_bad_input)
+                || e.downcast_ref::<sim_hw::ConfigError>().is_some();
             eprintln!("error: {e:#}");
-            ExitCode::from(if bad_input { EXIT_BAD_INPUT } else { 1 })
+            ExitCode::from(match (bad_input, is_hardware_fault(&e)) {
+                (true, _) => EXIT_BAD_INPUT,
+                (false, true) => EXIT_HARDWARE,
+                (false, false) => 1,
+            })
         }
     }
 }
@@ -394,12 +462,21 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
             seed,
             rig,
+            r17_config,
+            r17_time_scale,
+            home,
             quiet,
             no_rrd,
             spawn,
             connect,
             live_image_every,
         } => {
+            if !(r17_time_scale.is_finite() && r17_time_scale > 0.0) {
+                return Err(BadArgs(format!(
+                    "--r17-time-scale {r17_time_scale}: must be finite and > 0"
+                ))
+                .into());
+            }
             let scene = Scene::load(&scene)?;
             if live_image_every.is_some() && no_rrd && !spawn && connect.is_none() {
                 return Err(BadArgs(
@@ -413,6 +490,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 seed,
                 rig,
                 live_image_every: live_image_every.map(|n| n as usize),
+                r17: rigs::R17Options {
+                    config: r17_config,
+                    time_scale: r17_time_scale,
+                    home,
+                },
                 progress: !quiet && std::io::stderr().is_terminal(),
                 visual: sim_viz::visual::VisualSinks {
                     file: !no_rrd,
@@ -424,6 +506,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 Ok(s) => s,
                 // Scene errors already name the file, line and key.
                 Err(e) if is_scene_error(&e) => return Err(e),
+                Err(e) if e.downcast_ref::<run::HardwareFault>().is_some() => return Err(e),
                 Err(e) => return Err(e.context(format!("twin run {}", scene.file.display()))),
             };
             for pass in &summary.passes {
@@ -448,6 +531,26 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::ServeR17 {
+            scene,
+            tcp,
+            pty: _,
+            devices,
+            time_scale,
+            fault,
+            r17_config,
+            seed,
+            once,
+        } => serve::serve_r17(&serve::ServeOptions {
+            scene: Scene::load(&scene)?,
+            tcp,
+            devices,
+            time_scale,
+            faults: fault,
+            r17_config,
+            seed,
+            once,
+        }),
         Command::Mc {
             scene,
             runs,

@@ -1,7 +1,7 @@
 //! `twin run`: plan, rig, acquisition, image, metrics, files and the visual log.
 
 use crate::progress::Bars;
-use crate::rigs::{RunRig, load_replay, make_rig};
+use crate::rigs::{R17Options, RunRig, load_replay, make_r17_rig, make_rig};
 use planner::Plan;
 use radar_model::metrics::Metrics;
 use sim_core::polarimetry::{self, PolarimetrySummary};
@@ -28,6 +28,24 @@ pub struct RunOptions {
     pub visual: VisualSinks,
     /// Log the running image to the visual log every this many pulses.
     pub live_image_every: Option<usize>,
+    /// How `--rig r17:PORT` talks to the arm.
+    pub r17: R17Options,
+}
+
+/// A hardware fault ended the scan; the pulses recorded before it were imaged and written
+/// (exit code 3).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "{reason}\nthe arm was stopped; the {pulses} pulses recorded before the fault are imaged and written to {} (acquisition.json: \"complete\": false)",
+    out_dir.display()
+)]
+pub struct HardwareFault {
+    /// Why.
+    pub reason: String,
+    /// Pulses recorded.
+    pub pulses: usize,
+    /// Where they are.
+    pub out_dir: PathBuf,
 }
 
 /// What one pass of a finished run reports.
@@ -80,10 +98,27 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
             let seed = opts.seed.unwrap_or_else(|| scene.seed());
             (make_rig(*arg, scene, &plan, robot.as_ref(), seed)?, seed)
         }
+        RunRig::R17(port) => {
+            let seed = opts.seed.unwrap_or_else(|| scene.seed());
+            let rig = make_r17_rig(port, &opts.r17, scene, &plan, robot.as_ref())?;
+            (Box::new(rig), seed)
+        }
     };
     let staging = Staging::new(&out_dir(scene, opts)).map_err(RunError::from)?;
     let products = run_pass(scene, plan, robot, rig.as_mut(), seed, &staging, opts)?;
+    let fault = match &products.acq.ending {
+        sim_core::Ending::Fault(e) => Some((e.to_string(), products.acq.pulses.len())),
+        _ => None,
+    };
     let out_dir = staging.commit().map_err(RunError::from)?;
+    if let Some((reason, pulses)) = fault {
+        return Err(HardwareFault {
+            reason,
+            pulses,
+            out_dir,
+        }
+        .into());
+    }
     Ok(RunSummary {
         passes: vec![report(None, out_dir.clone(), products)],
         out_dir,
@@ -174,6 +209,14 @@ fn run_polarimetric(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSumma
                 .error(
                     "radar.polarisations",
                     "a replay re-images one recorded pass: replay a channel's folder with a single-channel scene (polarisation = \"HH\", ...)",
+                )
+                .into());
+        }
+        RunRig::R17(_) => {
+            return Err(scene
+                .error(
+                    "radar.polarisations",
+                    "the R17 rig flies one channel per run: scan each with a single-channel scene (polarisation = \"HH\", ...)",
                 )
                 .into());
         }

@@ -11,9 +11,10 @@ pub enum RunError {
     /// The scene is invalid (exit code 2).
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// The rig failed.
+    /// The rig failed (the message includes the rig's, so it is not a `source` too: a
+    /// report of the chain would say it twice).
     #[error("acquisition failed: {0}")]
-    Rig(#[from] RigError),
+    Rig(RigError),
     /// Imaging failed.
     #[error("imaging failed: {0}")]
     Radar(#[from] RadarError),
@@ -23,4 +24,10 @@ pub enum RunError {
     /// The metrics could not be computed.
     #[error("image metrics failed: {0}")]
     Metrics(String),
+}
+
+impl From<RigError> for RunError {
+    fn from(e: RigError) -> Self {
+        RunError::Rig(e)
+    }
 }

@@ -228,7 +228,7 @@ pub enum TrackError {
 }
 
 /// Converts an encoder count of joint `i` to its joint angle (rad).
-pub type CountsToRad<'a> = &'a dyn Fn(usize, i64) -> f64;
+pub type CountsToRad<'a> = Box<dyn Fn(usize, i64) -> f64 + Send + 'a>;
 
 /// The radar head's pose from the joint encoders and the head IMU: the [`PoseEstimator`]
 /// on the IMU point, the encoders through forward kinematics of the nominal arm, and the
@@ -263,6 +263,11 @@ impl<'a> HeadTracker<'a> {
             X_IH,
             to_rad,
         }
+    }
+
+    /// The same tracker restarted from `est`.
+    pub fn with_estimator(self, est: PoseEstimator) -> Self {
+        Self { est, ..self }
     }
 
     /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics).
@@ -311,8 +316,27 @@ impl<'a> HeadTracker<'a> {
         nalgebra::Isometry3::from_parts(p_WI.into(), R_WI) * self.X_IH
     }
 
-    /// Time of the latest reading taken (s).
+    /// Time of the latest IMU sample taken (s): the estimator's state time.
     pub fn time_s(&self) -> f64 {
         self.est.time_s()
+    }
+
+    /// Take an encoder read-out made at `t_s`, at or after the state time (a controller
+    /// polled between IMU samples): the position is moved back to the state time along
+    /// the estimated velocity before it is fused.
+    pub fn apply_encoders_at(
+        &mut self,
+        t_s: f64,
+        counts: &[Option<i64>],
+        dt_s: f64,
+    ) -> Result<(), TrackError> {
+        let X_WI = self.X_WI_of(t_s, counts)?;
+        let lead = (t_s - self.est.time_s()).max(0.0);
+        let p = X_WI.translation.vector - self.est.velocity() * lead;
+        self.est.update_encoders(&p, &X_WI.rotation, dt_s);
+        match self.est.is_finite() {
+            true => Ok(()),
+            false => Err(TrackError::NonFinite { t_s }),
+        }
     }
 }

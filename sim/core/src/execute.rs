@@ -7,7 +7,7 @@ use crate::imaging::{
 };
 use crate::plan::RobotPlan;
 use crate::progress::Progress;
-use crate::rig::{Acquisition, Ending, Pulse, Rig, record};
+use crate::rig::{Acquisition, Ending, Pulse, Rig, RigError, record};
 use crate::rng::named_rng;
 use crate::scene::Scene;
 use planner::{Plan, Vec3};
@@ -141,8 +141,12 @@ pub fn execute_planned(
     if let Some(e) = live_err {
         return Err(e);
     }
-    if let Ending::Fault(e) = acq.ending {
-        return Err(RunError::Rig(e));
+    // A hardware fault keeps what was recorded before it (imaged and written, then
+    // reported); any other fault, or one before the first pulse, fails the run.
+    match &acq.ending {
+        Ending::Fault(RigError::Hardware { .. }) if !acq.pulses.is_empty() => {}
+        Ending::Fault(e) => return Err(RunError::Rig(e.clone())),
+        _ => {}
     }
     if let Some((mut img, l, batch)) = live
         && !batch.is_empty()

@@ -209,6 +209,13 @@ pub enum RigError {
     /// The plan has no pulses.
     #[error("the plan has no pulses")]
     EmptyPlan,
+    /// The hardware faulted (the arm controller, the radar, the IMU, or the watchdog):
+    /// the arm was stopped, and the pulses delivered before are valid. Exit code 3.
+    #[error("hardware fault: {reason}")]
+    Hardware {
+        /// What happened, naming the command or device.
+        reason: String,
+    },
     /// The physics twin failed (a non-finite state, a model it cannot simulate).
     #[error("physics twin: {reason}")]
     Physics {

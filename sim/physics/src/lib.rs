@@ -7,7 +7,9 @@
 //! is the factory that builds a simulated rig (ideal or twin) for a scene, outside the
 //! pipeline, which only ever sees `&mut dyn Rig`.
 //!
-//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `rigs`.
+//! [`virtual_r17`] is the twin behind the R17's own protocols (`twin serve-r17`).
+//!
+//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `rigs`, `virtual_r17`.
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
 pub mod arm;
@@ -15,9 +17,11 @@ pub mod arm_run;
 pub mod rigs;
 pub mod stepper;
 pub mod twin;
+pub mod virtual_r17;
 
 pub use arm_run::{
     ArmCache, ArmInput, ArmRecording, ArmRunError, BodyFrame, TELEMETRY_HZ, simulate,
 };
 pub use rigs::{RigKind, SimOptions, build_rig, execute, execute_planned_on};
-pub use twin::{TwinRig, TwinSpec, arm_input, arm_model, true_robot};
+pub use twin::{TwinRig, TwinSpec, arm_input, arm_input_for, arm_model, sense, true_robot};
+pub use virtual_r17::{Fault, FaultKind, VirtualOptions, VirtualR17};

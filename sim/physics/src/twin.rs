@@ -418,6 +418,24 @@ pub fn arm_input(
     seed: u64,
     plan: &Plan,
 ) -> Result<ArmInput, RigError> {
+    arm_input_for(
+        rp,
+        spec,
+        seed,
+        rp.trajectory.clone(),
+        plan.observation_time_s + 0.1,
+    )
+}
+
+/// What the twin's arm simulation of joint command `trajectory` depends on, simulated to
+/// `t_end_s` (s): [`arm_input`] for any command (the virtual R17 flies its routes so).
+pub fn arm_input_for(
+    rp: &RobotPlan,
+    spec: &TwinSpec,
+    seed: u64,
+    trajectory: Arc<planner::JointTrajectory>,
+    t_end_s: f64,
+) -> Result<ArmInput, RigError> {
     let real = true_robot(&rp.robot, spec, seed);
     let (model, frames) = arm_model(
         &real,
@@ -440,8 +458,8 @@ pub fn arm_input(
         steppers: spec.steppers.clone(),
         physics_hz: spec.physics_hz,
         settle_s: spec.settle_s,
-        t_end_s: plan.observation_time_s + 0.1,
-        trajectory: rp.trajectory.clone(),
+        t_end_s,
+        trajectory,
     })
 }
 
@@ -704,15 +722,9 @@ impl TwinRig {
             1e-3,
             0.1,
         );
-        let to_rad = |i: usize, c: i64| spec.encoders[i].count_to_rad(c);
-        let mut tracker = HeadTracker::new(
-            est,
-            &rp.robot,
-            rp.config.X_WB,
-            imu_idx,
-            sensed.X_IH,
-            &to_rad,
-        );
+        let to_rad = Box::new(|i: usize, c: i64| spec.encoders[i].count_to_rad(c));
+        let mut tracker =
+            HeadTracker::new(est, &rp.robot, rp.config.X_WB, imu_idx, sensed.X_IH, to_rad);
         let mut taken = 0;
         let mut poses = Vec::with_capacity(n_pulses);
         for (tr, p) in sensed.triggers.iter().zip(&plan.pulse_list) {

@@ -1,0 +1,864 @@
+//! The R17 rig: a checked plan flown on the real arm (or the virtual R17) over RoboForth,
+//! the radar and the head IMU as devices beside it, the pose from the same estimator the
+//! twin uses, pulses streamed as they are recorded.
+//!
+//! # What a scan does
+//! 1. The plan's checked joint trajectory becomes a [`Route`]: points every
+//!    `segment_s`, in motor counts (the differential wrist included), each checked against
+//!    the soft limits and each step against the joints' speed limits before anything is
+//!    sent.
+//! 2. Start-up: `ROBOFORTH`, `START`, with `--home` `CALIBRATE` and `HOME`, `ENERGIZE`,
+//!    `JOINT`. `WHERE`; the approach move `JMA` to the route's first point with `SPEED` and
+//!    `ACCEL`, watched like every move; the route uploaded (`ROUTE`, `RESERVE`, `SEGTIME`,
+//!    `ADD` per point, `CONTINUOUS`).
+//! 3. The radar is configured (band, samples, PRF) and armed at the plan's pulse times;
+//!    the IMU started; `RUN`: its `OK` starts the scan's clock.
+//! 4. During the route, `WHERE` is polled every `poll_interval_s`; each reply is time-stamped
+//!    at the middle of its exchange and checked (missed steps); IMU samples and sweeps
+//!    arrive on their own threads. The estimator ([`HeadTracker`]) starts from the first
+//!    encoder reading and takes the readings in time order; a sweep becomes a pulse once
+//!    both sensors have passed its time stamp, at the estimated pose there.
+//! 5. The watchdog: a move that outlasts `move_time_factor` × planned + `move_time_margin_s`,
+//!    motor and encoder counts that disagree by more than `max_count_disagreement`, a
+//!    controller that does not answer within `reply_s`, or a device that fails, ends the
+//!    scan: the stop word is sent, the motors stay energised unless configured, and the
+//!    pulses recorded so far are delivered before the stream ends in a fault.
+//!
+//! Times: the controller's clock may run `time_scale` times faster than the wall (the
+//! virtual R17's `--time-scale`); every timeout and poll interval is in controller seconds
+//! and divided by it.
+
+use crate::config::R17Config;
+use crate::controller::{Controller, HwError};
+use crate::devices::{ImuDevice, RadarConfig, RadarDevice, Sweep, TcpImu, TcpRadar, Trigger};
+use crate::port::{PortSpec, open_port};
+use crate::roboforth::{self, JOINTS, Where};
+use nalgebra::Isometry3;
+use planner::{HeadGeometry, JointTrajectory, Plan, Robot};
+use radar_model::Waveform;
+use sim_core::estimation::{EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
+use sim_core::sensors::imu::ImuSample;
+use sim_core::{Ending, Pulse, PulseRecord, PulseStream, Rig, RigError, RobotPlan, StreamEnd};
+use std::collections::VecDeque;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, TryRecvError};
+use std::time::{Duration, Instant};
+
+/// The scan as the controller flies it: points in motor counts, `segment_ms` apart,
+/// interpolated linearly in counts (continuous-path mode).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    /// Time between points (ms).
+    pub segment_ms: u32,
+    /// The points, motor counts in joint order.
+    pub points: Vec<[i64; JOINTS]>,
+}
+
+impl Route {
+    /// Time between points (s).
+    pub fn segment_s(&self) -> f64 {
+        f64::from(self.segment_ms) * 1e-3
+    }
+
+    /// Time from the first point to the last (s).
+    pub fn duration_s(&self) -> f64 {
+        self.points.len().saturating_sub(1) as f64 * self.segment_s()
+    }
+
+    /// The route of `traj` (the plan's checked joint trajectory) over `duration_s`, checked
+    /// against `limits_rad` per joint (lower, upper) and `velocity_radps` per joint.
+    pub fn from_trajectory(
+        traj: &JointTrajectory,
+        duration_s: f64,
+        cfg: &R17Config,
+        limits_rad: &[(f64, f64)],
+        velocity_radps: &[f64],
+    ) -> Result<Self, HwError> {
+        let names = &traj.joint_names;
+        if names.len() != JOINTS || limits_rad.len() != JOINTS || velocity_radps.len() != JOINTS {
+            return Err(HwError::Plan {
+                reason: format!(
+                    "the R17 adapter drives {JOINTS} joints; the trajectory has {}",
+                    names.len()
+                ),
+            });
+        }
+        let segment_ms = (cfg.segment_s * 1e3).round().max(1.0) as u32;
+        let seg = f64::from(segment_ms) * 1e-3;
+        let n = (duration_s / seg - 1e-9).ceil().max(0.0) as usize + 1;
+        let mut points = Vec::with_capacity(n);
+        let mut prev: Option<[f64; JOINTS]> = None;
+        for k in 0..n {
+            let v = traj.q_at(k as f64 * seg);
+            let q: [f64; JOINTS] = v.try_into().map_err(|_| HwError::Plan {
+                reason: "a trajectory sample of the wrong length".into(),
+            })?;
+            for i in 0..JOINTS {
+                let (lo, hi) = limits_rad[i];
+                if !(q[i] >= lo && q[i] <= hi) {
+                    return Err(HwError::OutOfLimit {
+                        what: format!("route point {k}"),
+                        joint: names[i].clone(),
+                        value_deg: q[i].to_degrees(),
+                        lower_deg: lo.to_degrees(),
+                        upper_deg: hi.to_degrees(),
+                    });
+                }
+                if let Some(p) = prev {
+                    let w = (q[i] - p[i]).abs() / seg;
+                    if w > velocity_radps[i] * (1.0 + 1e-6) {
+                        return Err(HwError::Plan {
+                            reason: format!(
+                                "route segment {k}: {} at {w:.4} rad/s, over its limit {:.4} rad/s",
+                                names[i], velocity_radps[i]
+                            ),
+                        });
+                    }
+                }
+            }
+            prev = Some(q);
+            points.push(cfg.motor_counts(&q));
+        }
+        Ok(Self { segment_ms, points })
+    }
+
+    /// The controller's interpolation at route time `t_s` (counts, rounded; clamped to
+    /// the ends).
+    pub fn counts_at(&self, t_s: f64) -> [i64; JOINTS] {
+        let Some(last) = self.points.last() else {
+            return [0; JOINTS];
+        };
+        let x = (t_s / self.segment_s()).max(0.0);
+        let k = x.floor() as usize;
+        if k + 1 >= self.points.len() {
+            return *last;
+        }
+        let f = x - k as f64;
+        let (a, b) = (&self.points[k], &self.points[k + 1]);
+        let mut c = [0; JOINTS];
+        for i in 0..JOINTS {
+            c[i] = (a[i] as f64 + f * (b[i] - a[i]) as f64).round() as i64;
+        }
+        c
+    }
+}
+
+/// Time of a synchronised trapezoidal move of the leading motor over `distance` counts at
+/// `speed` counts/s and `accel` counts/s² (s).
+pub fn trapezoid_time_s(distance: f64, speed: f64, accel: f64) -> f64 {
+    let d = distance.abs();
+    let d_ramps = speed * speed / accel;
+    match d <= d_ramps {
+        true => 2.0 * (d / accel).sqrt(),
+        false => 2.0 * speed / accel + (d - d_ramps) / speed,
+    }
+}
+
+/// The radar and the IMU, started.
+type Devices = (Box<dyn RadarDevice>, Box<dyn ImuDevice>);
+
+/// The R17 rig.
+pub struct R17Rig {
+    /// The controller's port.
+    pub port: PortSpec,
+    /// The adapter's settings.
+    pub config: R17Config,
+    /// The controller's clock runs this many times faster than the wall (1 for real).
+    pub time_scale: f64,
+    /// Calibrate and home at start-up.
+    pub home: bool,
+    /// The arm and the plan's checked trajectory.
+    pub robot: RobotPlan,
+    /// The estimator's settings.
+    pub estimator: EstimatorSpec,
+    /// The IMU's link in the robot model.
+    pub imu_link: String,
+    /// Phase centres on the head.
+    pub head: HeadGeometry,
+    /// The radar's sweep.
+    pub waveform: Waveform,
+    /// The radar's PRF (Hz).
+    pub prf_hz: f64,
+}
+
+fn hw(e: HwError) -> RigError {
+    RigError::Hardware {
+        reason: e.to_string(),
+    }
+}
+
+impl R17Rig {
+    /// A controller-clock duration (s) as wall time.
+    fn wall(&self, s: f64) -> Duration {
+        Duration::from_secs_f64((s / self.time_scale).max(1e-6))
+    }
+
+    fn device_port(&self, given: &Option<String>, offset: u16) -> Result<PortSpec, HwError> {
+        match given {
+            Some(s) => PortSpec::parse(s).map_err(|reason| HwError::Plan { reason }),
+            None => self.port.beside(offset).ok_or_else(|| HwError::Plan {
+                reason: format!(
+                    "the controller is on a serial line ({}): give the radar and IMU addresses in --r17-config [devices]",
+                    self.port
+                ),
+            }),
+        }
+    }
+
+    /// The robot's joint limits, or the configured soft limits (rad).
+    fn limits_rad(&self) -> Vec<(f64, f64)> {
+        match &self.config.soft_limits_deg {
+            Some(l) => l
+                .iter()
+                .map(|[a, b]| (a.to_radians(), b.to_radians()))
+                .collect(),
+            None => self
+                .robot
+                .robot
+                .actuated_joints()
+                .map(|j| {
+                    j.limits
+                        .map_or((f64::NEG_INFINITY, f64::INFINITY), |l| (l.lower, l.upper))
+                })
+                .collect(),
+        }
+    }
+
+    /// Poll `WHERE` until the motors reach `target` or the move overruns.
+    fn watch_move(
+        &self,
+        c: &mut Controller,
+        what: &str,
+        target: &[i64; JOINTS],
+        planned_s: f64,
+    ) -> Result<(), HwError> {
+        let cfg = &self.config;
+        let allowed = cfg.move_time_factor * planned_s + cfg.move_time_margin_s;
+        let t0 = Instant::now();
+        loop {
+            let w = where_now(c)?;
+            check_counts(cfg, &w, 0.0)?;
+            let elapsed = t0.elapsed().as_secs_f64() * self.time_scale;
+            if &w.motor == target {
+                return Ok(());
+            }
+            if elapsed > allowed {
+                return Err(HwError::Overrun {
+                    what: what.into(),
+                    planned_s,
+                    allowed_s: allowed,
+                    elapsed_s: elapsed,
+                });
+            }
+            std::thread::sleep(self.wall(cfg.poll_interval_s));
+        }
+    }
+
+    /// Everything before `RUN`: start-up, the approach, the route, the devices.
+    fn prepare(&self, c: &mut Controller, route: &Route, plan: &Plan) -> Result<Devices, HwError> {
+        let cfg = &self.config;
+        c.exchange("ROBOFORTH")?;
+        c.exchange("START")?;
+        if self.home {
+            c.exchange_within(
+                "CALIBRATE",
+                self.wall(cfg.start_timeout_s * self.time_scale),
+            )?;
+            c.exchange_within("HOME", self.wall(cfg.start_timeout_s * self.time_scale))?;
+        }
+        c.exchange("ENERGIZE")?;
+        c.exchange("JOINT")?;
+        let first = route.points.first().ok_or_else(|| HwError::Plan {
+            reason: "an empty route".into(),
+        })?;
+        let now = where_now(c)?;
+        let lead = (0..JOINTS)
+            .map(|i| (first[i] - now.motor[i]).abs())
+            .max()
+            .unwrap_or(0) as f64;
+        c.exchange(&roboforth::store(
+            cfg.approach_speed_counts_per_s.round() as i64,
+            "SPEED",
+        ))?;
+        c.exchange(&roboforth::store(
+            cfg.approach_accel_counts_per_s2.round() as i64,
+            "ACCEL",
+        ))?;
+        c.exchange(&roboforth::jma(first))?;
+        let planned = trapezoid_time_s(
+            lead,
+            cfg.approach_speed_counts_per_s,
+            cfg.approach_accel_counts_per_s2,
+        );
+        self.watch_move(c, "the approach move", first, planned)?;
+        c.exchange("ROUTE SCAN")?;
+        c.exchange(&format!("{} RESERVE", route.points.len()))?;
+        c.exchange(&roboforth::store(i64::from(route.segment_ms), "SEGTIME"))?;
+        for p in &route.points {
+            c.exchange(&roboforth::add_point(p))?;
+        }
+        c.exchange("CONTINUOUS")?;
+        // The devices: a read may wait for the longest gap between pulses.
+        let gap = plan
+            .pulse_list
+            .windows(2)
+            .map(|w| w[1].t_s - w[0].t_s)
+            .fold(plan.pulse_list.first().map_or(0.0, |p| p.t_s), f64::max);
+        let dev_timeout = self.wall(gap + cfg.reply_timeout_s);
+        let mut radar: Box<dyn RadarDevice> = Box::new(TcpRadar::connect(
+            &self.device_port(&cfg.radar, 1)?,
+            dev_timeout,
+        )?);
+        let mut imu: Box<dyn ImuDevice> = Box::new(TcpImu::connect(
+            &self.device_port(&cfg.imu, 2)?,
+            self.wall(cfg.reply_timeout_s),
+        )?);
+        radar.configure(
+            &RadarConfig {
+                waveform: self.waveform,
+                prf_hz: self.prf_hz,
+            },
+            &Trigger::Times(plan.pulse_list.iter().map(|p| p.t_s).collect()),
+        )?;
+        radar.start()?;
+        imu.start()?;
+        Ok((radar, imu))
+    }
+
+    fn imu_index(&self) -> Result<usize, HwError> {
+        self.robot
+            .robot
+            .links
+            .iter()
+            .position(|l| l.name == self.imu_link)
+            .ok_or_else(|| HwError::Plan {
+                reason: format!("the robot has no IMU link {:?}", self.imu_link),
+            })
+    }
+}
+
+/// The head's offset from the IMU on the nominal arm.
+fn imu_to_head(robot: &Robot, imu: usize) -> Result<Isometry3<f64>, HwError> {
+    let fk = robot
+        .fk(&vec![0.0; robot.dof()])
+        .map_err(|e| HwError::Plan {
+            reason: e.to_string(),
+        })?;
+    let head = robot.head.ok_or_else(|| HwError::Plan {
+        reason: "the robot has no head link".into(),
+    })?;
+    Ok(fk[imu].inverse() * fk[head])
+}
+
+fn where_now(c: &mut Controller) -> Result<Where, HwError> {
+    let r = c.exchange("WHERE")?;
+    roboforth::parse_where(&r).map_err(|e| HwError::Unexpected {
+        command: "WHERE".into(),
+        reason: e.to_string(),
+    })
+}
+
+/// Missed steps: each joint's motor counts (the wrist's coupling undone) against its
+/// encoder, in motor counts.
+fn check_counts(cfg: &R17Config, w: &Where, t_s: f64) -> Result<(), HwError> {
+    let q_motor = cfg.motor_to_rad(&w.motor);
+    for i in 0..JOINTS {
+        let enc_rad = cfg.encoder_to_rad(i, w.encoder[i]);
+        let diff = (q_motor[i] - enc_rad).to_degrees() * cfg.counts_per_degree[i];
+        if diff.abs() > cfg.max_count_disagreement {
+            return Err(HwError::MissedSteps {
+                joint: JOINT_NAMES[i].into(),
+                t_s,
+                motor: w.motor[i],
+                encoder: (enc_rad.to_degrees() * cfg.counts_per_degree[i]).round() as i64,
+                diff: diff.abs(),
+                limit: cfg.max_count_disagreement,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The R17's joints as the adapter names them.
+pub const JOINT_NAMES: [&str; JOINTS] = ["waist", "shoulder", "elbow", "hand", "wrist", "roll"];
+
+impl Rig for R17Rig {
+    fn name(&self) -> &str {
+        "r17"
+    }
+
+    fn start<'a>(
+        &'a mut self,
+        plan: &'a Plan,
+        progress: &'a (dyn Fn(usize, usize) + Sync),
+    ) -> Result<Box<dyn PulseStream + 'a>, RigError> {
+        let this: &'a Self = self;
+        if plan.pulse_list.is_empty() {
+            return Err(RigError::EmptyPlan);
+        }
+        if !(this.time_scale.is_finite() && this.time_scale > 0.0) {
+            return Err(hw(HwError::Plan {
+                reason: format!("time scale {} must be > 0", this.time_scale),
+            }));
+        }
+        let cfg = &this.config;
+        let (vel, _) = planner::feasibility::joint_limits(&this.robot.robot, &this.robot.config)
+            .map_err(|e| {
+                hw(HwError::Plan {
+                    reason: e.to_string(),
+                })
+            })?;
+        let route = Route::from_trajectory(
+            &this.robot.trajectory,
+            plan.observation_time_s,
+            cfg,
+            &this.limits_rad(),
+            &vel,
+        )
+        .map_err(hw)?;
+        let imu_idx = this.imu_index().map_err(hw)?;
+        let X_IH = imu_to_head(&this.robot.robot, imu_idx).map_err(hw)?;
+        let port = open_port(&this.port, this.wall(cfg.reply_timeout_s)).map_err(|e| {
+            hw(HwError::Open {
+                port: this.port.to_string(),
+                reason: e.to_string(),
+            })
+        })?;
+        let mut c = Controller::new(port, this.wall(cfg.reply_timeout_s));
+        let (radar, imu) = match this.prepare(&mut c, &route, plan) {
+            Ok(d) => d,
+            Err(e) => {
+                safe_stop(&mut c, cfg, &e);
+                return Err(hw(e));
+            }
+        };
+        // The arm at rest at the route's start: the encoders' reading for t = 0.
+        let at_start = match where_now(&mut c) {
+            Ok(w) => w,
+            Err(e) => {
+                safe_stop(&mut c, cfg, &e);
+                return Err(hw(e));
+            }
+        };
+        // RUN: the scan's clock starts when it is acknowledged.
+        if let Err(e) = c.exchange_within("RUN", Duration::from_secs_f64(cfg.start_timeout_s)) {
+            safe_stop(&mut c, cfg, &e);
+            return Err(hw(e));
+        }
+        let t0 = Instant::now();
+        let (tx_s, rx_s) = mpsc::channel();
+        let (tx_i, rx_i) = mpsc::channel();
+        spawn_radar(radar, tx_s);
+        spawn_imu(imu, tx_i);
+        let to_rad = Box::new(move |i: usize, c: i64| cfg.encoder_to_rad(i, c));
+        Ok(Box::new(R17Stream {
+            rig: this,
+            plan,
+            progress,
+            c,
+            route_end: *route.points.last().unwrap_or(&[0; JOINTS]),
+            route_s: route.duration_s(),
+            t0,
+            to_rad: Some(to_rad),
+            tracker: None,
+            imu_idx,
+            X_IH,
+            last_enc_t: None,
+            imu_q: VecDeque::new(),
+            enc_q: VecDeque::from([(0.0, at_start.encoder)]),
+            sweeps: VecDeque::new(),
+            rx_sweeps: rx_s,
+            rx_imu: rx_i,
+            radar_done: false,
+            route_done: false,
+            next_poll: 0.0,
+            ready: VecDeque::new(),
+            next_seq: 0,
+            ended: None,
+        }))
+    }
+}
+
+/// The stop word (and de-energising, if configured), best effort, after `why`.
+fn safe_stop(c: &mut Controller, cfg: &R17Config, why: &HwError) {
+    if matches!(why, HwError::Disconnected { .. }) {
+        return;
+    }
+    let short = c.reply_timeout.min(Duration::from_secs(1));
+    let _ = c.exchange_within(&cfg.stop_word, short);
+    if cfg.de_energize_on_fault {
+        let _ = c.exchange_within("DE-ENERGIZE", short);
+    }
+}
+
+type SweepMsg = Result<Option<Sweep>, HwError>;
+type ImuMsg = Result<ImuSample, HwError>;
+
+fn spawn_radar(mut radar: Box<dyn RadarDevice>, tx: mpsc::Sender<SweepMsg>) {
+    std::thread::spawn(move || {
+        loop {
+            let m = radar.read_sweep();
+            let last = !matches!(m, Ok(Some(_)));
+            if tx.send(m).is_err() || last {
+                return;
+            }
+        }
+    });
+}
+
+fn spawn_imu(mut imu: Box<dyn ImuDevice>, tx: mpsc::Sender<ImuMsg>) {
+    std::thread::spawn(move || {
+        loop {
+            let m = imu.read_sample();
+            let last = m.is_err();
+            if tx.send(m).is_err() || last {
+                return;
+            }
+        }
+    });
+}
+
+struct R17Stream<'a> {
+    rig: &'a R17Rig,
+    plan: &'a Plan,
+    progress: &'a (dyn Fn(usize, usize) + Sync),
+    c: Controller,
+    route_end: [i64; JOINTS],
+    route_s: f64,
+    t0: Instant,
+    to_rad: Option<Box<dyn Fn(usize, i64) -> f64 + Send + 'a>>,
+    tracker: Option<HeadTracker<'a>>,
+    imu_idx: usize,
+    X_IH: Isometry3<f64>,
+    last_enc_t: Option<f64>,
+    imu_q: VecDeque<ImuSample>,
+    enc_q: VecDeque<(f64, [i64; JOINTS])>,
+    sweeps: VecDeque<Sweep>,
+    rx_sweeps: Receiver<SweepMsg>,
+    rx_imu: Receiver<ImuMsg>,
+    radar_done: bool,
+    route_done: bool,
+    next_poll: f64,
+    ready: VecDeque<Pulse>,
+    next_seq: u32,
+    ended: Option<Ending>,
+}
+
+impl R17Stream<'_> {
+    /// Scan time now (s, controller clock).
+    fn now(&self) -> f64 {
+        self.t0.elapsed().as_secs_f64() * self.rig.time_scale
+    }
+
+    /// One `WHERE`, time-stamped at the middle of its exchange, checked and queued.
+    fn poll(&mut self) -> Result<(), HwError> {
+        let a = self.now();
+        let w = where_now(&mut self.c)?;
+        let t = 0.5 * (a + self.now());
+        let rig = self.rig;
+        check_counts(&rig.config, &w, t)?;
+        if w.motor == self.route_end && t >= self.route_s {
+            self.route_done = true;
+        }
+        self.enc_q.push_back((t, w.encoder));
+        Ok(())
+    }
+
+    /// Move what the device threads delivered into the queues.
+    fn drain(&mut self, wait: Duration) -> Result<(), HwError> {
+        // Once the route is done, the IMU may fall silent.
+        loop {
+            match self.rx_imu.try_recv() {
+                Ok(Ok(s)) => self.imu_q.push_back(s),
+                Ok(Err(_)) | Err(TryRecvError::Disconnected) if self.route_done => break,
+                Ok(Err(e)) => return Err(e),
+                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Disconnected) => {
+                    return Err(HwError::Device {
+                        device: "IMU",
+                        reason: "the stream ended".into(),
+                    });
+                }
+            }
+        }
+        if self.radar_done {
+            std::thread::sleep(wait);
+            return Ok(());
+        }
+        let mut first = Some(wait);
+        loop {
+            let m = match first.take() {
+                Some(w) => match self.rx_sweeps.recv_timeout(w) {
+                    Ok(m) => m,
+                    Err(RecvTimeoutError::Timeout) => return Ok(()),
+                    Err(RecvTimeoutError::Disconnected) => Ok(None),
+                },
+                None => match self.rx_sweeps.try_recv() {
+                    Ok(m) => m,
+                    Err(TryRecvError::Empty) => return Ok(()),
+                    Err(TryRecvError::Disconnected) => Ok(None),
+                },
+            };
+            match m? {
+                Some(s) => {
+                    if s.seq != self.next_seq || s.seq as usize >= self.plan.pulse_list.len() {
+                        return Err(HwError::Device {
+                            device: "radar",
+                            reason: format!(
+                                "sweep {} out of order (expected {} of {})",
+                                s.seq,
+                                self.next_seq,
+                                self.plan.pulse_list.len()
+                            ),
+                        });
+                    }
+                    if s.echo.len() != self.rig.waveform.samples {
+                        return Err(HwError::Device {
+                            device: "radar",
+                            reason: format!(
+                                "sweep {} has {} samples, not {}",
+                                s.seq,
+                                s.echo.len(),
+                                self.rig.waveform.samples
+                            ),
+                        });
+                    }
+                    self.next_seq += 1;
+                    self.sweeps.push_back(s);
+                }
+                None => {
+                    self.radar_done = true;
+                    return Ok(());
+                }
+            }
+        }
+    }
+
+    /// Feed the estimator every reading up to `t_s` in time order.
+    fn track_to(&mut self, t_s: f64) -> Result<(), HwError> {
+        let track = |e: sim_core::estimation::TrackError| HwError::Device {
+            device: "estimator",
+            reason: e.to_string(),
+        };
+        loop {
+            let ti = self.imu_q.front().map(|s| s.t_s);
+            let te = self.enc_q.front().map(|e| e.0);
+            let take_imu = match (ti, te) {
+                (Some(a), Some(b)) => a <= b,
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => return Ok(()),
+            };
+            let t = if take_imu { ti } else { te }.unwrap_or(f64::INFINITY);
+            if t > t_s {
+                return Ok(());
+            }
+            if take_imu {
+                let s = self.imu_q.pop_front().ok_or(HwError::Plan {
+                    reason: "empty queue".into(),
+                })?;
+                if let Some(tr) = &mut self.tracker
+                    && s.t_s > tr.time_s()
+                {
+                    tr.apply(&SensorEvent::Imu(s)).map_err(track)?;
+                }
+                continue;
+            }
+            let (t, counts) = self.enc_q.pop_front().ok_or(HwError::Plan {
+                reason: "empty queue".into(),
+            })?;
+            let counts: Vec<Option<i64>> = counts.iter().map(|c| Some(*c)).collect();
+            let dt = t - self.last_enc_t.unwrap_or(t);
+            self.last_enc_t = Some(t);
+            match &mut self.tracker {
+                Some(tr) => tr.apply_encoders_at(t, &counts, dt).map_err(track)?,
+                None => self.start_tracker(t, &counts)?,
+            }
+        }
+    }
+
+    /// The estimator, started at the first encoder reading.
+    fn start_tracker(&mut self, t: f64, counts: &[Option<i64>]) -> Result<(), HwError> {
+        let rig = self.rig;
+        let to_rad = self.to_rad.take().ok_or(HwError::Plan {
+            reason: "the tracker started twice".into(),
+        })?;
+        let dummy = PoseEstimator::new(
+            rig.estimator,
+            t,
+            nalgebra::Vector3::zeros(),
+            nalgebra::UnitQuaternion::identity(),
+            1.0,
+            0.1,
+        );
+        let probe = HeadTracker::new(
+            dummy,
+            &rig.robot.robot,
+            rig.robot.config.X_WB,
+            self.imu_idx,
+            self.X_IH,
+            to_rad,
+        );
+        let X_WI = probe.X_WI_of(t, counts).map_err(|e| HwError::Device {
+            device: "estimator",
+            reason: e.to_string(),
+        })?;
+        let est = PoseEstimator::new(
+            rig.estimator,
+            t,
+            X_WI.translation.vector,
+            X_WI.rotation,
+            rig.estimator.encoder_position_sigma_m,
+            0.1,
+        );
+        self.tracker = Some(probe.with_estimator(est));
+        Ok(())
+    }
+
+    /// Sweeps both sensors have passed become pulses (all of them when `flush`).
+    fn emit(&mut self, flush: bool) -> Result<(), HwError> {
+        let sensed_to = |q: Option<f64>| q.unwrap_or(f64::NEG_INFINITY);
+        loop {
+            let Some(t) = self.sweeps.front().map(|s| s.t_s) else {
+                return Ok(());
+            };
+            let imu_past = sensed_to(self.imu_q.back().map(|s| s.t_s)) > t;
+            let enc_past = sensed_to(self.enc_q.back().map(|e| e.0)) > t;
+            if !(flush || imu_past && enc_past) {
+                return Ok(());
+            }
+            self.track_to(t)?;
+            let Some(tr) = &self.tracker else {
+                return Err(HwError::Device {
+                    device: "estimator",
+                    reason: format!("no encoder reading before the sweep at t = {t} s"),
+                });
+            };
+            let Some(s) = self.sweeps.pop_front() else {
+                return Ok(());
+            };
+            let X = tr.X_WH_at(t);
+            let (p, R) = (X.translation.vector, X.rotation);
+            let index = s.seq as usize;
+            (self.progress)(index + 1, self.plan.pulse_list.len());
+            self.ready.push_back(Pulse {
+                index,
+                record: PulseRecord {
+                    t_s: s.t_s,
+                    p_WTx: self.rig.head.p_WTx(&p, &R),
+                    p_WRx: self.rig.head.p_WRx(&p, &R),
+                    R_WH: R,
+                    echo: s.echo,
+                },
+                truth: None,
+            });
+        }
+    }
+
+    /// One cycle of the scan: poll, read the devices, estimate, watch.
+    fn cycle(&mut self) -> Result<(), HwError> {
+        let rig = self.rig;
+        let cfg = &rig.config;
+        let now = self.now();
+        if now >= self.next_poll && !self.route_done {
+            self.poll()?;
+            self.next_poll = now + cfg.poll_interval_s;
+        }
+        let wait = Duration::from_secs_f64(
+            ((self.next_poll - self.now()).max(0.0) / self.rig.time_scale).min(0.05),
+        );
+        self.drain(wait)?;
+        // Once the route is done the encoders stand still: a final reading covers the rest.
+        if self.route_done && self.radar_done {
+            let t = self.now();
+            let w = where_now(&mut self.c)?;
+            self.enc_q.push_back((t, w.encoder));
+            self.emit(true)?;
+            return Ok(());
+        }
+        self.emit(false)?;
+        let allowed = cfg.move_time_factor * self.route_s + cfg.move_time_margin_s;
+        if !self.route_done && self.now() > allowed {
+            return Err(HwError::Overrun {
+                what: "the scan route".into(),
+                planned_s: self.route_s,
+                allowed_s: allowed,
+                elapsed_s: self.now(),
+            });
+        }
+        if self.route_done && !self.radar_done && self.now() > allowed + cfg.reply_timeout_s {
+            return Err(HwError::Device {
+                device: "radar",
+                reason: format!(
+                    "{} of {} sweeps by the end of the route",
+                    self.next_seq,
+                    self.plan.pulse_list.len()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// End on a fault: the safe stop, every sweep recorded delivered.
+    fn fault(&mut self, e: HwError) {
+        let rig = self.rig;
+        safe_stop(&mut self.c, &rig.config, &e);
+        let _ = self.drain(Duration::ZERO);
+        // A sweep the estimator cannot place (no encoder reading yet) is dropped.
+        let _ = self.emit(true);
+        self.ended = Some(Ending::Fault(hw(e)));
+    }
+}
+
+impl PulseStream for R17Stream<'_> {
+    fn waveform(&self) -> Waveform {
+        self.rig.waveform
+    }
+
+    fn planned(&self) -> usize {
+        self.plan.pulse_list.len()
+    }
+
+    fn next_pulse(&mut self) -> Option<Pulse> {
+        loop {
+            if let Some(p) = self.ready.pop_front() {
+                return Some(p);
+            }
+            if self.ended.is_some() {
+                return None;
+            }
+            if self.route_done && self.radar_done && self.sweeps.is_empty() {
+                let n = self.plan.pulse_list.len();
+                self.ended = Some(match self.next_seq as usize == n {
+                    true => Ending::Complete,
+                    false => Ending::Fault(hw(HwError::Device {
+                        device: "radar",
+                        reason: format!("ended after {} of {n} sweeps", self.next_seq),
+                    })),
+                });
+                continue;
+            }
+            if let Err(e) = self.cycle() {
+                self.fault(e);
+            }
+        }
+    }
+
+    fn stop(&mut self) {
+        if self.ended.is_none() {
+            let (rig, short) = (self.rig, self.c.reply_timeout);
+            let _ = self.c.exchange_within(&rig.config.stop_word, short);
+            self.ready.clear();
+            self.ended = Some(Ending::Stopped);
+        }
+    }
+
+    fn finish(mut self: Box<Self>) -> StreamEnd {
+        if self.ended.is_none() {
+            self.stop();
+        }
+        StreamEnd {
+            ending: self.ended.take().unwrap_or(Ending::Stopped),
+            telemetry: None,
+        }
+    }
+}

@@ -1,0 +1,864 @@
+//! The virtual R17 (`twin serve-r17`): the physics twin behind a controller that speaks the
+//! adapter's RoboForth subset ([`sim_hw::roboforth`]) with the same replies and the real
+//! timing, its radar and head IMU on the protocols of [`sim_hw::wire`].
+//!
+//! # What it does
+//! - Moves: `JMA` (the approach) is flown kinematically as the controller's synchronised
+//!   trapezoid at `SPEED`/`ACCEL` (no physics; the arm arrives at rest). `RUN` flies the
+//!   uploaded route on the twin: the route's points, interpolated linearly in counts
+//!   (continuous path), are the steppers' command; the arm is simulated in rapier from rest
+//!   at the first point, then the encoders, the IMU and the radar are read over that
+//!   motion exactly as the twin rig reads them ([`twin::sense`](crate::twin::sense)).
+//!   The simulation runs before `RUN` is acknowledged; the scan's clock starts with the `OK`.
+//! - `WHERE`: the controller's own step counts (the route interpolated at the moment, the
+//!   differential wrist included) and the encoders (the simulated joint angles at the
+//!   moment, quantised to the configured encoder counts).
+//! - `STOP`: the arm stops dead where it is (no deceleration is simulated); no sweep fires
+//!   after it.
+//! - Radar: sweeps at the armed trigger times (or at the PRF), synthesised from the true
+//!   antenna poses by the twin's echo model with the twin's noise streams, sent when the
+//!   scan's clock reaches them. IMU: the twin's IMU samples, sent as their time comes.
+//! - `time_scale` K: the scan's clock runs K times faster than the wall.
+//! - Faults (`--fault KIND@SECONDS`, scan seconds after `RUN`): [`FaultKind`].
+
+use crate::arm_run::{self, ArmInput, ArmRecording};
+use crate::twin::{Sensed, TwinSpec, arm_input_for, sense};
+use planner::{JointSample, JointTrajectory};
+use radar_model::standard_normal;
+use sim_core::estimation::SensorEvent;
+use sim_core::{IdealRig, PulsePose, PulseStream, RobotPlan, SynthStream, named_rng};
+use sim_hw::R17Config;
+use sim_hw::roboforth::{self, JOINTS, Where};
+use sim_hw::wire::{self, ImuFrame, SweepFrame};
+use std::io::{self, BufReader, Read, Write};
+use std::net::{TcpListener, TcpStream};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+/// A fault to inject.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// The controller stops answering.
+    NoReply,
+    /// The next reply is garbage bytes.
+    Garbage,
+    /// The next command gets an error reply.
+    ErrorReply,
+    /// The controller closes the connection.
+    Disconnect,
+    /// Replies come three reply-timeouts late.
+    Slow,
+    /// The waist's encoder drifts from its motor counts (missed steps), 200 counts/s.
+    MissedSteps,
+}
+
+impl FaultKind {
+    /// Every kind with its name on the command line.
+    pub const ALL: [(&'static str, FaultKind); 6] = [
+        ("no-reply", FaultKind::NoReply),
+        ("garbage", FaultKind::Garbage),
+        ("error", FaultKind::ErrorReply),
+        ("disconnect", FaultKind::Disconnect),
+        ("slow", FaultKind::Slow),
+        ("missed-steps", FaultKind::MissedSteps),
+    ];
+}
+
+/// A fault at a scan time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// What.
+    pub kind: FaultKind,
+    /// When (s on the scan's clock, after `RUN`).
+    pub at_s: f64,
+}
+
+impl std::str::FromStr for Fault {
+    type Err = String;
+
+    /// `KIND@SECONDS`, e.g. `no-reply@20`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let names = || {
+            FaultKind::ALL
+                .iter()
+                .map(|(n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let (k, t) = s
+            .split_once('@')
+            .ok_or_else(|| format!("{s:?}: expected KIND@SECONDS (kinds: {})", names()))?;
+        let kind = FaultKind::ALL
+            .iter()
+            .find(|(n, _)| *n == k)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| format!("{k:?}: not a fault kind (kinds: {})", names()))?;
+        let at_s: f64 = t
+            .parse()
+            .ok()
+            .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+            .ok_or_else(|| format!("{t:?}: expected seconds >= 0"))?;
+        Ok(Self { kind, at_s })
+    }
+}
+
+/// Settings of the virtual R17.
+#[derive(Debug, Clone)]
+pub struct VirtualOptions {
+    /// The scan's clock runs this many times faster than the wall.
+    pub time_scale: f64,
+    /// Faults to inject.
+    pub faults: Vec<Fault>,
+    /// Counts, coupling and encoders, as the adapter's `--r17-config` has them.
+    pub config: R17Config,
+    /// Seed of the twin (arm, sensors, radar noise).
+    pub seed: u64,
+}
+
+/// The virtual R17: the twin's arm, sensors and radar behind the three protocols.
+pub struct VirtualR17 {
+    robot: RobotPlan,
+    spec: TwinSpec,
+    radar: IdealRig,
+    prf_hz: f64,
+    opts: VirtualOptions,
+    shared: Shared,
+}
+
+/// A route being flown.
+struct Motion {
+    epoch: Instant,
+    route: sim_hw::Route,
+    input: ArmInput,
+    rec: Arc<ArmRecording>,
+    sensed: Sensed,
+    poses: Vec<PulsePose>,
+    stamps: Vec<f64>,
+}
+
+#[derive(Default)]
+struct State {
+    /// Trigger times armed on the radar (s).
+    triggers: Option<Vec<f64>>,
+    /// The route in flight.
+    motion: Option<Arc<Motion>>,
+    /// Scan time of a `STOP` (s).
+    stopped_at: Option<f64>,
+    /// Bumped when a controller session ends: the device streams of that session end.
+    session: u64,
+}
+
+#[derive(Clone, Default)]
+struct Shared(Arc<(Mutex<State>, Condvar)>);
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        self.0.0.lock().unwrap_or_else(|p| p.into_inner())
+    }
+    fn notify(&self) {
+        self.0.1.notify_all();
+    }
+    /// Wait for a motion of session `session` (`None` once the session ended).
+    fn wait_motion(&self, session: u64) -> Option<Arc<Motion>> {
+        let mut g = self.lock();
+        loop {
+            if g.session != session {
+                return None;
+            }
+            if let Some(m) = &g.motion {
+                return Some(m.clone());
+            }
+            g = match self.0.1.wait_timeout(g, Duration::from_millis(50)) {
+                Ok((g, _)) => g,
+                Err(p) => p.into_inner().0,
+            };
+        }
+    }
+}
+
+impl Motion {
+    fn scan_time(&self, scale: f64) -> f64 {
+        self.epoch.elapsed().as_secs_f64() * scale
+    }
+
+    /// The simulated joint angles at scan time `t_s` (linear between physics steps; the
+    /// state after step j is at `−settle_s + (j + 1) dt`).
+    fn q_at(&self, t_s: f64) -> [f64; JOINTS] {
+        let last = self.rec.steps().saturating_sub(1);
+        let x = ((t_s + self.input.settle_s) / self.input.dt_s() - 1.0).clamp(0.0, last as f64);
+        let j = (x.floor() as usize).min(last);
+        let f = x - j as f64;
+        let (a, b) = (self.rec.q(j), self.rec.q((j + 1).min(last)));
+        std::array::from_fn(|i| match (a.get(i), b.get(i)) {
+            (Some(a), Some(b)) => a + f * (b - a),
+            _ => 0.0,
+        })
+    }
+}
+
+/// Wall time to wait until scan time `t_s` (zero if past).
+fn until(m: &Motion, t_s: f64, scale: f64) -> Duration {
+    let now = m.scan_time(scale);
+    Duration::from_secs_f64(((t_s - now) / scale).max(0.0))
+}
+
+/// A kinematic move (the approach): the leading motor on the controller's trapezoid at
+/// `speed` counts/s and `accel` counts/s², the others in proportion (a straight line in
+/// counts).
+#[derive(Debug, Clone)]
+struct Kinematic {
+    from: [i64; JOINTS],
+    to: [i64; JOINTS],
+    start: Instant,
+    speed: f64,
+    accel: f64,
+}
+
+impl Kinematic {
+    fn lead(&self) -> f64 {
+        (0..JOINTS)
+            .map(|i| (self.to[i] - self.from[i]).abs())
+            .max()
+            .unwrap_or(0) as f64
+    }
+
+    /// Distance along the trapezoid after `t` s (counts of the leading motor).
+    fn along(&self, t: f64) -> f64 {
+        let (d, v, a) = (self.lead(), self.speed, self.accel);
+        let t_total = sim_hw::r17::trapezoid_time_s(d, v, a);
+        if t >= t_total {
+            return d;
+        }
+        let v_top = v.min((a * d).sqrt());
+        let t_ramp = v_top / a;
+        if t < t_ramp {
+            0.5 * a * t * t
+        } else if t < t_total - t_ramp {
+            0.5 * a * t_ramp * t_ramp + v_top * (t - t_ramp)
+        } else {
+            let r = t_total - t;
+            d - 0.5 * a * r * r
+        }
+    }
+
+    fn counts(&self, scale: f64) -> [i64; JOINTS] {
+        let d = self.lead();
+        if d == 0.0 {
+            return self.to;
+        }
+        let f = self.along(self.start.elapsed().as_secs_f64() * scale) / d;
+        std::array::from_fn(|i| {
+            (self.from[i] as f64 + f * (self.to[i] - self.from[i]) as f64).round() as i64
+        })
+    }
+}
+
+/// The controller's state in one session.
+struct Session {
+    counts: [i64; JOINTS],
+    moving: Option<Kinematic>,
+    energized: bool,
+    joint_mode: bool,
+    speed: i64,
+    accel: i64,
+    segment_ms: i64,
+    route: Vec<[i64; JOINTS]>,
+    reserve: usize,
+    /// Faults not yet fired (garbage, error: once).
+    pending: Vec<Fault>,
+    silent: bool,
+    where_n: u64,
+}
+
+enum Answer {
+    Text(String),
+    Bytes(Vec<u8>),
+    Silence,
+    Close,
+}
+
+impl VirtualR17 {
+    /// The virtual R17 for a scene's robot (its model and stand) and radar.
+    pub fn new(
+        robot: RobotPlan,
+        spec: TwinSpec,
+        radar: IdealRig,
+        prf_hz: f64,
+        opts: VirtualOptions,
+    ) -> Result<Self, String> {
+        if robot.robot.dof() != JOINTS {
+            return Err(format!(
+                "the virtual R17 drives {JOINTS} joints; the robot has {}",
+                robot.robot.dof()
+            ));
+        }
+        if !(opts.time_scale.is_finite() && opts.time_scale > 0.0) {
+            return Err(format!("--time-scale {} must be > 0", opts.time_scale));
+        }
+        Ok(Self {
+            robot,
+            spec,
+            radar,
+            prf_hz,
+            opts,
+            shared: Shared::default(),
+        })
+    }
+
+    /// Serve the controller on `ctrl`, the radar on `radar`, the IMU on `imu`: one session
+    /// at a time, `sessions` of them (`None`: until killed).
+    pub fn serve_tcp(
+        self: &Arc<Self>,
+        ctrl: TcpListener,
+        radar: TcpListener,
+        imu: TcpListener,
+        sessions: Option<u64>,
+    ) -> io::Result<()> {
+        let me = self.clone();
+        std::thread::spawn(move || me.accept_devices(radar, true));
+        let me = self.clone();
+        std::thread::spawn(move || me.accept_devices(imu, false));
+        for (served, conn) in (1..).zip(ctrl.incoming()) {
+            let s = conn?;
+            s.set_nodelay(true)?;
+            let r = s.try_clone()?;
+            self.session(r, s);
+            if sessions.is_some_and(|n| served >= n) {
+                break;
+            }
+        }
+        Ok(())
+    }
+
+    /// Serve one controller session on a byte stream (a pty's master side, a socket).
+    pub fn serve_stream(self: &Arc<Self>, reader: impl Read, writer: impl Write) {
+        self.session(reader, writer);
+    }
+
+    /// Serve the radar and IMU ports beside a pty controller.
+    pub fn serve_devices(self: &Arc<Self>, radar: TcpListener, imu: TcpListener) {
+        let me = self.clone();
+        std::thread::spawn(move || me.accept_devices(radar, true));
+        let me = self.clone();
+        std::thread::spawn(move || me.accept_devices(imu, false));
+    }
+
+    fn accept_devices(self: Arc<Self>, l: TcpListener, is_radar: bool) {
+        for conn in l.incoming() {
+            let Ok(s) = conn else { continue };
+            let _ = s.set_nodelay(true);
+            let me = self.clone();
+            std::thread::spawn(move || {
+                let _ = match is_radar {
+                    true => me.radar_client(s),
+                    false => me.imu_client(s),
+                };
+            });
+        }
+    }
+
+    fn session(self: &Arc<Self>, mut reader: impl Read, mut writer: impl Write) {
+        let mut st = Session {
+            counts: [0; JOINTS],
+            moving: None,
+            energized: false,
+            joint_mode: false,
+            speed: 1000,
+            accel: 500,
+            segment_ms: 100,
+            route: Vec::new(),
+            reserve: 0,
+            pending: self.opts.faults.clone(),
+            silent: false,
+            where_n: 0,
+        };
+        {
+            let mut g = self.shared.lock();
+            g.motion = None;
+            g.stopped_at = None;
+            g.triggers = None;
+        }
+        let mut line = Vec::new();
+        let mut b = [0u8; 256];
+        'read: loop {
+            let n = match reader.read(&mut b) {
+                Ok(0) => break,
+                Ok(n) => n,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::TimedOut
+                            | io::ErrorKind::WouldBlock
+                            | io::ErrorKind::Interrupted
+                    ) =>
+                {
+                    continue;
+                }
+                Err(_) => break,
+            };
+            for &c in &b[..n] {
+                if c != b'\r' {
+                    if c != b'\n' && line.len() < 4096 {
+                        line.push(c);
+                    }
+                    continue;
+                }
+                let cmd = String::from_utf8_lossy(&line).trim().to_string();
+                line.clear();
+                let answer = self.answer(&mut st, &cmd);
+                let ok = match answer {
+                    Answer::Text(t) => writer.write_all(t.as_bytes()).and_then(|_| writer.flush()),
+                    Answer::Bytes(t) => writer.write_all(&t).and_then(|_| writer.flush()),
+                    Answer::Silence => Ok(()),
+                    Answer::Close => break 'read,
+                };
+                if ok.is_err() {
+                    break 'read;
+                }
+            }
+        }
+        let mut g = self.shared.lock();
+        g.session += 1;
+        g.motion = None;
+        drop(g);
+        self.shared.notify();
+    }
+
+    /// Faults due now: fire the one-shot ones.
+    fn due_fault(&self, st: &mut Session) -> Option<FaultKind> {
+        let m = self.shared.lock().motion.clone()?;
+        let t = m.scan_time(self.opts.time_scale);
+        let i = st.pending.iter().position(|f| t >= f.at_s)?;
+        let f = st.pending[i];
+        if !matches!(f.kind, FaultKind::MissedSteps | FaultKind::Slow) {
+            st.pending.remove(i);
+        }
+        Some(f.kind)
+    }
+
+    fn answer(&self, st: &mut Session, cmd: &str) -> Answer {
+        if st.silent {
+            return Answer::Silence;
+        }
+        match self.due_fault(st) {
+            Some(FaultKind::NoReply) => {
+                st.silent = true;
+                return Answer::Silence;
+            }
+            Some(FaultKind::Garbage) => {
+                return Answer::Bytes(b"\xff\xfe\x00\x13#~\x81\r\n>".to_vec());
+            }
+            Some(FaultKind::ErrorReply) => {
+                return Answer::Text(roboforth::format_error(
+                    cmd,
+                    "ERROR 37: DRIVE FAULT (injected)",
+                ));
+            }
+            Some(FaultKind::Disconnect) => return Answer::Close,
+            Some(FaultKind::Slow) => {
+                let late = 3.0 * self.opts.config.reply_timeout_s / self.opts.time_scale;
+                std::thread::sleep(Duration::from_secs_f64(late));
+            }
+            Some(FaultKind::MissedSteps) | None => {}
+        }
+        match self.execute(st, cmd) {
+            Ok(lines) => Answer::Text(roboforth::format_ok(cmd, &lines)),
+            Err(msg) => Answer::Text(roboforth::format_error(cmd, &msg)),
+        }
+    }
+
+    fn execute(&self, st: &mut Session, cmd: &str) -> Result<Vec<String>, String> {
+        let upper = cmd.to_ascii_uppercase();
+        let t = roboforth::tokens(&upper);
+        // `ROUTE name` is the one word that takes what follows it.
+        let (word, args): (&str, &[&str]) = match t.as_slice() {
+            ["ROUTE", rest @ ..] => ("ROUTE", rest),
+            [args @ .., word] => (word, args),
+            [] => return Ok(vec![]),
+        };
+        let need_idle = |st: &mut Session| -> Result<(), String> {
+            let scale = self.opts.time_scale;
+            if let Some(k) = &st.moving {
+                st.counts = k.counts(scale);
+                if st.counts != k.to {
+                    return Err("BUSY: MOVE IN PROGRESS".into());
+                }
+                st.moving = None;
+            }
+            Ok(())
+        };
+        match (word, args) {
+            ("ROBOFORTH", []) => Ok(vec!["ROBOFORTH II (virtual R17, twin)".into()]),
+            ("START", []) | ("CALIBRATE", []) | ("CONTINUOUS", []) => Ok(vec![]),
+            ("HOME", []) => {
+                need_idle(st)?;
+                self.start_move(st, [0; JOINTS]);
+                Ok(vec![])
+            }
+            ("ENERGIZE", []) => {
+                st.energized = true;
+                Ok(vec![])
+            }
+            ("DE-ENERGIZE", []) => {
+                st.energized = false;
+                Ok(vec![])
+            }
+            ("JOINT", []) => {
+                st.joint_mode = true;
+                Ok(vec![])
+            }
+            ("CARTESIAN", []) => Err("CARTESIAN ? NOT IN THE VIRTUAL R17".into()),
+            ("!", [v, var]) => {
+                let v: i64 = v.parse().map_err(|_| format!("{v} ?"))?;
+                if v <= 0 {
+                    return Err(format!("{var}: {v} OUT OF RANGE"));
+                }
+                match *var {
+                    "SPEED" => st.speed = v,
+                    "ACCEL" => st.accel = v,
+                    "SEGTIME" => st.segment_ms = v,
+                    other => return Err(format!("{other} ?")),
+                }
+                Ok(vec![])
+            }
+            ("JMA", a) => {
+                let to = roboforth::counts_before(a).ok_or("JMA: SIX COUNTS EXPECTED")?;
+                if !st.energized {
+                    return Err("NOT ENERGIZED".into());
+                }
+                need_idle(st)?;
+                self.start_move(st, to);
+                Ok(vec![])
+            }
+            ("ROUTE", [_name]) => {
+                st.route.clear();
+                st.reserve = 0;
+                Ok(vec![])
+            }
+            ("RESERVE", [n]) => {
+                st.reserve = n.parse().map_err(|_| format!("{n} ?"))?;
+                st.route = Vec::with_capacity(st.reserve.min(1 << 20));
+                Ok(vec![])
+            }
+            ("ADD", a) => {
+                let p = roboforth::counts_before(a).ok_or("ADD: SIX COUNTS EXPECTED")?;
+                if st.route.len() >= st.reserve {
+                    return Err("ROUTE FULL".into());
+                }
+                st.route.push(p);
+                Ok(vec![])
+            }
+            ("RUN", []) => {
+                if !st.energized {
+                    return Err("NOT ENERGIZED".into());
+                }
+                need_idle(st)?;
+                if st.route.len() < 2 {
+                    return Err("RUN ? NO ROUTE".into());
+                }
+                if st.route[0] != st.counts {
+                    return Err("NOT AT ROUTE START".into());
+                }
+                self.fly(st).map_err(|e| format!("ERROR: {e}"))?;
+                Ok(vec![])
+            }
+            ("WHERE", []) => {
+                if !st.joint_mode {
+                    return Err("WHERE: ONLY JOINT MODE IN THE VIRTUAL R17".into());
+                }
+                Ok(roboforth::format_where(&self.where_now(st)))
+            }
+            ("STOP", []) => {
+                let m = self.shared.lock().motion.clone();
+                if let Some(m) = m {
+                    let t = m.scan_time(self.opts.time_scale);
+                    let mut g = self.shared.lock();
+                    g.stopped_at.get_or_insert(t);
+                }
+                if let Some(k) = st.moving.take() {
+                    st.counts = k.counts(self.opts.time_scale);
+                }
+                Ok(vec![])
+            }
+            _ => Err(format!("{word} ?")),
+        }
+    }
+
+    fn start_move(&self, st: &mut Session, to: [i64; JOINTS]) {
+        st.moving = Some(Kinematic {
+            from: st.counts,
+            to,
+            start: Instant::now(),
+            speed: st.speed as f64,
+            accel: st.accel as f64,
+        });
+    }
+
+    /// Simulate the route on the twin and start the scan's clock.
+    fn fly(&self, st: &mut Session) -> Result<(), String> {
+        let cfg = &self.opts.config;
+        let seg = st.segment_ms as f64 * 1e-3;
+        let names: Vec<String> = self
+            .robot
+            .robot
+            .actuated_joints()
+            .map(|j| j.name.clone())
+            .collect();
+        let samples = st
+            .route
+            .iter()
+            .enumerate()
+            .map(|(k, c)| JointSample {
+                t_s: k as f64 * seg,
+                q: cfg.motor_to_rad(c).to_vec(),
+                qd: vec![0.0; JOINTS],
+                qdd: vec![0.0; JOINTS],
+            })
+            .collect();
+        let traj = JointTrajectory {
+            joint_names: names,
+            time_step_s: seg,
+            samples,
+            pulse_q: Vec::new(),
+            peak_velocity_fraction: 0.0,
+            peak_acceleration_fraction: 0.0,
+            min_clearance: None,
+        };
+        let route = sim_hw::Route {
+            segment_ms: st.segment_ms as u32,
+            points: st.route.clone(),
+        };
+        let duration = route.duration_s();
+        let seed = self.opts.seed;
+        let input = arm_input_for(
+            &self.robot,
+            &self.spec,
+            seed,
+            Arc::new(traj),
+            duration + 1.0,
+        )
+        .map_err(|e| e.to_string())?;
+        let rec = arm_run::simulate(&input, &|_| {}).map_err(|e| e.to_string())?;
+        // The triggers armed on the radar, or the PRF over the route.
+        let stamps = self.shared.lock().triggers.clone().unwrap_or_else(|| {
+            let n = (duration * self.prf_hz).floor() as usize + 1;
+            (0..n).map(|k| k as f64 / self.prf_hz).collect()
+        });
+        let mut rng = named_rng(seed, "trigger-jitter", 0);
+        let fired: Vec<f64> = stamps
+            .iter()
+            .map(|t| t + self.spec.trigger_jitter_s * standard_normal(&mut rng))
+            .collect();
+        let sensed = sense(&self.robot, &self.spec, seed, &input, &rec, &fired)
+            .map_err(|e| e.to_string())?;
+        let poses = sensed
+            .triggers
+            .iter()
+            .zip(&stamps)
+            .map(|(t, s)| PulsePose {
+                t_fired_s: t.t_fired_s,
+                t_stamp_s: *s,
+                X_true: t.X_WH,
+                X_measured: t.X_WH,
+            })
+            .collect();
+        let motion = Motion {
+            epoch: Instant::now(),
+            route,
+            input,
+            rec: Arc::new(rec),
+            sensed,
+            poses,
+            stamps,
+        };
+        let end = *st.route.last().unwrap_or(&st.counts);
+        st.counts = end;
+        let mut g = self.shared.lock();
+        g.motion = Some(Arc::new(motion));
+        g.stopped_at = None;
+        drop(g);
+        self.shared.notify();
+        Ok(())
+    }
+
+    fn where_now(&self, st: &mut Session) -> Where {
+        let cfg = &self.opts.config;
+        let scale = self.opts.time_scale;
+        st.where_n += 1;
+        let (m, stopped) = {
+            let g = self.shared.lock();
+            (g.motion.clone(), g.stopped_at)
+        };
+        let Some(m) = m else {
+            if let Some(k) = &st.moving {
+                st.counts = k.counts(scale);
+            }
+            let q = cfg.motor_to_rad(&st.counts);
+            let encoder = std::array::from_fn(|i| cfg.encoder_counts(i, q[i]));
+            return Where {
+                motor: st.counts,
+                encoder,
+            };
+        };
+        let now = m.scan_time(scale);
+        let t = stopped.map_or(now, |s| s.min(now));
+        let motor = m.route.counts_at(t);
+        let q = m.q_at(t);
+        let mut encoder: [i64; JOINTS] = std::array::from_fn(|i| cfg.encoder_counts(i, q[i]));
+        for f in &self.opts.faults {
+            if f.kind == FaultKind::MissedSteps && t > f.at_s {
+                let drift_motor = 200.0 * (t - f.at_s);
+                let ratio = cfg.encoder_counts_per_degree[0] / cfg.counts_per_degree[0];
+                encoder[0] += (drift_motor * ratio).round() as i64;
+            }
+        }
+        Where { motor, encoder }
+    }
+
+    fn radar_client(&self, s: TcpStream) -> io::Result<()> {
+        let session = self.shared.lock().session;
+        let mut w = s.try_clone()?;
+        let mut r = BufReader::new(s);
+        loop {
+            let line = wire::read_line(&mut r)?;
+            let t: Vec<&str> = line.split_whitespace().collect();
+            match t.as_slice() {
+                ["CONFIG", f0, b, n, _prf] => {
+                    let wf = self.radar.radar.waveform;
+                    let same = |a: &str, v: f64| {
+                        a.parse::<f64>()
+                            .is_ok_and(|x| (x - v).abs() <= 1e-9 * v.abs().max(1.0))
+                    };
+                    let ok = same(f0, wf.start_frequency_hz)
+                        && same(b, wf.bandwidth_hz)
+                        && n.parse::<usize>() == Ok(wf.samples);
+                    match ok {
+                        true => w.write_all(b"OK\n")?,
+                        false => w.write_all(
+                            format!(
+                                "ERR this radar sweeps {} Hz + {} Hz in {} samples\n",
+                                wf.start_frequency_hz, wf.bandwidth_hz, wf.samples
+                            )
+                            .as_bytes(),
+                        )?,
+                    }
+                }
+                ["TRIGGERS", n] => {
+                    let n: usize = n.parse().map_err(|_| bad("TRIGGERS n"))?;
+                    let mut v = Vec::with_capacity(n.min(1 << 20));
+                    for _ in 0..n {
+                        let t: f64 = wire::read_line(&mut r)?
+                            .trim()
+                            .parse()
+                            .map_err(|_| bad("a trigger time"))?;
+                        v.push(t);
+                    }
+                    self.shared.lock().triggers = Some(v);
+                    w.write_all(b"OK\n")?;
+                }
+                ["FREERUN"] => {
+                    self.shared.lock().triggers = None;
+                    w.write_all(b"OK\n")?;
+                }
+                ["START"] => {
+                    w.write_all(b"OK\n")?;
+                    return self.stream_sweeps(&mut w, session);
+                }
+                _ => w.write_all(format!("ERR {line:?}?\n").as_bytes())?,
+            }
+        }
+    }
+
+    fn stream_sweeps(&self, w: &mut TcpStream, session: u64) -> io::Result<()> {
+        let Some(m) = self.shared.wait_motion(session) else {
+            return Ok(());
+        };
+        let scale = self.opts.time_scale;
+        let noop = |_: usize, _: usize| {};
+        let mut stream = SynthStream::new(self.radar.synth(), m.poses.clone(), None, &noop);
+        let mut seq = 0u32;
+        while let Some(p) = stream.next_pulse() {
+            let t = m.stamps[p.index];
+            std::thread::sleep(until(&m, t, scale));
+            let g = self.shared.lock();
+            if g.session != session || g.stopped_at.is_some_and(|s| s < t) {
+                break;
+            }
+            drop(g);
+            let samples = p.record.echo.iter().map(|c| [c.re, c.im]).collect();
+            wire::write_sweep(
+                w,
+                &SweepFrame {
+                    seq,
+                    t_s: t,
+                    samples,
+                    end: false,
+                },
+            )?;
+            seq += 1;
+        }
+        wire::write_sweep(
+            w,
+            &SweepFrame {
+                seq,
+                t_s: 0.0,
+                samples: vec![],
+                end: true,
+            },
+        )
+    }
+
+    fn imu_client(&self, s: TcpStream) -> io::Result<()> {
+        let session = self.shared.lock().session;
+        let mut w = s.try_clone()?;
+        let mut r = BufReader::new(s);
+        loop {
+            let line = wire::read_line(&mut r)?;
+            if line.trim() == "START" {
+                w.write_all(b"OK\n")?;
+                break;
+            }
+            w.write_all(format!("ERR {line:?}?\n").as_bytes())?;
+        }
+        let Some(m) = self.shared.wait_motion(session) else {
+            return Ok(());
+        };
+        let scale = self.opts.time_scale;
+        let mut seq = 0u32;
+        let end = m.route.duration_s() + 1.0;
+        for ev in &m.sensed.events {
+            let SensorEvent::Imu(s) = ev else { continue };
+            if s.t_s < 0.0 {
+                continue;
+            }
+            if s.t_s > end {
+                break;
+            }
+            std::thread::sleep(until(&m, s.t_s, scale));
+            let g = self.shared.lock();
+            if g.session != session || g.stopped_at.is_some_and(|t| t < s.t_s) {
+                break;
+            }
+            drop(g);
+            wire::write_imu(
+                &mut w,
+                &ImuFrame {
+                    seq,
+                    t_s: s.t_s,
+                    accel_B: s.accel_B.into(),
+                    gyro_B: s.gyro_B.into(),
+                },
+            )?;
+            seq += 1;
+        }
+        // Then stay connected (and quiet) until the session ends.
+        while self.shared.lock().session == session {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(())
+    }
+}
+
+fn bad(what: &str) -> io::Error {
+    io::Error::new(io::ErrorKind::InvalidData, format!("bad {what}"))
+}
