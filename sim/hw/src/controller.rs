@@ -22,7 +22,7 @@ pub enum HwError {
     Timeout {
         /// The command.
         command: String,
-        /// The timeout (s, wall time).
+        /// The timeout (s, controller time).
         timeout_s: f64,
     },
     /// The controller answered with an error.
@@ -129,6 +129,9 @@ pub struct Controller {
     pub reply_timeout: Duration,
     /// Every command sent and whether it succeeded, in order (for the log).
     pub log: Vec<(String, bool)>,
+    /// The controller's clock runs this many times faster than the wall (timeouts are
+    /// reported in controller seconds).
+    pub time_scale: f64,
 }
 
 impl Controller {
@@ -139,6 +142,7 @@ impl Controller {
             buf: Vec::new(),
             reply_timeout,
             log: Vec::new(),
+            time_scale: 1.0,
         }
     }
 
@@ -191,7 +195,7 @@ impl Controller {
             if left.is_zero() {
                 return Err(HwError::Timeout {
                     command: command.into(),
-                    timeout_s: timeout.as_secs_f64(),
+                    timeout_s: timeout.as_secs_f64() * self.time_scale,
                 });
             }
             self.port.set_read_timeout(left).map_err(gone)?;

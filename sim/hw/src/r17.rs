@@ -424,6 +424,7 @@ impl Rig for R17Rig {
             })
         })?;
         let mut c = Controller::new(port, this.wall(cfg.reply_timeout_s));
+        c.time_scale = this.time_scale;
         let (radar, imu) = match this.prepare(&mut c, &route, plan) {
             Ok(d) => d,
             Err(e) => {
@@ -798,14 +799,29 @@ impl R17Stream<'_> {
         Ok(())
     }
 
-    /// End on a fault: the safe stop, every sweep recorded delivered.
+    /// End on a fault: the safe stop, then every sweep recorded that the encoders place
+    /// (up to two polls after their last reading; the IMU carries the estimate between);
+    /// sweeps later than that have no pose and are counted in the reason.
     fn fault(&mut self, e: HwError) {
         let rig = self.rig;
         safe_stop(&mut self.c, &rig.config, &e);
         let _ = self.drain(Duration::ZERO);
-        // A sweep the estimator cannot place (no encoder reading yet) is dropped.
+        let placed_to = self
+            .last_enc_t
+            .unwrap_or(0.0)
+            .max(self.enc_q.back().map_or(f64::NEG_INFINITY, |e| e.0))
+            + 2.0 * rig.config.poll_interval_s;
+        let keep = self.sweeps.partition_point(|s| s.t_s <= placed_to);
+        let unplaced = self.sweeps.len() - keep;
+        self.sweeps.truncate(keep);
         let _ = self.emit(true);
-        self.ended = Some(Ending::Fault(hw(e)));
+        let mut reason = e.to_string();
+        if unplaced > 0 {
+            reason.push_str(&format!(
+                "; {unplaced} sweeps after the last encoder reading (t = {placed_to:.2} s) had no pose and were not kept"
+            ));
+        }
+        self.ended = Some(Ending::Fault(RigError::Hardware { reason }));
     }
 }
 

@@ -1,0 +1,383 @@
+//! Contract: `twin run --rig r17:PORT` against `twin serve-r17` (TCP and a pty) images the
+//! suitcase as `--rig twin` does (object peaks within 2 mm, peak gains within 0.5 dB); every
+//! injected controller fault ends in exit code 3 with the reason on one line, bounded by
+//! the timeouts, with the pulses recorded before it imaged and written
+//! (`"complete": false`); bad adapter settings are exit code 2 naming the file and key; the
+//! Python radar bridge of `examples/` speaks the radar protocol the adapter reads.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::{ok, repo, small_robot_scene, twin, twin_run, write};
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A `twin serve-r17` in the background, killed on drop.
+struct Server {
+    child: Child,
+    /// The first line it printed.
+    banner: String,
+}
+
+impl Server {
+    fn start(scene: &Path, args: &[&str]) -> Self {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_twin"))
+            .current_dir(repo())
+            .arg("serve-r17")
+            .arg(scene)
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        assert!(line.starts_with("virtual R17"), "{line}");
+        Self {
+            child,
+            banner: line,
+        }
+    }
+
+    /// The first `tcp://HOST:PORT` (or pty path) of the banner.
+    fn address(&self, prefix: &str) -> String {
+        let i = self.banner.find(prefix).expect(&self.banner);
+        self.banner[i..]
+            .split([' ', ',', ')', ';'])
+            .next()
+            .unwrap()
+            .to_string()
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Adapter and server settings for tests on a loaded machine: the time scale shrinks every
+/// timeout, so the exchanges get room (10 controller seconds).
+const TEST_CONFIG: &str = "[timeouts]\nreply_s = 10.0\n";
+
+fn json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// Object name → (peak position (m), |peak value|).
+fn peaks(metrics: &Value) -> Vec<(String, [f64; 3], f64)> {
+    metrics["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            let p: Vec<f64> = o["peak_m"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            let v = &o["peak_value"];
+            let mag = match v.as_array() {
+                Some(c) => c[0].as_f64().unwrap().hypot(c[1].as_f64().unwrap()),
+                None => v.as_f64().unwrap().abs(),
+            };
+            (
+                o["name"].as_str().unwrap().to_string(),
+                [p[0], p[1], p[2]],
+                mag,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "r17.toml", TEST_CONFIG);
+    let scene = repo().join("scenes/suitcase.toml");
+    let server = Server::start(
+        &scene,
+        &[
+            "--tcp",
+            "127.0.0.1:0",
+            "--time-scale",
+            "10",
+            "--once",
+            "--r17-config",
+            cfg.to_str().unwrap(),
+        ],
+    );
+    let port = server.address("tcp://");
+    let rig = format!("r17:{port}");
+    let o = twin_run(
+        &scene,
+        &dir.path().join("r17"),
+        &[
+            "--rig",
+            &rig,
+            "--r17-time-scale",
+            "10",
+            "--r17-config",
+            cfg.to_str().unwrap(),
+        ],
+    );
+    ok(&o);
+    ok(&twin_run(
+        &scene,
+        &dir.path().join("twin"),
+        &["--rig", "twin"],
+    ));
+    let acq = json(&dir.path().join("r17/acquisition.json"));
+    assert_eq!(acq["rig"], "r17");
+    assert_eq!(acq["knows_truth"], false);
+    assert!(acq.get("complete").is_none(), "{acq}");
+    let plan = json(&dir.path().join("r17/plan.json"));
+    assert_eq!(acq["pulses"], plan["pulses"]);
+    let (a, b) = (
+        peaks(&json(&dir.path().join("twin/metrics.json"))),
+        peaks(&json(&dir.path().join("r17/metrics.json"))),
+    );
+    assert_eq!(a.len(), 5);
+    for ((name, pa, va), (_, pb, vb)) in a.iter().zip(&b) {
+        // The bounds: the same objects, within 2 mm and 0.5 dB of the twin's.
+        let d =
+            ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2)).sqrt();
+        let g = 20.0 * (vb / va).log10();
+        assert!(d <= 2e-3, "{name}: peaks {d} m apart");
+        assert!(g.abs() <= 0.5, "{name}: peak gains differ by {g} dB");
+    }
+}
+
+/// Each fault kind and a word its one-line reason must contain.
+const FAULTS: [(&str, &str); 6] = [
+    ("no-reply", "did not answer"),
+    ("garbage", "garbled reply"),
+    ("error", "refused"),
+    ("disconnect", "disconnected"),
+    ("slow", "did not answer"),
+    ("missed-steps", "missed steps on waist"),
+];
+
+#[test]
+fn every_injected_fault_stops_the_arm_and_keeps_what_was_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "r17.toml", TEST_CONFIG);
+    let scene = write(dir.path(), "small.toml", &small_robot_scene());
+    let planned = {
+        let o = twin()
+            .arg("plan")
+            .arg(&scene)
+            .arg("--json")
+            .output()
+            .unwrap();
+        ok(&o);
+        serde_json::from_slice::<Value>(&o.stdout).unwrap()["pulses"]
+            .as_u64()
+            .unwrap()
+    };
+    for (kind, says) in FAULTS {
+        let fault = format!("{kind}@4");
+        let server = Server::start(
+            &scene,
+            &[
+                "--tcp",
+                "127.0.0.1:0",
+                "--time-scale",
+                "10",
+                "--once",
+                "--fault",
+                &fault,
+                "--r17-config",
+                cfg.to_str().unwrap(),
+            ],
+        );
+        let rig = format!("r17:{}", server.address("tcp://"));
+        let out = dir.path().join(kind);
+        let t0 = Instant::now();
+        let o = twin_run(
+            &scene,
+            &out,
+            &[
+                "--rig",
+                &rig,
+                "--r17-time-scale",
+                "10",
+                "--r17-config",
+                cfg.to_str().unwrap(),
+            ],
+        );
+        let took = t0.elapsed();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(3), "{kind}: {err}");
+        let first = err.lines().next().unwrap();
+        assert!(
+            first.starts_with("error: hardware fault: ") && first.contains(says),
+            "{kind}: {err}"
+        );
+        // Bounded by the timeouts: the scan to the fault (4 s at 10x), the reply timeout
+        // (10 s at 10x), the safe stop (1 s), the imaging; far from a hang.
+        assert!(took < Duration::from_secs(90), "{kind}: {took:?}");
+        let acq = json(&out.join("acquisition.json"));
+        assert_eq!(acq["complete"], false, "{kind}");
+        assert!(
+            acq["stop_reason"].as_str().unwrap().contains(says),
+            "{kind}"
+        );
+        let n = acq["pulses"].as_u64().unwrap();
+        // The pulses up to the fault at 4 s (12 Hz), not the whole plan.
+        assert!(n >= 40 && n < planned, "{kind}: {n} of {planned} pulses");
+        let times = acq["times_s"].as_array().unwrap();
+        assert_eq!(times.len() as u64, n);
+        for f in ["echoes.npy", "positions.npy", "image.npy", "metrics.json"] {
+            assert!(out.join(f).is_file(), "{kind}: no {f}");
+        }
+        drop(server);
+    }
+}
+
+#[test]
+fn the_virtual_r17_speaks_over_a_pseudo_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "small.toml", &small_robot_scene());
+    let probe = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let base = probe.local_addr().unwrap().port();
+    drop(probe);
+    let devices = format!("127.0.0.1:{base}");
+    let server = Server::start(
+        &scene,
+        &["--pty", "--devices", &devices, "--time-scale", "10"],
+    );
+    let pty = server.address("/dev/");
+    let cfg = write(
+        dir.path(),
+        "r17.toml",
+        &format!(
+            "{TEST_CONFIG}\n[devices]\nradar = \"tcp://127.0.0.1:{base}\"\nimu = \"tcp://127.0.0.1:{}\"\n",
+            base + 1
+        ),
+    );
+    let rig = format!("r17:{pty}");
+    let out = dir.path().join("pty");
+    let o = twin_run(
+        &scene,
+        &out,
+        &[
+            "--rig",
+            &rig,
+            "--r17-time-scale",
+            "10",
+            "--r17-config",
+            cfg.to_str().unwrap(),
+        ],
+    );
+    ok(&o);
+    let acq = json(&out.join("acquisition.json"));
+    assert_eq!(acq["rig"], "r17");
+    assert!(acq.get("complete").is_none(), "{acq}");
+    let m = json(&out.join("metrics.json"));
+    for o in m["objects"].as_array().unwrap() {
+        assert_eq!(o["within_quarter_cell"], true, "{o}");
+    }
+}
+
+#[test]
+fn bad_adapter_settings_are_bad_input_and_a_missing_controller_a_hardware_fault() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "small.toml", &small_robot_scene());
+    let cfg = write(
+        dir.path(),
+        "bad.toml",
+        "[watchdog]\nmove_time_factor = 0.5\n",
+    );
+    let o = twin_run(
+        &scene,
+        &dir.path().join("a"),
+        &[
+            "--rig",
+            "r17:tcp://127.0.0.1:9",
+            "--r17-config",
+            cfg.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad.toml") && err.contains("watchdog.move_time_factor"),
+        "{err}"
+    );
+    // Nothing listens on the discard port: the adapter cannot connect.
+    let o = twin_run(
+        &scene,
+        &dir.path().join("b"),
+        &["--rig", "r17:tcp://127.0.0.1:9"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("cannot open tcp://127.0.0.1:9"), "{err}");
+    assert!(
+        !dir.path().join("b").exists(),
+        "nothing recorded, nothing written"
+    );
+    // A bad port is a bad argument.
+    let o = twin_run(&scene, &dir.path().join("c"), &["--rig", "r17:tcp://x"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn the_python_radar_bridge_serves_what_the_adapter_reads() {
+    use sim_hw::devices::{RadarConfig, RadarDevice, TcpRadar, Trigger};
+    let Some(peers) = common::peers::python(&["numpy"]) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "small.toml", &small_robot_scene());
+    let run = dir.path().join("run");
+    ok(&twin_run(&scene, &run, &["--rig", "ideal"]));
+    let mut bridge = Command::new(&peers.python)
+        .arg(repo().join("examples/radar_bridge.py"))
+        .arg("--run-dir")
+        .arg(&run)
+        .args(["--port", "0", "--time-scale", "1000", "--once"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(bridge.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let at = line.trim().rsplit(' ').next().unwrap().to_string();
+    let rec = sim_core::read_recording(&run).unwrap();
+    let mut radar = TcpRadar::connect(
+        &sim_hw::PortSpec::parse(&at).unwrap(),
+        Duration::from_secs(30),
+    )
+    .unwrap();
+    let times: Vec<f64> = rec.pulses.iter().map(|p| p.t_s).collect();
+    radar
+        .configure(
+            &RadarConfig {
+                waveform: rec.waveform,
+                prf_hz: 12.0,
+            },
+            &Trigger::Times(times.clone()),
+        )
+        .unwrap();
+    radar.start().unwrap();
+    let mut k = 0;
+    while let Some(s) = radar.read_sweep().unwrap() {
+        assert_eq!(s.seq as usize, k);
+        assert_eq!(s.t_s, times[k]);
+        // Bit for bit: complex64 from echoes.npy to the wire and back.
+        assert_eq!(s.echo, rec.pulses[k].echo, "sweep {k}");
+        k += 1;
+    }
+    assert_eq!(k, rec.pulses.len());
+    let _ = bridge.wait();
+}
