@@ -16,10 +16,11 @@ const CRATES: &[(&str, &str, &[&str])] = &[
     ("radar-model", "radar-model", &[]),
     ("planner", "planner", &[]),
     ("sim/core", "sim-core", &["planner", "radar-model"]),
+    ("sim/hw", "sim-hw", &["sim-core", "planner", "radar-model"]),
     (
         "sim/physics",
         "sim-physics",
-        &["sim-core", "planner", "radar-model"],
+        &["sim-core", "sim-hw", "planner", "radar-model"],
     ),
     (
         "sim/viz",
@@ -31,6 +32,7 @@ const CRATES: &[(&str, &str, &[&str])] = &[
         "sim-mc",
         &[
             "sim-core",
+            "sim-hw",
             "sim-physics",
             "sim-viz",
             "planner",
@@ -42,6 +44,7 @@ const CRATES: &[(&str, &str, &[&str])] = &[
         "twin",
         &[
             "sim-core",
+            "sim-hw",
             "sim-physics",
             "sim-viz",
             "sim-mc",

@@ -219,7 +219,7 @@ pub fn format_error(command: &str, message: &str) -> String {
 pub fn format_where(w: &Where) -> Vec<String> {
     let row = |c: &[i64; JOINTS]| {
         c.iter()
-            .map(|v| format!("{v:>8}"))
+            .map(|v| format!(" {v:>7}"))
             .collect::<Vec<_>>()
             .join("")
     };
