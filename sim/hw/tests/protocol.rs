@@ -45,9 +45,11 @@ proptest! {
                 let _ = parse_where(&reply);
             }
             // Incomplete: no prompt at the start of a line yet.
-            Ok(None) => prop_assert!(!bytes.iter().enumerate().any(|(i, &b)| {
-                b == roboforth::PROMPT && (i == 0 || matches!(bytes[i - 1], b'\r' | b'\n'))
-            })),
+            Ok(None) => {
+                let at_line_start = |i: usize| i == 0 || matches!(bytes[i - 1], b'\r' | b'\n');
+                let prompt = (0..bytes.len()).any(|i| bytes[i] == roboforth::PROMPT && at_line_start(i));
+                prop_assert!(!prompt);
+            }
             Err(_) => {}
         }
     }
