@@ -156,13 +156,14 @@ fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
 }
 
 /// Each fault kind and a word its one-line reason must contain.
-const FAULTS: [(&str, &str); 6] = [
+const FAULTS: [(&str, &str); 7] = [
     ("no-reply", "did not answer"),
     ("garbage", "garbled reply"),
     ("error", "refused"),
     ("disconnect", "disconnected"),
     ("slow", "did not answer"),
     ("missed-steps", "missed steps on waist"),
+    ("stall", "the scan route still moving"),
 ];
 
 #[test]
@@ -221,8 +222,9 @@ fn every_injected_fault_stops_the_arm_and_keeps_what_was_recorded() {
             first.starts_with("error: hardware fault: ") && first.contains(says),
             "{kind}: {err}"
         );
-        // Bounded by the timeouts: the scan to the fault (4 s at 10x), the reply timeout
-        // (10 s at 10x), the safe stop (1 s), the imaging; far from a hang.
+        // Bounded by the timeouts: the scan to the fault (4 s at 10x; a stall is caught at
+        // 1.1 x the route + 0.5 s), the reply timeout (10 s at 10x), the safe stop (1 s),
+        // the imaging; far from a hang.
         assert!(took < Duration::from_secs(90), "{kind}: {took:?}");
         let acq = json(&out.join("acquisition.json"));
         assert_eq!(acq["complete"], false, "{kind}");

@@ -152,7 +152,7 @@ enum Command {
         #[arg(long, value_name = "K", default_value_t = 1.0)]
         time_scale: f64,
         /// Inject a fault at a scan time: KIND@SECONDS, KIND one of no-reply, garbage,
-        /// error, disconnect, slow, missed-steps. Repeatable.
+        /// error, disconnect, slow, missed-steps, stall. Repeatable.
         #[arg(long, value_name = "KIND@SECONDS")]
         fault: Vec<sim_physics::Fault>,
         /// Counts, coupling and encoders as the adapter has them (the same file).

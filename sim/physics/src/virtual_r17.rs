@@ -26,6 +26,7 @@ use crate::twin::{Sensed, TwinSpec, arm_input_for, sense};
 use planner::{JointSample, JointTrajectory};
 use radar_model::standard_normal;
 use sim_core::estimation::SensorEvent;
+use sim_core::sensors::imu::STANDARD_GRAVITY_MPS2;
 use sim_core::{IdealRig, PulsePose, PulseStream, RobotPlan, SynthStream, named_rng};
 use sim_hw::R17Config;
 use sim_hw::roboforth::{self, JOINTS, Where};
@@ -50,17 +51,21 @@ pub enum FaultKind {
     Slow,
     /// The waist's encoder drifts from its motor counts (missed steps), 200 counts/s.
     MissedSteps,
+    /// The arm stops where it is and stays (a jammed drive): replies go on, the move
+    /// never ends.
+    Stall,
 }
 
 impl FaultKind {
     /// Every kind with its name on the command line.
-    pub const ALL: [(&'static str, FaultKind); 6] = [
+    pub const ALL: [(&'static str, FaultKind); 7] = [
         ("no-reply", FaultKind::NoReply),
         ("garbage", FaultKind::Garbage),
         ("error", FaultKind::ErrorReply),
         ("disconnect", FaultKind::Disconnect),
         ("slow", FaultKind::Slow),
         ("missed-steps", FaultKind::MissedSteps),
+        ("stall", FaultKind::Stall),
     ];
 }
 
@@ -179,6 +184,13 @@ impl Shared {
 impl Motion {
     fn scan_time(&self, scale: f64) -> f64 {
         self.epoch.elapsed().as_secs_f64() * scale
+    }
+
+    /// The IMU's true attitude at scan time `t_s` (the physics step at or before it).
+    fn imu_attitude_at(&self, t_s: f64) -> nalgebra::UnitQuaternion<f64> {
+        let last = self.rec.imu.len().saturating_sub(1);
+        let j = ((t_s + self.input.settle_s) / self.input.dt_s()).clamp(0.0, last as f64);
+        self.rec.imu[j as usize].R_WI
     }
 
     /// The simulated joint angles at scan time `t_s` (linear between physics steps; the
@@ -430,7 +442,10 @@ impl VirtualR17 {
         let t = m.scan_time(self.opts.time_scale);
         let i = st.pending.iter().position(|f| t >= f.at_s)?;
         let f = st.pending[i];
-        if !matches!(f.kind, FaultKind::MissedSteps | FaultKind::Slow) {
+        if !matches!(
+            f.kind,
+            FaultKind::MissedSteps | FaultKind::Slow | FaultKind::Stall
+        ) {
             st.pending.remove(i);
         }
         Some(f.kind)
@@ -458,6 +473,11 @@ impl VirtualR17 {
             Some(FaultKind::Slow) => {
                 let late = 3.0 * self.opts.config.reply_timeout_s / self.opts.time_scale;
                 std::thread::sleep(Duration::from_secs_f64(late));
+            }
+            Some(FaultKind::Stall) => {
+                if let Some(at) = st.pending.iter().find(|f| f.kind == FaultKind::Stall) {
+                    self.shared.lock().stopped_at.get_or_insert(at.at_s);
+                }
             }
             Some(FaultKind::MissedSteps) | None => {}
         }
@@ -826,6 +846,18 @@ impl VirtualR17 {
         let scale = self.opts.time_scale;
         let mut seq = 0u32;
         let end = m.route.duration_s() + 1.0;
+        let send = |w: &mut TcpStream, seq: u32, t_s: f64, a: [f64; 3], g: [f64; 3]| {
+            wire::write_imu(
+                w,
+                &ImuFrame {
+                    seq,
+                    t_s,
+                    accel_B: a,
+                    gyro_B: g,
+                },
+            )
+        };
+        let mut stopped = None;
         for ev in &m.sensed.events {
             let SensorEvent::Imu(s) = ev else { continue };
             if s.t_s < 0.0 {
@@ -836,20 +868,30 @@ impl VirtualR17 {
             }
             std::thread::sleep(until(&m, s.t_s, scale));
             let g = self.shared.lock();
-            if g.session != session || g.stopped_at.is_some_and(|t| t < s.t_s) {
+            if g.session != session {
+                return Ok(());
+            }
+            if let Some(t) = g.stopped_at.filter(|t| *t < s.t_s) {
+                stopped = Some(t);
                 break;
             }
             drop(g);
-            wire::write_imu(
-                &mut w,
-                &ImuFrame {
-                    seq,
-                    t_s: s.t_s,
-                    accel_B: s.accel_B.into(),
-                    gyro_B: s.gyro_B.into(),
-                },
-            )?;
+            send(&mut w, seq, s.t_s, s.accel_B.into(), s.gyro_B.into())?;
             seq += 1;
+        }
+        // A stopped arm stands still: the IMU reads gravity at the attitude where it
+        // stopped (noise-free), at its rate, until the session ends.
+        if let Some(t_stop) = stopped {
+            let period = 1.0 / self.spec.imu.rate_hz;
+            let R_WI = m.imu_attitude_at(t_stop);
+            let f_B = R_WI.inverse() * nalgebra::Vector3::new(0.0, 0.0, STANDARD_GRAVITY_MPS2);
+            let mut t = t_stop;
+            while self.shared.lock().session == session {
+                t += period;
+                std::thread::sleep(until(&m, t, scale));
+                send(&mut w, seq, t, f_B.into(), [0.0; 3])?;
+                seq += 1;
+            }
         }
         // Then stay connected (and quiet) until the session ends.
         while self.shared.lock().session == session {
