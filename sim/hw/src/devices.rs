@@ -1,7 +1,7 @@
 //! The radar and the head IMU as devices beside the arm controller: a [`RadarDevice`]
 //! (configure the band, the samples and the PRF; arm a trigger or free-run; read sweeps
 //! with their time stamps) and an [`ImuDevice`] (time-stamped samples). Implementations:
-//! the TCP protocols of [`wire`](crate::wire) ([`TcpRadar`], [`TcpImu`]: a lab's bridge
+//! the TCP protocols of [`wire`] ([`TcpRadar`], [`TcpImu`]: a lab's bridge
 //! or the virtual R17, whose radar and IMU are the twin's models) and a recorded run
 //! played back ([`ReplayRadar`]).
 
@@ -104,7 +104,7 @@ fn control(
     }
 }
 
-/// A radar over the TCP protocol of [`wire`](crate::wire).
+/// A radar over the TCP protocol of [`wire`].
 pub struct TcpRadar {
     stream: TcpStream,
     reader: BufReader<TcpStream>,
@@ -161,7 +161,7 @@ impl RadarDevice for TcpRadar {
     }
 }
 
-/// The head IMU over the TCP protocol of [`wire`](crate::wire).
+/// The head IMU over the TCP protocol of [`wire`].
 pub struct TcpImu {
     stream: TcpStream,
     reader: BufReader<TcpStream>,

@@ -61,7 +61,7 @@ use std::sync::Arc;
 /// Settings of the twin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinSpec {
-    /// Physics rate (Hz). Memory: the run's [`ArmRecording`](crate::ArmRecording) holds (n + 17) f64 a step.
+    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
     pub physics_hz: f64,
     /// Encoder read-out rate into the estimator (Hz).
     pub encoder_hz: f64,
