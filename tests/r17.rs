@@ -66,6 +66,16 @@ impl Drop for Server {
 /// timeout, so the exchanges get room (10 controller seconds).
 const TEST_CONFIG: &str = "[timeouts]\nreply_s = 10.0\n";
 
+/// `twin run SCENE --rig RIG` at the tests' time scale (10) with the adapter settings `cfg`.
+fn r17_run(scene: &Path, out: &Path, rig: &str, cfg: &Path) -> std::process::Output {
+    let cfg = cfg.to_str().unwrap();
+    twin_run(
+        scene,
+        out,
+        &["--rig", rig, "--r17-time-scale", "10", "--r17-config", cfg],
+    )
+}
+
 fn json(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
@@ -116,18 +126,7 @@ fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
     );
     let port = server.address("tcp://");
     let rig = format!("r17:{port}");
-    let o = twin_run(
-        &scene,
-        &dir.path().join("r17"),
-        &[
-            "--rig",
-            &rig,
-            "--r17-time-scale",
-            "10",
-            "--r17-config",
-            cfg.to_str().unwrap(),
-        ],
-    );
+    let o = r17_run(&scene, &dir.path().join("r17"), &rig, &cfg);
     ok(&o);
     ok(&twin_run(
         &scene,
@@ -202,18 +201,7 @@ fn every_injected_fault_stops_the_arm_and_keeps_what_was_recorded() {
         let rig = format!("r17:{}", server.address("tcp://"));
         let out = dir.path().join(kind);
         let t0 = Instant::now();
-        let o = twin_run(
-            &scene,
-            &out,
-            &[
-                "--rig",
-                &rig,
-                "--r17-time-scale",
-                "10",
-                "--r17-config",
-                cfg.to_str().unwrap(),
-            ],
-        );
+        let o = r17_run(&scene, &out, &rig, &cfg);
         let took = t0.elapsed();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(3), "{kind}: {err}");
@@ -267,18 +255,7 @@ fn the_virtual_r17_speaks_over_a_pseudo_terminal() {
     );
     let rig = format!("r17:{pty}");
     let out = dir.path().join("pty");
-    let o = twin_run(
-        &scene,
-        &out,
-        &[
-            "--rig",
-            &rig,
-            "--r17-time-scale",
-            "10",
-            "--r17-config",
-            cfg.to_str().unwrap(),
-        ],
-    );
+    let o = r17_run(&scene, &out, &rig, &cfg);
     ok(&o);
     let acq = json(&out.join("acquisition.json"));
     assert_eq!(acq["rig"], "r17");

@@ -501,3 +501,74 @@ pub fn check_plan(
         min_clearance: min_clear,
     })
 }
+
+/// Check a move the controller interpolates in joint space (the R17's approach `JMA`):
+/// every configuration of `path` (in order, `dt_s` apart for the times errors report)
+/// inside the joint limits and clear of the obstacles and of the arm itself by the
+/// configuration's margin. Returns the smallest clearance measured and its pair.
+pub fn check_joint_path(
+    robot: &Robot,
+    path: &[Vec<f64>],
+    obstacles: &[Obstacle],
+    cfg: &FeasibilityConfig,
+    dt_s: f64,
+) -> Result<Option<(f64, String, String)>, FeasibilityError> {
+    let model = CollisionModel::new(robot, obstacles, &cfg.allowed_contacts, cfg.self_collision)
+        .map_err(|e| match e {
+            BuildError::Mesh { link, filename } => {
+                FeasibilityError::UnsupportedGeometry { link, filename }
+            }
+            BuildError::Obstacle { name, reason } => {
+                invalid(&format!("obstacle \"{name}\""), reason)
+            }
+        })?;
+    let kin = |e: KinematicsError| invalid("kinematics", e.to_string());
+    let head = robot
+        .head
+        .ok_or_else(|| invalid("robot", "has no head link"))?;
+    let mut min_clear: Option<(f64, String, String)> = None;
+    for (k, q) in path.iter().enumerate() {
+        let t = k as f64 * dt_s;
+        let X_WL: Vec<Isometry3<f64>> = robot
+            .fk(q)
+            .map_err(kin)?
+            .iter()
+            .map(|X| cfg.X_WB * X)
+            .collect();
+        let p = arr(&X_WL[head].translation.vector);
+        if let Err(KinematicsError::OutOfLimit {
+            joint,
+            value,
+            lower,
+            upper,
+        }) = robot.check_limits(q)
+        {
+            return Err(FeasibilityError::OutOfLimit {
+                t_s: t,
+                p_WH: p,
+                joint,
+                value,
+                lower,
+                upper,
+            });
+        }
+        let (hit, closest) = model.check(robot, &X_WL, cfg.safety_margin_m);
+        if let Some(h) = hit {
+            return Err(FeasibilityError::Collision {
+                t_s: t,
+                p_WH: p,
+                a: h.a,
+                b: h.b,
+                distance_m: h.distance_m,
+                margin_m: cfg.safety_margin_m,
+                self_collision: h.self_collision,
+            });
+        }
+        if let Some(c) = closest
+            && min_clear.as_ref().is_none_or(|(d, _, _)| c.0 < *d)
+        {
+            min_clear = Some(c);
+        }
+    }
+    Ok(min_clear)
+}

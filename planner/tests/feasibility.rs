@@ -3,7 +3,8 @@
 //! move too fast, cannot be reached or collide (with the scene or the arm itself) are
 //! refused with the first failing time, pose, joint or pair, and value; a spotlight plan
 //! timed under the joint limits (the boresight turning) flies inside them with the head
-//! where and as the plan says.
+//! where and as the plan says; a joint-space move (the R17's approach) is checked at every
+//! configuration.
 #![allow(non_snake_case, clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -349,5 +350,53 @@ fn a_spotlight_plan_timed_on_the_arm_flies_inside_its_limits() {
                 "boresight {d}"
             );
         }
+    }
+}
+
+#[test]
+fn a_joint_space_move_is_checked_at_every_configuration() {
+    let r = r17();
+    let cfg = config(BASE_XYZ_M);
+    let obstacles = suitcase_obstacles(BASE_XYZ_M);
+    // From upright to the suitcase plan's first configuration: the approach the R17 rig
+    // makes, clear of everything.
+    let start = check_plan(&r, &plan(0.0), &obstacles, &cfg)
+        .unwrap()
+        .samples[0]
+        .q
+        .clone();
+    let line = |a: &[f64], b: &[f64], n: usize| -> Vec<Vec<f64>> {
+        (0..=n)
+            .map(|k| {
+                let f = k as f64 / n as f64;
+                a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
+            })
+            .collect()
+    };
+    let up = vec![0.0; r.dof()];
+    let clear = planner::check_joint_path(&r, &line(&up, &start, 200), &obstacles, &cfg, 0.01)
+        .unwrap()
+        .unwrap();
+    assert!(clear.0 >= cfg.safety_margin_m, "{clear:?}");
+    // The shoulder folded forward until the head meets the suitcase's table: refused, with
+    // the pair and the configuration's time.
+    let mut down = start.clone();
+    down[1] += 1.2;
+    match planner::check_joint_path(&r, &line(&start, &down, 120), &obstacles, &cfg, 0.01) {
+        Err(FeasibilityError::Collision { t_s, a, b, .. }) => {
+            assert!(t_s > 0.0 && t_s <= 1.2, "{t_s}");
+            assert!(!a.is_empty() && !b.is_empty());
+        }
+        other => panic!("expected a collision, got {other:?}"),
+    }
+    // A configuration past a joint limit (the head roll's 170°): refused by joint, before
+    // its collisions are looked at.
+    let mut far = start.clone();
+    far[5] = 3.0;
+    match planner::check_joint_path(&r, &[start.clone(), far], &obstacles, &cfg, 0.01) {
+        Err(FeasibilityError::OutOfLimit { joint, t_s, .. }) => {
+            assert_eq!((joint.as_str(), t_s), ("head_roll", 0.01));
+        }
+        other => panic!("expected the head roll's limit, got {other:?}"),
     }
 }

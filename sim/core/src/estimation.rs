@@ -141,8 +141,21 @@ impl PoseEstimator {
         R_WI: &UnitQuaternion<f64>,
         dt_enc_s: f64,
     ) {
+        let sigma = self.spec.encoder_position_sigma_m;
+        self.update_encoders_sigma(p_WI, R_WI, dt_enc_s, sigma);
+    }
+
+    /// [`Self::update_encoders`] with the position's standard deviation `sigma_m` (m)
+    /// instead of the settings' encoder sigma.
+    pub fn update_encoders_sigma(
+        &mut self,
+        p_WI: &Vector3<f64>,
+        R_WI: &UnitQuaternion<f64>,
+        dt_enc_s: f64,
+        sigma_m: f64,
+    ) {
         // Position: Kalman update, H = [I 0 0].
-        let s2 = self.spec.encoder_position_sigma_m.powi(2);
+        let s2 = sigma_m.powi(2);
         let hp = self.p.fixed_view::<3, 9>(0, 0).into_owned();
         let s =
             self.p.fixed_view::<3, 3>(0, 0).into_owned() + SMatrix::<f64, 3, 3>::identity() * s2;
@@ -230,46 +243,22 @@ pub enum TrackError {
 /// Converts an encoder count of joint `i` to its joint angle (rad).
 pub type CountsToRad<'a> = Box<dyn Fn(usize, i64) -> f64 + Send + 'a>;
 
-/// The radar head's pose from the joint encoders and the head IMU: the [`PoseEstimator`]
-/// on the IMU point, the encoders through forward kinematics of the nominal arm, and the
-/// fixed offset from the IMU to the head. The physics twin and the real R17 both feed it
-/// ([`SensorEvent`]s in time order), so the imager is told the same kind of estimate on
-/// either.
-pub struct HeadTracker<'a> {
-    est: PoseEstimator,
-    robot: &'a planner::Robot,
-    X_WB: nalgebra::Isometry3<f64>,
-    imu_link: usize,
-    X_IH: nalgebra::Isometry3<f64>,
-    to_rad: CountsToRad<'a>,
+/// How encoder counts become the IMU's pose: forward kinematics of the nominal arm
+/// standing at `X_WB`, the IMU on link `imu_link`, the head at `X_IH` from it.
+pub struct ArmKinematics<'a> {
+    /// The nominal arm.
+    pub robot: &'a planner::Robot,
+    /// Where it stands (the base in W).
+    pub X_WB: nalgebra::Isometry3<f64>,
+    /// The IMU's link (index into the robot's links).
+    pub imu_link: usize,
+    /// The head relative to the IMU.
+    pub X_IH: nalgebra::Isometry3<f64>,
+    /// Encoder counts of joint `i` to its angle (rad).
+    pub to_rad: CountsToRad<'a>,
 }
 
-impl<'a> HeadTracker<'a> {
-    /// A tracker starting from `est`, for `robot` standing at `X_WB`, the IMU on link
-    /// `imu_link` at `X_IH` from the head; `to_rad` converts counts to joint angles.
-    pub fn new(
-        est: PoseEstimator,
-        robot: &'a planner::Robot,
-        X_WB: nalgebra::Isometry3<f64>,
-        imu_link: usize,
-        X_IH: nalgebra::Isometry3<f64>,
-        to_rad: CountsToRad<'a>,
-    ) -> Self {
-        Self {
-            est,
-            robot,
-            X_WB,
-            imu_link,
-            X_IH,
-            to_rad,
-        }
-    }
-
-    /// The same tracker restarted from `est`.
-    pub fn with_estimator(self, est: PoseEstimator) -> Self {
-        Self { est, ..self }
-    }
-
+impl ArmKinematics<'_> {
     /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics).
     pub fn X_WI_of(
         &self,
@@ -293,27 +282,56 @@ impl<'a> HeadTracker<'a> {
             })?;
         Ok(self.X_WB * X_BI)
     }
+}
+
+/// The radar head's pose from the joint encoders and the head IMU: the [`PoseEstimator`]
+/// on the IMU point, the encoders through [`ArmKinematics`], and the fixed offset from the
+/// IMU to the head. The physics twin and the real R17 both feed it ([`SensorEvent`]s in
+/// time order), so the imager is told the same kind of estimate on either.
+pub struct HeadTracker<'a> {
+    est: PoseEstimator,
+    arm: ArmKinematics<'a>,
+}
+
+impl<'a> HeadTracker<'a> {
+    /// A tracker starting from `est` over `arm`.
+    pub fn new(est: PoseEstimator, arm: ArmKinematics<'a>) -> Self {
+        Self { est, arm }
+    }
 
     /// Take one reading.
     pub fn apply(&mut self, ev: &SensorEvent) -> Result<(), TrackError> {
         match ev {
             SensorEvent::Imu(s) => self.est.predict(s),
             SensorEvent::Encoders { t_s, counts, dt_s } => {
-                let X_WI = self.X_WI_of(*t_s, counts)?;
-                self.est
-                    .update_encoders(&X_WI.translation.vector, &X_WI.rotation, *dt_s);
-                if !self.est.is_finite() {
-                    return Err(TrackError::NonFinite { t_s: *t_s });
-                }
+                let X_WI = self.arm.X_WI_of(*t_s, counts)?;
+                let sigma = self.est.spec.encoder_position_sigma_m;
+                self.fuse(*t_s, &X_WI.translation.vector, &X_WI, *dt_s, sigma)?;
             }
         }
         Ok(())
     }
 
+    fn fuse(
+        &mut self,
+        t_s: f64,
+        p_WI: &Vector3<f64>,
+        X_WI: &nalgebra::Isometry3<f64>,
+        dt_s: f64,
+        sigma_m: f64,
+    ) -> Result<(), TrackError> {
+        self.est
+            .update_encoders_sigma(p_WI, &X_WI.rotation, dt_s, sigma_m);
+        match self.est.is_finite() {
+            true => Ok(()),
+            false => Err(TrackError::NonFinite { t_s }),
+        }
+    }
+
     /// The estimated head pose X_WH at `t_s` (propagated from the latest state).
     pub fn X_WH_at(&self, t_s: f64) -> nalgebra::Isometry3<f64> {
         let (p_WI, R_WI) = self.est.pose_at(t_s);
-        nalgebra::Isometry3::from_parts(p_WI.into(), R_WI) * self.X_IH
+        nalgebra::Isometry3::from_parts(p_WI.into(), R_WI) * self.arm.X_IH
     }
 
     /// Time of the latest IMU sample taken (s): the estimator's state time.
@@ -322,21 +340,26 @@ impl<'a> HeadTracker<'a> {
     }
 
     /// Take an encoder read-out made at `t_s`, at or after the state time (a controller
-    /// polled between IMU samples): the position is moved back to the state time along
-    /// the estimated velocity before it is fused.
+    /// polled between IMU samples), whose time stamp is uncertain by `stamp_sigma_s` (s;
+    /// half the exchange that fetched it): the position is moved back to the state time
+    /// along the estimated velocity `v`, and fused with the variance
+    /// `σ_enc² + (|v| σ_t)²`, the encoders' own and what the time stamp adds.
     pub fn apply_encoders_at(
         &mut self,
         t_s: f64,
         counts: &[Option<i64>],
         dt_s: f64,
+        stamp_sigma_s: f64,
     ) -> Result<(), TrackError> {
-        let X_WI = self.X_WI_of(t_s, counts)?;
+        let X_WI = self.arm.X_WI_of(t_s, counts)?;
+        let v = self.est.velocity();
         let lead = (t_s - self.est.time_s()).max(0.0);
-        let p = X_WI.translation.vector - self.est.velocity() * lead;
-        self.est.update_encoders(&p, &X_WI.rotation, dt_s);
-        match self.est.is_finite() {
-            true => Ok(()),
-            false => Err(TrackError::NonFinite { t_s }),
-        }
+        let p = X_WI.translation.vector - v * lead;
+        let sigma = self
+            .est
+            .spec
+            .encoder_position_sigma_m
+            .hypot(v.norm() * stamp_sigma_s);
+        self.fuse(t_s, &p, &X_WI, dt_s, sigma)
     }
 }

@@ -9,7 +9,7 @@
 //!    sent.
 //! 2. Start-up: `ROBOFORTH`, `START`, with `--home` `CALIBRATE` and `HOME`, `ENERGIZE`,
 //!    `JOINT`. `WHERE`; the approach move `JMA` to the route's first point with `SPEED` and
-//!    `ACCEL`, watched like every move; the route uploaded (`ROUTE`, `RESERVE`, `SEGTIME`,
+//!    `ACCEL`, checked first for joint limits and collisions, watched like every move; the route uploaded (`ROUTE`, `RESERVE`, `SEGTIME`,
 //!    `ADD` per point, `CONTINUOUS`).
 //! 3. The radar is configured (band, samples, PRF) and armed at the plan's pulse times;
 //!    the IMU started; `RUN`: its `OK` starts the scan's clock.
@@ -36,7 +36,7 @@ use crate::roboforth::{self, JOINTS, Where};
 use nalgebra::Isometry3;
 use planner::{HeadGeometry, JointTrajectory, Plan, Robot};
 use radar_model::Waveform;
-use sim_core::estimation::{EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
+use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
 use sim_core::sensors::imu::ImuSample;
 use sim_core::{Ending, Pulse, PulseRecord, PulseStream, Rig, RigError, RobotPlan, StreamEnd};
 use std::collections::VecDeque;
@@ -275,6 +275,12 @@ impl R17Rig {
             .map(|i| (first[i] - now.motor[i]).abs())
             .max()
             .unwrap_or(0) as f64;
+        let planned = trapezoid_time_s(
+            lead,
+            cfg.approach_speed_counts_per_s,
+            cfg.approach_accel_counts_per_s2,
+        );
+        self.check_approach(&now.motor, first, planned)?;
         c.exchange(&roboforth::store(
             cfg.approach_speed_counts_per_s.round() as i64,
             "SPEED",
@@ -284,11 +290,6 @@ impl R17Rig {
             "ACCEL",
         ))?;
         c.exchange(&roboforth::jma(first))?;
-        let planned = trapezoid_time_s(
-            lead,
-            cfg.approach_speed_counts_per_s,
-            cfg.approach_accel_counts_per_s2,
-        );
         self.watch_move(c, "the approach move", first, planned)?;
         c.exchange("ROUTE SCAN")?;
         c.exchange(&format!("{} RESERVE", route.points.len()))?;
@@ -322,6 +323,38 @@ impl R17Rig {
         radar.start()?;
         imu.start()?;
         Ok((radar, imu))
+    }
+
+    /// The approach `JMA` from `from` to `to` (motor counts), a straight line in joint
+    /// space, checked like the plan: joint limits and collisions at every 0.5° of the
+    /// leading joint.
+    fn check_approach(
+        &self,
+        from: &[i64; JOINTS],
+        to: &[i64; JOINTS],
+        planned_s: f64,
+    ) -> Result<(), HwError> {
+        let (a, b) = (self.config.motor_to_rad(from), self.config.motor_to_rad(to));
+        let lead = (0..JOINTS).map(|i| (b[i] - a[i]).abs()).fold(0.0, f64::max);
+        let n = (lead / 0.5f64.to_radians()).ceil() as usize + 1;
+        let path: Vec<Vec<f64>> = (0..=n)
+            .map(|k| {
+                let f = k as f64 / n as f64;
+                (0..JOINTS).map(|i| a[i] + f * (b[i] - a[i])).collect()
+            })
+            .collect();
+        let rp = &self.robot;
+        planner::check_joint_path(
+            &rp.robot,
+            &path,
+            &rp.obstacles,
+            &rp.config,
+            planned_s / n as f64,
+        )
+        .map(|_| ())
+        .map_err(|e| HwError::Plan {
+            reason: format!("the approach move from the arm's pose to the route's start: {e}"),
+        })
     }
 
     fn imu_index(&self) -> Result<usize, HwError> {
@@ -465,7 +498,7 @@ impl Rig for R17Rig {
             X_IH,
             last_enc_t: None,
             imu_q: VecDeque::new(),
-            enc_q: VecDeque::from([(0.0, at_start.encoder)]),
+            enc_q: VecDeque::from([(0.0, at_start.encoder, 0.0)]),
             sweeps: VecDeque::new(),
             rx_sweeps: rx_s,
             rx_imu: rx_i,
@@ -532,7 +565,8 @@ struct R17Stream<'a> {
     X_IH: Isometry3<f64>,
     last_enc_t: Option<f64>,
     imu_q: VecDeque<ImuSample>,
-    enc_q: VecDeque<(f64, [i64; JOINTS])>,
+    /// Encoder readings: time stamp (s), counts, the time stamp's uncertainty (s).
+    enc_q: VecDeque<(f64, [i64; JOINTS], f64)>,
     sweeps: VecDeque<Sweep>,
     rx_sweeps: Receiver<SweepMsg>,
     rx_imu: Receiver<ImuMsg>,
@@ -554,13 +588,14 @@ impl R17Stream<'_> {
     fn poll(&mut self) -> Result<(), HwError> {
         let a = self.now();
         let w = where_now(&mut self.c)?;
-        let t = 0.5 * (a + self.now());
+        let b = self.now();
+        let t = 0.5 * (a + b);
         let rig = self.rig;
         check_counts(&rig.config, &w, t)?;
         if w.motor == self.route_end && t >= self.route_s {
             self.route_done = true;
         }
-        self.enc_q.push_back((t, w.encoder));
+        self.enc_q.push_back((t, w.encoder, 0.5 * (b - a)));
         Ok(())
     }
 
@@ -664,14 +699,16 @@ impl R17Stream<'_> {
                 }
                 continue;
             }
-            let (t, counts) = self.enc_q.pop_front().ok_or(HwError::Plan {
+            let (t, counts, stamp_sigma) = self.enc_q.pop_front().ok_or(HwError::Plan {
                 reason: "empty queue".into(),
             })?;
             let counts: Vec<Option<i64>> = counts.iter().map(|c| Some(*c)).collect();
             let dt = t - self.last_enc_t.unwrap_or(t);
             self.last_enc_t = Some(t);
             match &mut self.tracker {
-                Some(tr) => tr.apply_encoders_at(t, &counts, dt).map_err(track)?,
+                Some(tr) => tr
+                    .apply_encoders_at(t, &counts, dt, stamp_sigma)
+                    .map_err(track)?,
                 None => self.start_tracker(t, &counts)?,
             }
         }
@@ -683,23 +720,14 @@ impl R17Stream<'_> {
         let to_rad = self.to_rad.take().ok_or(HwError::Plan {
             reason: "the tracker started twice".into(),
         })?;
-        let dummy = PoseEstimator::new(
-            rig.estimator,
-            t,
-            nalgebra::Vector3::zeros(),
-            nalgebra::UnitQuaternion::identity(),
-            1.0,
-            0.1,
-        );
-        let probe = HeadTracker::new(
-            dummy,
-            &rig.robot.robot,
-            rig.robot.config.X_WB,
-            self.imu_idx,
-            self.X_IH,
+        let arm = ArmKinematics {
+            robot: &rig.robot.robot,
+            X_WB: rig.robot.config.X_WB,
+            imu_link: self.imu_idx,
+            X_IH: self.X_IH,
             to_rad,
-        );
-        let X_WI = probe.X_WI_of(t, counts).map_err(|e| HwError::Device {
+        };
+        let X_WI = arm.X_WI_of(t, counts).map_err(|e| HwError::Device {
             device: "estimator",
             reason: e.to_string(),
         })?;
@@ -711,7 +739,7 @@ impl R17Stream<'_> {
             rig.estimator.encoder_position_sigma_m,
             0.1,
         );
-        self.tracker = Some(probe.with_estimator(est));
+        self.tracker = Some(HeadTracker::new(est, arm));
         Ok(())
     }
 
@@ -772,7 +800,7 @@ impl R17Stream<'_> {
         if self.route_done && self.radar_done {
             let t = self.now();
             let w = where_now(&mut self.c)?;
-            self.enc_q.push_back((t, w.encoder));
+            self.enc_q.push_back((t, w.encoder, 0.0));
             self.emit(true)?;
             return Ok(());
         }

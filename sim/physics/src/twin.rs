@@ -49,7 +49,7 @@ use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{JointKind, Plan, Robot};
 use radar_model::standard_normal;
-use sim_core::estimation::{EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
+use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
 use sim_core::sensors::encoder::{Encoder, EncoderSpec};
 use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
 use sim_core::{
@@ -723,8 +723,16 @@ impl TwinRig {
             0.1,
         );
         let to_rad = Box::new(|i: usize, c: i64| spec.encoders[i].count_to_rad(c));
-        let mut tracker =
-            HeadTracker::new(est, &rp.robot, rp.config.X_WB, imu_idx, sensed.X_IH, to_rad);
+        let mut tracker = HeadTracker::new(
+            est,
+            ArmKinematics {
+                robot: &rp.robot,
+                X_WB: rp.config.X_WB,
+                imu_link: imu_idx,
+                X_IH: sensed.X_IH,
+                to_rad,
+            },
+        );
         let mut taken = 0;
         let mut poses = Vec::with_capacity(n_pulses);
         for (tr, p) in sensed.triggers.iter().zip(&plan.pulse_list) {
