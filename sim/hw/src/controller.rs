@@ -153,12 +153,26 @@ impl Controller {
 
     /// Send `command` and read its reply within `timeout`; an error reply is an error.
     pub fn exchange_within(&mut self, command: &str, timeout: Duration) -> Result<Reply, HwError> {
-        let r = self.exchange_raw(command, timeout);
+        let r = self.exchange_raw(command, timeout, self.time_scale);
         self.log.push((command.to_string(), r.is_ok()));
         r
     }
 
-    fn exchange_raw(&mut self, command: &str, timeout: Duration) -> Result<Reply, HwError> {
+    /// [`Self::exchange_within`] with a timeout in wall time that the time scale does not
+    /// shrink (calibration, homing, the start of a route, which a virtual controller spends
+    /// simulating).
+    pub fn exchange_wall(&mut self, command: &str, timeout: Duration) -> Result<Reply, HwError> {
+        let r = self.exchange_raw(command, timeout, 1.0);
+        self.log.push((command.to_string(), r.is_ok()));
+        r
+    }
+
+    fn exchange_raw(
+        &mut self,
+        command: &str,
+        timeout: Duration,
+        report_scale: f64,
+    ) -> Result<Reply, HwError> {
         let gone = |e: std::io::Error| HwError::Disconnected {
             command: command.into(),
             reason: e.to_string(),
@@ -173,6 +187,11 @@ impl Controller {
         let mut chunk = [0u8; 1024];
         loop {
             match parse_reply(&self.buf, command) {
+                // A late reply to an earlier command (it does not echo this one): skip.
+                Ok(Some((reply, used))) if !reply.echoed => {
+                    self.buf.drain(..used);
+                    continue;
+                }
                 Ok(Some((reply, used))) => {
                     self.buf.drain(..used);
                     return match reply.ok {
@@ -195,7 +214,7 @@ impl Controller {
             if left.is_zero() {
                 return Err(HwError::Timeout {
                     command: command.into(),
-                    timeout_s: timeout.as_secs_f64() * self.time_scale,
+                    timeout_s: timeout.as_secs_f64() * report_scale,
                 });
             }
             self.port.set_read_timeout(left).map_err(gone)?;

@@ -259,11 +259,9 @@ impl R17Rig {
         c.exchange("ROBOFORTH")?;
         c.exchange("START")?;
         if self.home {
-            c.exchange_within(
-                "CALIBRATE",
-                self.wall(cfg.start_timeout_s * self.time_scale),
-            )?;
-            c.exchange_within("HOME", self.wall(cfg.start_timeout_s * self.time_scale))?;
+            let t = Duration::from_secs_f64(cfg.start_timeout_s);
+            c.exchange_wall("CALIBRATE", t)?;
+            c.exchange_wall("HOME", t)?;
         }
         c.exchange("ENERGIZE")?;
         c.exchange("JOINT")?;
@@ -272,7 +270,7 @@ impl R17Rig {
         })?;
         let now = where_now(c)?;
         let lead = (0..JOINTS)
-            .map(|i| (first[i] - now.motor[i]).abs())
+            .map(|i| first[i].abs_diff(now.motor[i]))
             .max()
             .unwrap_or(0) as f64;
         let planned = trapezoid_time_s(
@@ -474,7 +472,7 @@ impl Rig for R17Rig {
             }
         };
         // RUN: the scan's clock starts when it is acknowledged.
-        if let Err(e) = c.exchange_within("RUN", Duration::from_secs_f64(cfg.start_timeout_s)) {
+        if let Err(e) = c.exchange_wall("RUN", Duration::from_secs_f64(cfg.start_timeout_s)) {
             safe_stop(&mut c, cfg, &e);
             return Err(hw(e));
         }
@@ -498,6 +496,7 @@ impl Rig for R17Rig {
             X_IH,
             last_enc_t: None,
             imu_q: VecDeque::new(),
+            imu_seen_t: f64::NEG_INFINITY,
             enc_q: VecDeque::from([(0.0, at_start.encoder, 0.0)]),
             sweeps: VecDeque::new(),
             rx_sweeps: rx_s,
@@ -565,6 +564,8 @@ struct R17Stream<'a> {
     X_IH: Isometry3<f64>,
     last_enc_t: Option<f64>,
     imu_q: VecDeque<ImuSample>,
+    /// Time stamp of the latest IMU sample received (s).
+    imu_seen_t: f64,
     /// Encoder readings: time stamp (s), counts, the time stamp's uncertainty (s).
     enc_q: VecDeque<(f64, [i64; JOINTS], f64)>,
     sweeps: VecDeque<Sweep>,
@@ -601,13 +602,21 @@ impl R17Stream<'_> {
 
     /// Move what the device threads delivered into the queues.
     fn drain(&mut self, wait: Duration) -> Result<(), HwError> {
-        // Once the route is done, the IMU may fall silent.
+        self.drain_imu()?;
+        self.drain_radar(wait)
+    }
+
+    /// IMU samples that arrived; once the route is done the IMU may fall silent.
+    fn drain_imu(&mut self) -> Result<(), HwError> {
         loop {
             match self.rx_imu.try_recv() {
-                Ok(Ok(s)) => self.imu_q.push_back(s),
-                Ok(Err(_)) | Err(TryRecvError::Disconnected) if self.route_done => break,
+                Ok(Ok(s)) => {
+                    self.imu_seen_t = self.imu_seen_t.max(s.t_s);
+                    self.imu_q.push_back(s);
+                }
+                Ok(Err(_)) | Err(TryRecvError::Disconnected) if self.route_done => return Ok(()),
                 Ok(Err(e)) => return Err(e),
-                Err(TryRecvError::Empty) => break,
+                Err(TryRecvError::Empty) => return Ok(()),
                 Err(TryRecvError::Disconnected) => {
                     return Err(HwError::Device {
                         device: "IMU",
@@ -616,6 +625,10 @@ impl R17Stream<'_> {
                 }
             }
         }
+    }
+
+    /// Sweeps that arrived, waiting up to `wait` for the first.
+    fn drain_radar(&mut self, wait: Duration) -> Result<(), HwError> {
         if self.radar_done {
             std::thread::sleep(wait);
             return Ok(());
@@ -767,6 +780,12 @@ impl R17Stream<'_> {
             };
             let X = tr.X_WH_at(t);
             let (p, R) = (X.translation.vector, X.rotation);
+            if !(p.iter().all(|v| v.is_finite()) && R.coords.iter().all(|v| v.is_finite())) {
+                return Err(HwError::Device {
+                    device: "estimator",
+                    reason: format!("a non-finite pose for the sweep at t = {t} s"),
+                });
+            }
             let index = s.seq as usize;
             (self.progress)(index + 1, self.plan.pulse_list.len());
             self.ready.push_back(Pulse {
@@ -792,9 +811,12 @@ impl R17Stream<'_> {
             self.poll()?;
             self.next_poll = now + cfg.poll_interval_s;
         }
-        let wait = Duration::from_secs_f64(
-            ((self.next_poll - self.now()).max(0.0) / self.rig.time_scale).min(0.05),
-        );
+        let wait = match self.route_done {
+            true => Duration::from_millis(5),
+            false => Duration::from_secs_f64(
+                ((self.next_poll - self.now()).max(0.0) / rig.time_scale).min(0.05),
+            ),
+        };
         self.drain(wait)?;
         // Once the route is done the encoders stand still: a final reading covers the rest.
         if self.route_done && self.radar_done {
@@ -833,12 +855,15 @@ impl R17Stream<'_> {
     fn fault(&mut self, e: HwError) {
         let rig = self.rig;
         safe_stop(&mut self.c, &rig.config, &e);
-        let _ = self.drain(Duration::ZERO);
-        let placed_to = self
+        // Whatever arrived, from both devices, whichever of them failed.
+        let _ = self.drain_imu();
+        let _ = self.drain_radar(Duration::ZERO);
+        let enc_to = self
             .last_enc_t
             .unwrap_or(0.0)
-            .max(self.enc_q.back().map_or(f64::NEG_INFINITY, |e| e.0))
-            + 2.0 * rig.config.poll_interval_s;
+            .max(self.enc_q.back().map_or(f64::NEG_INFINITY, |e| e.0));
+        let placed_to = (enc_to + 2.0 * rig.config.poll_interval_s)
+            .min(self.imu_seen_t + rig.config.poll_interval_s);
         let keep = self.sweeps.partition_point(|s| s.t_s <= placed_to);
         let unplaced = self.sweeps.len() - keep;
         self.sweeps.truncate(keep);
@@ -846,10 +871,21 @@ impl R17Stream<'_> {
         let mut reason = e.to_string();
         if unplaced > 0 {
             reason.push_str(&format!(
-                "; {unplaced} sweeps after the last encoder reading (t = {placed_to:.2} s) had no pose and were not kept"
+                "; {unplaced} sweeps after the last encoder and IMU readings (t = {placed_to:.2} s) had no pose and were not kept"
             ));
         }
         self.ended = Some(Ending::Fault(RigError::Hardware { reason }));
+    }
+}
+
+/// A stream dropped before it ended (a panic in the caller, an early return) still stops
+/// the arm.
+impl Drop for R17Stream<'_> {
+    fn drop(&mut self) {
+        if self.ended.is_none() {
+            let (rig, short) = (self.rig, self.c.reply_timeout);
+            let _ = self.c.exchange_within(&rig.config.stop_word, short);
+        }
     }
 }
 

@@ -65,6 +65,8 @@ pub struct Reply {
     pub lines: Vec<String>,
     /// True when the reply ended in `OK`.
     pub ok: bool,
+    /// True when its first line echoed the command (a reply to another command does not).
+    pub echoed: bool,
 }
 
 /// Parse one reply from the start of `buf`: `Ok(None)` while the prompt has not arrived,
@@ -96,7 +98,11 @@ pub fn parse_reply(buf: &[u8], command: &str) -> Result<Option<(Reply, usize)>, 
         .map(|l| l.trim().to_string())
         .filter(|l| !l.is_empty())
         .collect();
-    if lines.first().is_some_and(|l| l == command.trim()) {
+    let cmd = command.trim();
+    let echoed = lines
+        .first()
+        .is_some_and(|l| l == cmd || l.strip_prefix(cmd).is_some_and(|r| r.starts_with(' ')));
+    if lines.first().is_some_and(|l| l == cmd) {
         lines.remove(0);
     }
     let ok = match lines.last_mut() {
@@ -111,7 +117,7 @@ pub fn parse_reply(buf: &[u8], command: &str) -> Result<Option<(Reply, usize)>, 
         }
         _ => false,
     };
-    Ok(Some((Reply { lines, ok }, end + 1)))
+    Ok(Some((Reply { lines, ok, echoed }, end + 1)))
 }
 
 /// What `WHERE` reports in joint mode.
@@ -133,8 +139,14 @@ pub struct WhereError {
     pub reason: &'static str,
 }
 
+/// The largest count magnitude either side accepts: far beyond any joint's travel
+/// (10⁹ counts is 2.5 million turns at 400 counts/deg), far below where sums overflow.
+pub const MAX_COUNTS: i64 = 1_000_000_000;
+
 fn six_ints<'a>(tokens: impl Iterator<Item = &'a str>) -> Option<[i64; JOINTS]> {
-    let v: Vec<i64> = tokens.map(|t| t.parse().ok()).collect::<Option<_>>()?;
+    let v: Vec<i64> = tokens
+        .map(|t| t.parse().ok().filter(|c: &i64| c.abs() <= MAX_COUNTS))
+        .collect::<Option<_>>()?;
     v.try_into().ok()
 }
 

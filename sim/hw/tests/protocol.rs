@@ -1,6 +1,7 @@
 //! Contract: the adapter's parsers take any bytes without panicking (the RoboForth reply
 //! framer and `WHERE` reader, the radar and IMU frame readers, the configuration file),
-//! and what either side writes, the other reads back exactly.
+//! what either side writes, the other reads back exactly, and the client tells an error
+//! reply, garbage, silence and a late reply to an earlier command apart.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use proptest::prelude::*;
@@ -99,5 +100,77 @@ proptest! {
         prop_assert_eq!(g.t_s.to_bits(), f.t_s.to_bits());
         let bits = |v: &[[f32; 2]]| v.iter().map(|[a, b]| (a.to_bits(), b.to_bits())).collect::<Vec<_>>();
         prop_assert_eq!(bits(&g.samples), bits(&f.samples));
+    }
+}
+
+/// A controller on a loopback socket whose other end plays `script` (bytes written after
+/// reading each command), for the client's exchanges.
+fn scripted(script: Vec<Vec<u8>>) -> sim_hw::Controller {
+    use std::io::{Read, Write};
+    let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let at = l.local_addr().unwrap();
+    std::thread::spawn(move || {
+        let (mut s, _) = l.accept().unwrap();
+        let mut b = [0u8; 256];
+        for reply in script {
+            // One command, up to its CR.
+            let mut got = Vec::new();
+            while !got.contains(&b'\r') {
+                let n = s.read(&mut b).unwrap();
+                if n == 0 {
+                    return;
+                }
+                got.extend_from_slice(&b[..n]);
+            }
+            s.write_all(&reply).unwrap();
+        }
+        // Hold the line open until the client is done.
+        let _ = s.read(&mut b);
+    });
+    let port = sim_hw::open_port(
+        &sim_hw::PortSpec::parse(&format!("tcp://{at}")).unwrap(),
+        std::time::Duration::from_secs(5),
+    )
+    .unwrap();
+    sim_hw::Controller::new(port, std::time::Duration::from_secs(5))
+}
+
+#[test]
+fn a_late_reply_to_an_earlier_command_is_not_taken_for_this_one() {
+    // The reply to a WHERE that timed out arrives ahead of STOP's own.
+    let late = roboforth::format_ok("WHERE", &["1 2 3 4 5 6".into(), "ENC 1 2 3 4 5 6".into()]);
+    let own = roboforth::format_ok("STOP", &[]);
+    let mut c = scripted(vec![format!("{late}{own}").into_bytes()]);
+    let r = c.exchange("STOP").unwrap();
+    assert!(r.ok && r.echoed && r.lines.is_empty(), "{r:?}");
+}
+
+#[test]
+fn error_garbage_and_silence_are_told_apart_and_name_the_command() {
+    let mut c = scripted(vec![
+        roboforth::format_error("RUN", "RUN ? NO ROUTE").into_bytes(),
+        b"WHERE\r\n\x00\x01\r\n>".to_vec(),
+        Vec::new(),
+    ]);
+    c.reply_timeout = std::time::Duration::from_millis(200);
+    match c.exchange("RUN") {
+        Err(sim_hw::HwError::ErrorReply { command, reply }) => {
+            assert_eq!(
+                (command.as_str(), reply.as_str()),
+                ("RUN", "RUN ? NO ROUTE")
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        c.exchange("WHERE"),
+        Err(sim_hw::HwError::Garbage { command, .. }) if command == "WHERE"
+    ));
+    match c.exchange("START") {
+        Err(sim_hw::HwError::Timeout { command, timeout_s }) => {
+            assert_eq!(command, "START");
+            assert!((timeout_s - 0.2).abs() < 1e-9, "{timeout_s}");
+        }
+        other => panic!("{other:?}"),
     }
 }

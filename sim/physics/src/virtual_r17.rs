@@ -437,18 +437,47 @@ impl VirtualR17 {
     }
 
     /// Faults due now: fire the one-shot ones.
+    /// The one-shot fault due now (no reply, garbage, an error reply, a disconnect), fired
+    /// once; else `Slow` while a slow fault is due. Missed steps and stalls act by time
+    /// ([`Self::where_now`], [`Self::stop_time`]).
     fn due_fault(&self, st: &mut Session) -> Option<FaultKind> {
         let m = self.shared.lock().motion.clone()?;
         let t = m.scan_time(self.opts.time_scale);
-        let i = st.pending.iter().position(|f| t >= f.at_s)?;
-        let f = st.pending[i];
-        if !matches!(
-            f.kind,
-            FaultKind::MissedSteps | FaultKind::Slow | FaultKind::Stall
-        ) {
-            st.pending.remove(i);
+        let one_shot = |k: FaultKind| {
+            matches!(
+                k,
+                FaultKind::NoReply
+                    | FaultKind::Garbage
+                    | FaultKind::ErrorReply
+                    | FaultKind::Disconnect
+            )
+        };
+        if let Some(i) = st
+            .pending
+            .iter()
+            .position(|f| t >= f.at_s && one_shot(f.kind))
+        {
+            return Some(st.pending.remove(i).kind);
         }
-        Some(f.kind)
+        st.pending
+            .iter()
+            .any(|f| t >= f.at_s && f.kind == FaultKind::Slow)
+            .then_some(FaultKind::Slow)
+    }
+
+    /// When the arm stopped (s, scan clock): a `STOP`, or the earliest stall.
+    fn stop_time(&self, g: &State) -> Option<f64> {
+        let stall = self
+            .opts
+            .faults
+            .iter()
+            .filter(|f| f.kind == FaultKind::Stall)
+            .map(|f| f.at_s)
+            .reduce(f64::min);
+        match (g.stopped_at, stall) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 
     fn answer(&self, st: &mut Session, cmd: &str) -> Answer {
@@ -474,12 +503,7 @@ impl VirtualR17 {
                 let late = 3.0 * self.opts.config.reply_timeout_s / self.opts.time_scale;
                 std::thread::sleep(Duration::from_secs_f64(late));
             }
-            Some(FaultKind::Stall) => {
-                if let Some(at) = st.pending.iter().find(|f| f.kind == FaultKind::Stall) {
-                    self.shared.lock().stopped_at.get_or_insert(at.at_s);
-                }
-            }
-            Some(FaultKind::MissedSteps) | None => {}
+            Some(FaultKind::MissedSteps | FaultKind::Stall) | None => {}
         }
         match self.execute(st, cmd) {
             Ok(lines) => Answer::Text(roboforth::format_ok(cmd, &lines)),
@@ -498,6 +522,15 @@ impl VirtualR17 {
         };
         let need_idle = |st: &mut Session| -> Result<(), String> {
             let scale = self.opts.time_scale;
+            {
+                let g = self.shared.lock();
+                if let Some(m) = &g.motion
+                    && self.stop_time(&g).is_none()
+                    && m.scan_time(scale) < m.route.duration_s()
+                {
+                    return Err("BUSY: ROUTE IN PROGRESS".into());
+                }
+            }
             if let Some(k) = &st.moving {
                 st.counts = k.counts(scale);
                 if st.counts != k.to {
@@ -593,7 +626,8 @@ impl VirtualR17 {
                 if let Some(m) = m {
                     let t = m.scan_time(self.opts.time_scale);
                     let mut g = self.shared.lock();
-                    g.stopped_at.get_or_insert(t);
+                    let stop = *g.stopped_at.get_or_insert(t);
+                    st.counts = m.route.counts_at(self.stop_time(&g).unwrap_or(stop));
                 }
                 if let Some(k) = st.moving.take() {
                     st.counts = k.counts(self.opts.time_scale);
@@ -707,7 +741,7 @@ impl VirtualR17 {
         st.where_n += 1;
         let (m, stopped) = {
             let g = self.shared.lock();
-            (g.motion.clone(), g.stopped_at)
+            (g.motion.clone(), self.stop_time(&g))
         };
         let Some(m) = m else {
             if let Some(k) = &st.moving {
@@ -770,7 +804,9 @@ impl VirtualR17 {
                         let t: f64 = wire::read_line(&mut r)?
                             .trim()
                             .parse()
-                            .map_err(|_| bad("a trigger time"))?;
+                            .ok()
+                            .filter(|t: &f64| t.is_finite() && *t >= 0.0)
+                            .ok_or_else(|| bad("a trigger time"))?;
                         v.push(t);
                     }
                     self.shared.lock().triggers = Some(v);
@@ -801,7 +837,7 @@ impl VirtualR17 {
             let t = m.stamps[p.index];
             std::thread::sleep(until(&m, t, scale));
             let g = self.shared.lock();
-            if g.session != session || g.stopped_at.is_some_and(|s| s < t) {
+            if g.session != session || self.stop_time(&g).is_some_and(|s| s < t) {
                 break;
             }
             drop(g);
@@ -871,7 +907,7 @@ impl VirtualR17 {
             if g.session != session {
                 return Ok(());
             }
-            if let Some(t) = g.stopped_at.filter(|t| *t < s.t_s) {
+            if let Some(t) = self.stop_time(&g).filter(|t| *t < s.t_s) {
                 stopped = Some(t);
                 break;
             }
