@@ -303,15 +303,7 @@ pub fn check_plan(
             format!("{} values for {n} joints", seed.len()),
         ));
     }
-    let model = CollisionModel::new(robot, obstacles, &cfg.allowed_contacts, cfg.self_collision)
-        .map_err(|e| match e {
-            BuildError::Mesh { link, filename } => {
-                FeasibilityError::UnsupportedGeometry { link, filename }
-            }
-            BuildError::Obstacle { name, reason } => {
-                invalid(&format!("obstacle \"{name}\""), reason)
-            }
-        })?;
+    let model = collision_model(robot, obstacles, cfg)?;
     let names: Vec<String> = robot.actuated_joints().map(|j| j.name.clone()).collect();
     let steps = (T / dt - 1e-9).ceil().max(0.0) as usize;
     let kin = |e: KinematicsError| invalid("kinematics", e.to_string());
@@ -380,22 +372,7 @@ pub fn check_plan(
         let t = ts[k];
         let p = arr(&plan.head_position_at(t));
         let q = &qs[k];
-        if let Err(KinematicsError::OutOfLimit {
-            joint,
-            value,
-            lower,
-            upper,
-        }) = robot.check_limits(q)
-        {
-            return Err(FeasibilityError::OutOfLimit {
-                t_s: t,
-                p_WH: p,
-                joint,
-                value,
-                lower,
-                upper,
-            });
-        }
+        within_limits(robot, q, t, p)?;
         let (qd, qdd) = diff(k);
         for i in 0..n {
             peak_v = peak_v.max(qd[i].abs() / vel[i]);
@@ -421,29 +398,8 @@ pub fn check_plan(
                 });
             }
         }
-        let X_WL: Vec<Isometry3<f64>> = robot
-            .fk(q)
-            .map_err(kin)?
-            .iter()
-            .map(|X| cfg.X_WB * X)
-            .collect();
-        let (hit, closest) = model.check(robot, &X_WL, cfg.safety_margin_m);
-        if let Some(h) = hit {
-            return Err(FeasibilityError::Collision {
-                t_s: t,
-                p_WH: p,
-                a: h.a,
-                b: h.b,
-                distance_m: h.distance_m,
-                margin_m: cfg.safety_margin_m,
-                self_collision: h.self_collision,
-            });
-        }
-        if let Some(c) = closest
-            && min_clear.as_ref().is_none_or(|(d, _, _)| c.0 < *d)
-        {
-            min_clear = Some(c);
-        }
+        let X_WL = world_links(robot, q, cfg)?;
+        clear_of_collisions(&model, robot, &X_WL, cfg, t, p, &mut min_clear)?;
         samples.push(JointSample {
             t_s: t,
             q: q.clone(),
@@ -513,62 +469,101 @@ pub fn check_joint_path(
     cfg: &FeasibilityConfig,
     dt_s: f64,
 ) -> Result<Option<(f64, String, String)>, FeasibilityError> {
-    let model = CollisionModel::new(robot, obstacles, &cfg.allowed_contacts, cfg.self_collision)
-        .map_err(|e| match e {
-            BuildError::Mesh { link, filename } => {
-                FeasibilityError::UnsupportedGeometry { link, filename }
-            }
-            BuildError::Obstacle { name, reason } => {
-                invalid(&format!("obstacle \"{name}\""), reason)
-            }
-        })?;
-    let kin = |e: KinematicsError| invalid("kinematics", e.to_string());
+    let model = collision_model(robot, obstacles, cfg)?;
     let head = robot
         .head
         .ok_or_else(|| invalid("robot", "has no head link"))?;
     let mut min_clear: Option<(f64, String, String)> = None;
     for (k, q) in path.iter().enumerate() {
         let t = k as f64 * dt_s;
-        let X_WL: Vec<Isometry3<f64>> = robot
-            .fk(q)
-            .map_err(kin)?
-            .iter()
-            .map(|X| cfg.X_WB * X)
-            .collect();
+        let X_WL = world_links(robot, q, cfg)?;
         let p = arr(&X_WL[head].translation.vector);
-        if let Err(KinematicsError::OutOfLimit {
+        within_limits(robot, q, t, p)?;
+        clear_of_collisions(&model, robot, &X_WL, cfg, t, p, &mut min_clear)?;
+    }
+    Ok(min_clear)
+}
+
+/// Every link's pose in W at joint values `q`.
+fn world_links(
+    robot: &Robot,
+    q: &[f64],
+    cfg: &FeasibilityConfig,
+) -> Result<Vec<Isometry3<f64>>, FeasibilityError> {
+    Ok(robot
+        .fk(q)
+        .map_err(|e| invalid("kinematics", e.to_string()))?
+        .iter()
+        .map(|X| cfg.X_WB * X)
+        .collect())
+}
+
+/// `q` inside the joint limits; else the first joint outside, at time `t` (s) with the
+/// head at `p` (m).
+fn within_limits(robot: &Robot, q: &[f64], t: f64, p: [f64; 3]) -> Result<(), FeasibilityError> {
+    match robot.check_limits(q) {
+        Err(KinematicsError::OutOfLimit {
             joint,
             value,
             lower,
             upper,
-        }) = robot.check_limits(q)
-        {
-            return Err(FeasibilityError::OutOfLimit {
-                t_s: t,
-                p_WH: p,
-                joint,
-                value,
-                lower,
-                upper,
-            });
-        }
-        let (hit, closest) = model.check(robot, &X_WL, cfg.safety_margin_m);
-        if let Some(h) = hit {
-            return Err(FeasibilityError::Collision {
-                t_s: t,
-                p_WH: p,
-                a: h.a,
-                b: h.b,
-                distance_m: h.distance_m,
-                margin_m: cfg.safety_margin_m,
-                self_collision: h.self_collision,
-            });
-        }
-        if let Some(c) = closest
-            && min_clear.as_ref().is_none_or(|(d, _, _)| c.0 < *d)
-        {
-            min_clear = Some(c);
-        }
+        }) => Err(FeasibilityError::OutOfLimit {
+            t_s: t,
+            p_WH: p,
+            joint,
+            value,
+            lower,
+            upper,
+        }),
+        _ => Ok(()),
     }
-    Ok(min_clear)
+}
+
+/// The arm at `X_WL` clear of the scene and itself by the margin; else the pair, at time
+/// `t` (s) with the head at `p` (m). Keeps the smallest clearance seen in `min_clear`.
+fn clear_of_collisions(
+    model: &CollisionModel,
+    robot: &Robot,
+    X_WL: &[Isometry3<f64>],
+    cfg: &FeasibilityConfig,
+    t: f64,
+    p: [f64; 3],
+    min_clear: &mut Option<(f64, String, String)>,
+) -> Result<(), FeasibilityError> {
+    let (hit, closest) = model.check(robot, X_WL, cfg.safety_margin_m);
+    if let Some(h) = hit {
+        return Err(FeasibilityError::Collision {
+            t_s: t,
+            p_WH: p,
+            a: h.a,
+            b: h.b,
+            distance_m: h.distance_m,
+            margin_m: cfg.safety_margin_m,
+            self_collision: h.self_collision,
+        });
+    }
+    if let Some(c) = closest
+        && min_clear.as_ref().is_none_or(|(d, _, _)| c.0 < *d)
+    {
+        *min_clear = Some(c);
+    }
+    Ok(())
+}
+
+/// The collision model of `robot` among `obstacles` with `cfg`'s allowed contacts.
+fn collision_model(
+    robot: &Robot,
+    obstacles: &[Obstacle],
+    cfg: &FeasibilityConfig,
+) -> Result<CollisionModel, FeasibilityError> {
+    CollisionModel::new(robot, obstacles, &cfg.allowed_contacts, cfg.self_collision).map_err(|e| {
+        match e {
+            BuildError::Mesh { link, filename } => {
+                FeasibilityError::UnsupportedGeometry { link, filename }
+            }
+            BuildError::Obstacle { name, reason } => {
+                invalid(&format!("obstacle \"{name}\""), reason)
+            }
+        }
+    })
 }
