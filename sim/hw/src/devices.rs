@@ -250,3 +250,61 @@ impl RadarDevice for ReplayRadar {
         }))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use planner::Vec3;
+    use sim_core::{Ending, PulseRecord};
+
+    fn recording() -> Recording {
+        let waveform = Waveform::new(8e9, 4e9, 4).unwrap();
+        let pulse = |k: usize| PulseRecord {
+            t_s: k as f64 / 12.0,
+            p_WTx: Vec3::new(0.0, k as f64, 0.0),
+            p_WRx: Vec3::new(0.0, k as f64, 0.08),
+            R_WH: nalgebra::UnitQuaternion::identity(),
+            echo: (0..4).map(|n| Complex32::new(k as f32, n as f32)).collect(),
+        };
+        Recording {
+            source: "rec".into(),
+            rig: "ideal".into(),
+            seed: Some(1),
+            waveform,
+            pulses: (0..3).map(pulse).collect(),
+            truth: None,
+            ending: Ending::Complete,
+            p_WSrp: Vec3::zeros(),
+            area_m: None,
+            mode: None,
+        }
+    }
+
+    #[test]
+    fn a_replayed_radar_sends_the_recorded_sweeps_at_their_time_stamps() {
+        let rec = recording();
+        let mut r = ReplayRadar::new(rec.clone());
+        assert!(r.read_sweep().is_err(), "read before start");
+        let cfg = RadarConfig {
+            waveform: rec.waveform,
+            prf_hz: 12.0,
+        };
+        r.configure(&cfg, &Trigger::FreeRun).unwrap();
+        r.start().unwrap();
+        for (k, p) in rec.pulses.iter().enumerate() {
+            let s = r.read_sweep().unwrap().unwrap();
+            assert_eq!((s.seq as usize, s.t_s, &s.echo), (k, p.t_s, &p.echo));
+        }
+        assert_eq!(r.read_sweep().unwrap(), None);
+        // Another band is refused, naming the recording.
+        let other = RadarConfig {
+            waveform: Waveform::new(6e9, 4e9, 4).unwrap(),
+            prf_hz: 12.0,
+        };
+        let e = ReplayRadar::new(rec).configure(&other, &Trigger::FreeRun);
+        assert!(
+            matches!(e, Err(HwError::Device { device: "radar", reason }) if reason.contains("rec"))
+        );
+    }
+}
