@@ -112,10 +112,7 @@ pub fn make_r17_rig(
             "--rig r17 flies the plan checked on the scene's [robot]: add one",
         )
     })?;
-    let config = match &opts.config {
-        Some(p) => R17Config::read(p)?,
-        None => R17Config::default(),
-    };
+    let config = R17Config::read_or_default(opts.config.as_deref())?;
     let spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
     Ok(R17Rig {
         port: port.clone(),

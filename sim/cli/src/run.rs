@@ -204,19 +204,17 @@ fn run_pass(
 fn run_polarimetric(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     let arg = match &opts.rig {
         RunRig::Sim(arg) => *arg,
-        RunRig::Replay(_) => {
+        other => {
+            let why = match other {
+                RunRig::Replay(_) => {
+                    "a replay re-images one recorded pass: replay a channel's folder"
+                }
+                _ => "the R17 rig flies one channel per run: scan each",
+            };
             return Err(scene
                 .error(
                     "radar.polarisations",
-                    "a replay re-images one recorded pass: replay a channel's folder with a single-channel scene (polarisation = \"HH\", ...)",
-                )
-                .into());
-        }
-        RunRig::R17(_) => {
-            return Err(scene
-                .error(
-                    "radar.polarisations",
-                    "the R17 rig flies one channel per run: scan each with a single-channel scene (polarisation = \"HH\", ...)",
+                    format!("{why} with a single-channel scene (polarisation = \"HH\", ...)"),
                 )
                 .into());
         }

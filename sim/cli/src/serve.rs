@@ -32,15 +32,13 @@ fn bad(msg: String) -> anyhow::Error {
     crate::BadArgs(msg).into()
 }
 
-/// Split `HOST:PORT`.
+/// Split `HOST:PORT` (as the adapter reads `tcp://HOST:PORT`).
 fn host_port(s: &str, flag: &str) -> anyhow::Result<(String, u16)> {
-    let (h, p) = s
-        .rsplit_once(':')
-        .ok_or_else(|| bad(format!("{flag} {s:?}: expected HOST:PORT")))?;
-    let p: u16 = p
-        .parse()
-        .map_err(|_| bad(format!("{flag} {s:?}: {p:?} is not a port")))?;
-    Ok((h.to_string(), p))
+    match sim_hw::PortSpec::parse(&format!("tcp://{s}")) {
+        Ok(sim_hw::PortSpec::Tcp { host, port }) => Ok((host, port)),
+        Ok(_) => Err(bad(format!("{flag} {s:?}: expected HOST:PORT"))),
+        Err(e) => Err(bad(format!("{flag}: {e}"))),
+    }
 }
 
 /// Bind `count` consecutive ports from `port` on `host` (`port` 0: find a free run).
@@ -75,10 +73,7 @@ pub fn serve_r17(o: &ServeOptions) -> anyhow::Result<()> {
     let robot = robot
         .ok_or_else(|| scene.error("robot", "the virtual R17 needs the scene's [robot] section"))?;
     let seed = o.seed.unwrap_or_else(|| scene.seed());
-    let config = match &o.r17_config {
-        Some(p) => sim_hw::R17Config::read(p)?,
-        None => sim_hw::R17Config::default(),
-    };
+    let config = sim_hw::R17Config::read_or_default(o.r17_config.as_deref())?;
     let spec = TwinSpec::for_scene(&robot.robot, scene)?;
     let radar = IdealRig::for_scene(scene, &plan, seed)?;
     let v = Arc::new(

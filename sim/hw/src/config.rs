@@ -177,6 +177,11 @@ impl R17Config {
         Self::parse(&text, &file)
     }
 
+    /// The file at `path` if one is given, else the defaults.
+    pub fn read_or_default(path: Option<&Path>) -> Result<Self, ConfigError> {
+        path.map_or_else(|| Ok(Self::default()), Self::read)
+    }
+
     /// Parse and check the text of a configuration file named `file`.
     pub fn parse(text: &str, file: &str) -> Result<Self, ConfigError> {
         let f: File = toml::from_str(text).map_err(|e| {

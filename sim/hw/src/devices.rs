@@ -70,52 +70,61 @@ fn device_err(device: &'static str) -> impl Fn(std::io::Error) -> HwError {
     }
 }
 
-fn connect(device: &'static str, at: &PortSpec, timeout: Duration) -> Result<TcpStream, HwError> {
-    let PortSpec::Tcp { host, port } = at else {
-        return Err(HwError::Device {
-            device,
-            reason: format!("{at}: the {device} protocol runs over TCP (tcp://HOST:PORT)"),
-        });
-    };
-    let s = connect_tcp(host, *port, timeout).map_err(|e| HwError::Device {
-        device,
-        reason: format!("cannot connect to {at}: {e}"),
-    })?;
-    s.set_read_timeout(Some(timeout))
-        .map_err(device_err(device))?;
-    Ok(s)
-}
-
-/// Send a control line and expect `OK`.
-fn control(
+/// A device's TCP connection: control lines out, `OK` or `ERR` and frames in.
+struct Link {
     device: &'static str,
-    s: &mut TcpStream,
-    r: &mut BufReader<TcpStream>,
-    line: &str,
-) -> Result<(), HwError> {
-    s.write_all(line.as_bytes()).map_err(device_err(device))?;
-    let reply = wire::read_line(r).map_err(device_err(device))?;
-    match reply.trim() {
-        "OK" => Ok(()),
-        other => Err(HwError::Device {
-            device,
-            reason: format!("{:?} refused: {other}", line.lines().next().unwrap_or("")),
-        }),
-    }
-}
-
-/// A radar over the TCP protocol of [`wire`].
-pub struct TcpRadar {
     stream: TcpStream,
     reader: BufReader<TcpStream>,
 }
 
+impl Link {
+    /// Connect to `device` at `at`; every read waits at most `timeout`.
+    fn connect(device: &'static str, at: &PortSpec, timeout: Duration) -> Result<Self, HwError> {
+        let PortSpec::Tcp { host, port } = at else {
+            return Err(HwError::Device {
+                device,
+                reason: format!("{at}: the {device} protocol runs over TCP (tcp://HOST:PORT)"),
+            });
+        };
+        let stream = connect_tcp(host, *port, timeout).map_err(|e| HwError::Device {
+            device,
+            reason: format!("cannot connect to {at}: {e}"),
+        })?;
+        stream
+            .set_read_timeout(Some(timeout))
+            .map_err(device_err(device))?;
+        let reader = BufReader::new(stream.try_clone().map_err(device_err(device))?);
+        Ok(Self {
+            device,
+            stream,
+            reader,
+        })
+    }
+
+    /// Send a control line and expect `OK`.
+    fn control(&mut self, line: &str) -> Result<(), HwError> {
+        let device = self.device;
+        self.stream
+            .write_all(line.as_bytes())
+            .map_err(device_err(device))?;
+        let reply = wire::read_line(&mut self.reader).map_err(device_err(device))?;
+        match reply.trim() {
+            "OK" => Ok(()),
+            other => Err(HwError::Device {
+                device,
+                reason: format!("{:?} refused: {other}", line.lines().next().unwrap_or("")),
+            }),
+        }
+    }
+}
+
+/// A radar over the TCP protocol of [`wire`].
+pub struct TcpRadar(Link);
+
 impl TcpRadar {
     /// Connect to the radar at `at`; every read waits at most `timeout`.
     pub fn connect(at: &PortSpec, timeout: Duration) -> Result<Self, HwError> {
-        let stream = connect("radar", at, timeout)?;
-        let reader = BufReader::new(stream.try_clone().map_err(device_err("radar"))?);
-        Ok(Self { stream, reader })
+        Link::connect("radar", at, timeout).map(Self)
     }
 }
 
@@ -126,7 +135,7 @@ impl RadarDevice for TcpRadar {
             "CONFIG {} {} {} {}\n",
             w.start_frequency_hz, w.bandwidth_hz, w.samples, cfg.prf_hz
         );
-        control("radar", &mut self.stream, &mut self.reader, &line)?;
+        self.0.control(&line)?;
         let line = match trigger {
             Trigger::FreeRun => "FREERUN\n".to_string(),
             Trigger::Times(t) => {
@@ -137,15 +146,15 @@ impl RadarDevice for TcpRadar {
                 s
             }
         };
-        control("radar", &mut self.stream, &mut self.reader, &line)
+        self.0.control(&line)
     }
 
     fn start(&mut self) -> Result<(), HwError> {
-        control("radar", &mut self.stream, &mut self.reader, "START\n")
+        self.0.control("START\n")
     }
 
     fn read_sweep(&mut self) -> Result<Option<Sweep>, HwError> {
-        let f: SweepFrame = wire::read_sweep(&mut self.reader).map_err(device_err("radar"))?;
+        let f: SweepFrame = wire::read_sweep(&mut self.0.reader).map_err(device_err("radar"))?;
         if f.end {
             return Ok(None);
         }
@@ -162,27 +171,22 @@ impl RadarDevice for TcpRadar {
 }
 
 /// The head IMU over the TCP protocol of [`wire`].
-pub struct TcpImu {
-    stream: TcpStream,
-    reader: BufReader<TcpStream>,
-}
+pub struct TcpImu(Link);
 
 impl TcpImu {
     /// Connect to the IMU at `at`; every read waits at most `timeout`.
     pub fn connect(at: &PortSpec, timeout: Duration) -> Result<Self, HwError> {
-        let stream = connect("IMU", at, timeout)?;
-        let reader = BufReader::new(stream.try_clone().map_err(device_err("IMU"))?);
-        Ok(Self { stream, reader })
+        Link::connect("IMU", at, timeout).map(Self)
     }
 }
 
 impl ImuDevice for TcpImu {
     fn start(&mut self) -> Result<(), HwError> {
-        control("IMU", &mut self.stream, &mut self.reader, "START\n")
+        self.0.control("START\n")
     }
 
     fn read_sample(&mut self) -> Result<ImuSample, HwError> {
-        let f = wire::read_imu(&mut self.reader).map_err(device_err("IMU"))?;
+        let f = wire::read_imu(&mut self.0.reader).map_err(device_err("IMU"))?;
         Ok(ImuSample {
             t_s: f.t_s,
             accel_B: Vector3::from(f.accel_B),

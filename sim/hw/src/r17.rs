@@ -132,25 +132,30 @@ impl Route {
         if k + 1 >= self.points.len() {
             return *last;
         }
-        let f = x - k as f64;
-        let (a, b) = (&self.points[k], &self.points[k + 1]);
-        let mut c = [0; JOINTS];
-        for i in 0..JOINTS {
-            c[i] = (a[i] as f64 + f * (b[i] - a[i]) as f64).round() as i64;
-        }
-        c
+        lerp_counts(&self.points[k], &self.points[k + 1], x - k as f64)
     }
 }
 
-/// Time of a synchronised trapezoidal move of the leading motor over `distance` counts at
-/// `speed` counts/s and `accel` counts/s² (s).
-pub fn trapezoid_time_s(distance: f64, speed: f64, accel: f64) -> f64 {
-    let d = distance.abs();
-    let d_ramps = speed * speed / accel;
-    match d <= d_ramps {
-        true => 2.0 * (d / accel).sqrt(),
-        false => 2.0 * speed / accel + (d - d_ramps) / speed,
-    }
+/// The controller's joint move (`JMA`) from `from` to `to` (motor counts): the leading
+/// motor (the one with the most counts to go) on a trapezoid at `speed` counts/s and
+/// `accel` counts/s² (lengths in counts), the others in proportion.
+pub fn joint_move(
+    from: &[i64; JOINTS],
+    to: &[i64; JOINTS],
+    speed: f64,
+    accel: f64,
+) -> planner::Trapezoid {
+    let lead = (0..JOINTS)
+        .map(|i| to[i].abs_diff(from[i]))
+        .max()
+        .unwrap_or(0);
+    planner::Trapezoid::new(lead as f64, speed, accel)
+}
+
+/// Counts a fraction `f` of the way from `a` to `b`, rounded (the controller's linear
+/// interpolation in counts).
+pub fn lerp_counts(a: &[i64; JOINTS], b: &[i64; JOINTS], f: f64) -> [i64; JOINTS] {
+    std::array::from_fn(|i| (a[i] as f64 + f * (b[i] - a[i]) as f64).round() as i64)
 }
 
 /// The radar and the IMU, started.
@@ -269,15 +274,13 @@ impl R17Rig {
             reason: "an empty route".into(),
         })?;
         let now = where_now(c)?;
-        let lead = (0..JOINTS)
-            .map(|i| first[i].abs_diff(now.motor[i]))
-            .max()
-            .unwrap_or(0) as f64;
-        let planned = trapezoid_time_s(
-            lead,
+        let planned = joint_move(
+            &now.motor,
+            first,
             cfg.approach_speed_counts_per_s,
             cfg.approach_accel_counts_per_s2,
-        );
+        )
+        .duration_s();
         self.check_approach(&now.motor, first, planned)?;
         c.exchange(&roboforth::store(
             cfg.approach_speed_counts_per_s.round() as i64,

@@ -214,54 +214,24 @@ fn until(m: &Motion, t_s: f64, scale: f64) -> Duration {
     Duration::from_secs_f64(((t_s - now) / scale).max(0.0))
 }
 
-/// A kinematic move (the approach): the leading motor on the controller's trapezoid at
-/// `speed` counts/s and `accel` counts/s², the others in proportion (a straight line in
-/// counts).
+/// A kinematic move (the approach): the controller's joint move
+/// ([`sim_hw::r17::joint_move`]) from `from` to `to`, started at `start`.
 #[derive(Debug, Clone)]
 struct Kinematic {
     from: [i64; JOINTS],
     to: [i64; JOINTS],
     start: Instant,
-    speed: f64,
-    accel: f64,
+    profile: planner::Trapezoid,
 }
 
 impl Kinematic {
-    fn lead(&self) -> f64 {
-        (0..JOINTS)
-            .map(|i| (self.to[i] - self.from[i]).abs())
-            .max()
-            .unwrap_or(0) as f64
-    }
-
-    /// Distance along the trapezoid after `t` s (counts of the leading motor).
-    fn along(&self, t: f64) -> f64 {
-        let (d, v, a) = (self.lead(), self.speed, self.accel);
-        let t_total = sim_hw::r17::trapezoid_time_s(d, v, a);
-        if t >= t_total {
-            return d;
-        }
-        let v_top = v.min((a * d).sqrt());
-        let t_ramp = v_top / a;
-        if t < t_ramp {
-            0.5 * a * t * t
-        } else if t < t_total - t_ramp {
-            0.5 * a * t_ramp * t_ramp + v_top * (t - t_ramp)
-        } else {
-            let r = t_total - t;
-            d - 0.5 * a * r * r
-        }
-    }
-
     fn counts(&self, scale: f64) -> [i64; JOINTS] {
-        let d = self.lead();
-        if d == 0.0 {
+        let p = &self.profile;
+        if p.length_m == 0.0 {
             return self.to;
         }
-        let f = self.along(self.start.elapsed().as_secs_f64() * scale) / d;
-        std::array::from_fn(|i| {
-            (self.from[i] as f64 + f * (self.to[i] - self.from[i]) as f64).round() as i64
-        })
+        let f = p.distance_at(self.start.elapsed().as_secs_f64() * scale) / p.length_m;
+        sim_hw::r17::lerp_counts(&self.from, &self.to, f)
     }
 }
 
@@ -326,10 +296,7 @@ impl VirtualR17 {
         imu: TcpListener,
         sessions: Option<u64>,
     ) -> io::Result<()> {
-        let me = self.clone();
-        std::thread::spawn(move || me.accept_devices(radar, true));
-        let me = self.clone();
-        std::thread::spawn(move || me.accept_devices(imu, false));
+        self.serve_devices(radar, imu);
         for (served, conn) in (1..).zip(ctrl.incoming()) {
             let s = conn?;
             s.set_nodelay(true)?;
@@ -643,8 +610,7 @@ impl VirtualR17 {
             from: st.counts,
             to,
             start: Instant::now(),
-            speed: st.speed as f64,
-            accel: st.accel as f64,
+            profile: sim_hw::r17::joint_move(&st.counts, &to, st.speed as f64, st.accel as f64),
         });
     }
 
