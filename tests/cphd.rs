@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{ok, repo, twin};
+use common::{ok, read_json as json, repo, twin};
 use radar_model::Complex32;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -28,10 +28,6 @@ fn recorded(dir: &Path) -> PathBuf {
     let out = dir.join("recorded");
     ok(&run(&out, "ideal", None));
     out
-}
-
-fn json(p: &Path) -> Value {
-    serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
 }
 
 fn replay(dir: &Path, from: &Path, name: &str) -> PathBuf {

@@ -8,8 +8,7 @@
 
 mod common;
 
-use common::{ok, repo, twin, twin_run, write};
-use std::path::Path;
+use common::{ok, read_json as json, repo, twin, twin_run, write};
 
 /// A horizontal and a vertical thin wire (1 mm radius, 10 cm) and a 1 cm sphere in three
 /// channels.
@@ -46,10 +45,6 @@ material = "metal""#,
         "polarisation = \"VV\"",
         "polarisations = [\"VV\", \"HH\", \"HV\"]",
     )
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
 
 // A thin wire scatters with E along it (TM) far more than across it (TE): by the exact
@@ -154,14 +149,7 @@ fn passes_on_the_arm_time_their_moves_and_refuse_interleaving() {
         .unwrap()
         .replace("polarisation = \"VV\"", "polarisations = [\"VV\", \"HH\"]");
     let scene = write(tmp.path(), "pair.toml", &text);
-    let o = twin()
-        .arg("plan")
-        .arg(&scene)
-        .arg("--json")
-        .output()
-        .unwrap();
-    ok(&o);
-    let plan: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let plan = common::plan_json(&scene);
     let flip = std::f64::consts::FRAC_PI_4 + 0.5;
     let i = &plan["interleave"];
     assert!(

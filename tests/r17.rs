@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{ok, repo, small_robot_scene, twin, twin_run, write};
+use common::{ok, plan_json, read_json as json, repo, small_robot_scene, twin_run, write};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -44,6 +44,21 @@ impl Server {
         }
     }
 
+    /// One session on a free TCP port at the tests' time scale (10), with the adapter
+    /// settings `cfg` and `extra` arguments.
+    fn tcp(scene: &Path, cfg: &Path, extra: &[&str]) -> Self {
+        let cfg = cfg.to_str().unwrap();
+        let mut args = vec!["--tcp", "127.0.0.1:0", "--time-scale", "10", "--once"];
+        args.extend(["--r17-config", cfg]);
+        args.extend(extra);
+        Self::start(scene, &args)
+    }
+
+    /// `--rig r17:` for the controller's TCP port.
+    fn rig(&self) -> String {
+        format!("r17:{}", self.address("tcp://"))
+    }
+
     /// The first `tcp://HOST:PORT` (or pty path) of the banner.
     fn address(&self, prefix: &str) -> String {
         let i = self.banner.find(prefix).expect(&self.banner);
@@ -74,10 +89,6 @@ fn r17_run(scene: &Path, out: &Path, rig: &str, cfg: &Path) -> std::process::Out
         out,
         &["--rig", rig, "--r17-time-scale", "10", "--r17-config", cfg],
     )
-}
-
-fn json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
 /// Object name → (peak position (m), |peak value|).
@@ -112,20 +123,8 @@ fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "r17.toml", TEST_CONFIG);
     let scene = repo().join("scenes/suitcase.toml");
-    let server = Server::start(
-        &scene,
-        &[
-            "--tcp",
-            "127.0.0.1:0",
-            "--time-scale",
-            "10",
-            "--once",
-            "--r17-config",
-            cfg.to_str().unwrap(),
-        ],
-    );
-    let port = server.address("tcp://");
-    let rig = format!("r17:{port}");
+    let server = Server::tcp(&scene, &cfg, &[]);
+    let rig = server.rig();
     let o = r17_run(&scene, &dir.path().join("r17"), &rig, &cfg);
     ok(&o);
     ok(&twin_run(
@@ -170,35 +169,11 @@ fn every_injected_fault_stops_the_arm_and_keeps_what_was_recorded() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = write(dir.path(), "r17.toml", TEST_CONFIG);
     let scene = write(dir.path(), "small.toml", &small_robot_scene());
-    let planned = {
-        let o = twin()
-            .arg("plan")
-            .arg(&scene)
-            .arg("--json")
-            .output()
-            .unwrap();
-        ok(&o);
-        serde_json::from_slice::<Value>(&o.stdout).unwrap()["pulses"]
-            .as_u64()
-            .unwrap()
-    };
+    let planned = plan_json(&scene)["pulses"].as_u64().unwrap();
     for (kind, says) in FAULTS {
         let fault = format!("{kind}@4");
-        let server = Server::start(
-            &scene,
-            &[
-                "--tcp",
-                "127.0.0.1:0",
-                "--time-scale",
-                "10",
-                "--once",
-                "--fault",
-                &fault,
-                "--r17-config",
-                cfg.to_str().unwrap(),
-            ],
-        );
-        let rig = format!("r17:{}", server.address("tcp://"));
+        let server = Server::tcp(&scene, &cfg, &["--fault", &fault]);
+        let rig = server.rig();
         let out = dir.path().join(kind);
         let t0 = Instant::now();
         let o = r17_run(&scene, &out, &rig, &cfg);

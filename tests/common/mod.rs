@@ -111,6 +111,23 @@ pub fn assert_plan_refused(dir: &Path, cases: &[(String, &str)]) {
     }
 }
 
+/// A JSON file read whole.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// `twin plan SCENE --json`, which must succeed, parsed.
+pub fn plan_json(scene: &Path) -> serde_json::Value {
+    let o = twin()
+        .arg("plan")
+        .arg(scene)
+        .arg("--json")
+        .output()
+        .unwrap();
+    ok(&o);
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 /// Write `text` to `dir/name` and return the path.
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
