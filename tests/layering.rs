@@ -40,6 +40,11 @@ const CRATES: &[(&str, &str, &[&str])] = &[
         ],
     ),
     (
+        "sim/cognitive",
+        "sim-cognitive",
+        &["sim-core", "planner", "radar-model"],
+    ),
+    (
         "sim/cli",
         "twin",
         &[
@@ -48,6 +53,7 @@ const CRATES: &[(&str, &str, &[&str])] = &[
             "sim-physics",
             "sim-viz",
             "sim-mc",
+            "sim-cognitive",
             "planner",
             "radar-model",
         ],

@@ -87,6 +87,29 @@ pub fn arc_nyquist_spacing_m(wavelength_min_m: f64, radius_m: f64, target_radius
     wavelength_min_m * (radius_m - target_radius_m) / (4.0 * target_radius_m)
 }
 
+/// Half-angle (rad) out to which a Gaussian horn pair of half-power width `Θ` (rad) stays
+/// within `floor_db` (dB, > 0) of boresight in two-way echo power. One horn's power pattern
+/// is `G(θ) = 2^-(2θ/Θ)²`; the echo's power goes as `G²`, i.e. `−6.02 (2θ/Θ)²` dB, so
+/// `θ_e = (Θ/2) sqrt(floor_db / 6.02)`: 10.0° for the half-power half-angle of a 20° horn at
+/// 6.02 dB, 22.3° at 30 dB; at most 90°.
+pub fn beam_extent_half_angle_rad(beamwidth_rad: f64, floor_db: f64) -> f64 {
+    (0.5 * beamwidth_rad * (floor_db / (20.0 * 2f64.log10())).sqrt())
+        .min(std::f64::consts::FRAC_PI_2)
+}
+
+/// Beam-limited Nyquist spacing `Δ ≤ λ_min / (4 sin θ_e)` (m): a point seen at angle `θ`
+/// from the track has a two-way phase history of spatial frequency `2k sin θ` (rad/m)
+/// along it; points inside the beam's extent `|θ| ≤ θ_e` fill `|k_u| ≤ 4π sin θ_e / λ_min`,
+/// and sampling at `Δ` replicates that band every `2π / Δ`, so the replicas (grating
+/// lobes) stay clear of it when `2π/Δ ≥ 8π sin θ_e / λ_min`. Everything the horns light
+/// within `floor_db` of boresight ([`beam_extent_half_angle_rad`]) images alias-free,
+/// whatever the target extent; the paper's eqs. (8)-(9) ([`nyquist_spacing_m`]) bound the
+/// angle by the geometry of aperture and target instead, so they are the tighter rule
+/// for a wide aperture and the looser one for a small patch inside a wide beam.
+pub fn beam_nyquist_spacing_m(wavelength_min_m: f64, extent_half_angle_rad: f64) -> f64 {
+    wavelength_min_m / (4.0 * extent_half_angle_rad.sin())
+}
+
 /// Number of height slices that cover a vertical aperture `L_y` (m) with pitch no wider
 /// than `Δ_y` (m): `ceil(L_y / Δ_y) + 1` (both edges scanned).
 pub fn slice_count(aperture_m: f64, spacing_m: f64) -> usize {
@@ -119,6 +142,25 @@ mod tests {
         assert!((l8 / 0.5 - 0.5).abs() < 0.01);
         let l3 = 0.5 * wavelength_m(3e9, 1.0) / (2.0 * range_resolution_m(4e9));
         assert!((l3 / 0.5 - 1.33).abs() < 0.01);
+    }
+
+    // The beam-extent rule: at the one-horn half-power level (3.01 dB each way, 6.02 dB
+    // two-way) the extent is the half-power half-angle; 20° horns at 10 GHz and a 30 dB
+    // floor give θ_e = 10° sqrt(30 / 6.0206) = 22.32°, Δ = 0.029979 / (4 sin θ_e) = 19.73 mm.
+    #[test]
+    fn beam_extent_figures() {
+        let th = 20f64.to_radians();
+        let half = beam_extent_half_angle_rad(th, 20.0 * 2f64.log10());
+        assert!((half - 0.5 * th).abs() < 1e-15 * th);
+        let e = beam_extent_half_angle_rad(th, 30.0);
+        assert!((e.to_degrees() - 22.322).abs() < 1e-3, "{}", e.to_degrees());
+        let d = beam_nyquist_spacing_m(wavelength_m(10e9, 1.0), e);
+        assert!((d - 0.019_73).abs() < 1e-5, "{d}");
+        // The two rules cross: for the paper's wide aperture eqs. (8)-(9) are tighter, for
+        // a 5 cm patch with its own aperture the beam rule is.
+        let lmin = wavelength_m(10e9, 1.0);
+        assert!(nyquist_spacing_m(lmin, 0.8, 0.5, 0.5) < d);
+        assert!(nyquist_spacing_m(lmin, 0.23, 0.05, 0.5) > d);
     }
 
     // facts.md: a 0.5 m line at R = 0.5 m gives about 2 cm at 8 GHz (λ/4 / sin(atan(0.5))

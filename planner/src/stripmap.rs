@@ -64,6 +64,12 @@ pub struct StripmapRequest {
     pub lines: Option<LineAxis>,
     /// The acquisition mode: where the boresight points along the aperture.
     pub steering: Steering,
+    /// The sampling rule of a planar aperture: `None` the paper's eqs. (8)-(9) over the
+    /// aperture and target ([`rules::nyquist_spacing_m`]); `Some(floor)` the beam-limited
+    /// rule for everything the horns light within `floor` dB of boresight
+    /// ([`rules::beam_nyquist_spacing_m`]), what a patch inside a wide beam or a coarse
+    /// survey needs. Arcs keep their own rule.
+    pub spacing_floor_db: Option<f64>,
 }
 
 /// How the head moves along the meander.
@@ -574,7 +580,22 @@ pub(crate) fn sampling(req: &StripmapRequest) -> Result<Sampling, PlanError> {
     } else {
         rules::nyquist_spacing_m(lmin, ap[0], d[0], r)
     };
-    let spacing = [along, rules::nyquist_spacing_m(lmin, ap[1], d[1], r)];
+    let spacing = match req.spacing_floor_db {
+        Some(db) if !req.steering.is_circular() => {
+            if !(db.is_finite() && db > 0.0) {
+                return Err(PlanError::OutOfRange {
+                    name: "spacing_floor_db",
+                    value: db,
+                    reason: "must be a positive number of dB",
+                });
+            }
+            let beam = |k: usize| {
+                rules::beam_nyquist_spacing_m(lmin, rules::beam_extent_half_angle_rad(th[k], db))
+            };
+            [beam(0), beam(1)]
+        }
+        _ => [along, rules::nyquist_spacing_m(lmin, ap[1], d[1], r)],
+    };
     let v_max = rules::max_speed_mps(spacing[0], prf);
     let speed = match req.speed_mps {
         Some(v) => {
@@ -778,6 +799,7 @@ mod tests {
             profile: Profile::Trapezoid,
             lines: None,
             steering: Steering::Stripmap,
+            spacing_floor_db: None,
         }
     }
 

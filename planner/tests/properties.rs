@@ -53,6 +53,7 @@ fn request(
         profile: Profile::TimeOptimal,
         lines: None,
         steering: steering(mode, rho_over_r, r),
+        spacing_floor_db: None,
     }
 }
 

@@ -36,6 +36,7 @@ fn requests() -> Vec<StripmapRequest> {
                         profile: Profile::Trapezoid,
                         lines: None,
                         steering: Steering::Stripmap,
+                        spacing_floor_db: None,
                     });
                 }
             }

@@ -1372,7 +1372,7 @@ fn evaluate_inner(
 }
 
 /// Entropy (nats) and contrast of a magnitude image (module docs), summed in index order.
-fn sharpness(values: &[f32]) -> (f64, f64) {
+pub fn sharpness(values: &[f32]) -> (f64, f64) {
     let n = values.len();
     let total: f64 = values.iter().map(|v| f64::from(*v).powi(2)).sum();
     if total.is_nan() || total <= 0.0 || n == 0 {

@@ -25,5 +25,6 @@ pub fn suitcase_request(head_roll_rad: f64) -> StripmapRequest {
         profile: Profile::Trapezoid,
         lines: None,
         steering: Steering::Stripmap,
+        spacing_floor_db: None,
     }
 }

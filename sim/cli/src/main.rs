@@ -1,5 +1,6 @@
 //! `twin`: plan, simulate and image robotic UWB radar scans.
 
+mod adaptive;
 mod bench;
 mod compare;
 mod progress;
@@ -88,6 +89,18 @@ enum Command {
         /// every N pulses while the scan runs.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         live_image_every: Option<u64>,
+        /// The cognitive loop: a coarse survey of the target area, then a local scan of
+        /// each patch of detections, until every one is looked at or the budget ends
+        /// (decisions.json; each scan a run folder).
+        #[arg(long)]
+        adaptive: bool,
+        /// Time budget of an adaptive run: scans and the moves between them (s).
+        #[arg(long, value_name = "T", requires = "adaptive")]
+        budget_s: Option<f64>,
+        /// Cross-range resolution goal per detection (m); finer than the stripmap's beam
+        /// limit asks for a spotlight.
+        #[arg(long, value_name = "R", requires = "adaptive")]
+        goal_resolution_m: Option<f64>,
     },
     /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
     /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
@@ -370,12 +383,39 @@ struct ClosedPipe;
 /// A bad command-line value that clap's parser cannot catch (exit code 2).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-struct BadArgs(String);
+pub(crate) struct BadArgs(pub(crate) String);
 
 /// True if `e` is a scene error (bad input: it names the file, line and key).
 fn is_scene_error(e: &anyhow::Error) -> bool {
     e.downcast_ref::<SceneError>().is_some()
         || matches!(e.downcast_ref::<RunError>(), Some(RunError::Scene(_)))
+}
+
+/// What `twin run --adaptive` prints: each decision in one line, then the totals.
+fn print_adaptive(s: &adaptive::AdaptiveSummary) -> anyhow::Result<()> {
+    let d = &s.run.decisions;
+    for x in &d.decisions {
+        let cost = x.cost.as_ref().map_or(String::new(), |c| {
+            format!(
+                " [{:.1} s move, {:.1} s scan, {} pulses]",
+                c.transit_s, c.observation_s, c.pulses
+            )
+        });
+        outln!(
+            "{:>7.1} s  {:<10} {:<8} {}{cost}",
+            x.t_s,
+            format!("{:?}", x.action),
+            x.scan.as_deref().unwrap_or("-"),
+            x.reason
+        );
+    }
+    outln!(
+        "wrote {} ({} detections, {:.1} s observation in all)",
+        s.out_dir.display(),
+        d.detections.len(),
+        d.observation_time_s
+    );
+    Ok(())
 }
 
 /// Bad input: exit code 2 (as clap uses for bad arguments).
@@ -470,7 +510,20 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             spawn,
             connect,
             live_image_every,
+            adaptive,
+            budget_s,
+            goal_resolution_m,
         } => {
+            for (name, v) in [
+                ("--budget-s", budget_s),
+                ("--goal-resolution-m", goal_resolution_m),
+            ] {
+                if let Some(v) = v
+                    && !(v.is_finite() && v > 0.0)
+                {
+                    return Err(BadArgs(format!("{name} {v}: must be finite and > 0")).into());
+                }
+            }
             if !(r17_time_scale.is_finite() && r17_time_scale > 0.0) {
                 return Err(BadArgs(format!(
                     "--r17-time-scale {r17_time_scale}: must be finite and > 0"
@@ -502,6 +555,24 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     connect,
                 },
             };
+            if adaptive {
+                let args = adaptive::AdaptiveArgs {
+                    budget_s,
+                    goal_resolution_m,
+                };
+                let summary = match adaptive::run(&scene, &opts, args) {
+                    Ok(s) => s,
+                    Err(e) if is_scene_error(&e) => return Err(e),
+                    Err(e) if e.downcast_ref::<run::HardwareFault>().is_some() => return Err(e),
+                    Err(e) if e.downcast_ref::<BadArgs>().is_some() => return Err(e),
+                    Err(e) => {
+                        return Err(
+                            e.context(format!("twin run --adaptive {}", scene.file.display()))
+                        );
+                    }
+                };
+                return print_adaptive(&summary);
+            }
             let summary = match run::run(&scene, &opts) {
                 Ok(s) => s,
                 // Scene errors already name the file, line and key.

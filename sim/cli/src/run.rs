@@ -104,7 +104,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
             (Box::new(rig), seed)
         }
     };
-    let staging = Staging::new(&out_dir(scene, opts)).map_err(RunError::from)?;
+    let staging = Staging::new(&out_dir_of(scene, opts)).map_err(RunError::from)?;
     let products = run_pass(scene, plan, robot, rig.as_mut(), seed, &staging, opts)?;
     let fault = match &products.acq.ending {
         sim_core::Ending::Fault(e) => Some((e.to_string(), products.acq.pulses.len())),
@@ -126,7 +126,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSummary> {
     })
 }
 
-fn out_dir(scene: &Scene, opts: &RunOptions) -> PathBuf {
+/// The output folder of a run: `--out`, else `out/<scene name>`.
+pub fn out_dir_of(scene: &Scene, opts: &RunOptions) -> PathBuf {
     opts.out_dir
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scene.spec.name))
@@ -184,6 +185,7 @@ fn run_pass(
             seed,
             progress: &bars,
             live,
+            stop_after_s: None,
         },
     )?;
     if let Some(e) = live_err {
@@ -221,7 +223,7 @@ fn run_polarimetric(scene: &Scene, opts: &RunOptions) -> anyhow::Result<RunSumma
     };
     let seed = opts.seed.unwrap_or_else(|| scene.seed());
     let pp = polarimetry::plan_passes(scene, seed)?;
-    let staging = Staging::new(&out_dir(scene, opts)).map_err(RunError::from)?;
+    let staging = Staging::new(&out_dir_of(scene, opts)).map_err(RunError::from)?;
     let mut done = Vec::with_capacity(pp.passes.len());
     for pass in &pp.passes {
         let sub = Staging::new(&staging.path(pass.channel.name())).map_err(RunError::from)?;

@@ -75,6 +75,9 @@ pub struct ExecuteOptions<'a> {
     pub progress: &'a dyn Progress,
     /// A running image of the main grid while the rig runs, if wanted.
     pub live: Option<LiveImage<'a>>,
+    /// Ask the rig to stop after the first pulse stamped at or after this time (s, the
+    /// scan's clock): a time budget that ends mid-scan; the acquisition ends `Stopped`.
+    pub stop_after_s: Option<f64>,
 }
 
 /// Run a plan on `rig` (built for this scene and plan), then image and evaluate what it
@@ -122,8 +125,9 @@ pub fn execute_planned(
         let e = phase_center_error(sigma, seed, p.index);
         p.record.p_WTx += e;
         p.record.p_WRx += e;
+        let go_on = opts.stop_after_s.is_none_or(|t| p.record.t_s < t);
         let Some((img, l, batch)) = live.as_mut() else {
-            return true;
+            return go_on;
         };
         batch.push(p.record.clone());
         if batch.len() >= l.every.max(1) {
@@ -134,7 +138,7 @@ pub fn execute_planned(
             batch.clear();
             (l.sink)(&img.formed(), img.pulses(), p.record.t_s);
         }
-        true
+        go_on
     };
     let acq = record(&name, stream, &mut on_pulse);
     progress.finish("acquire");

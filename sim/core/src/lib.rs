@@ -39,13 +39,13 @@ pub use execute::{
 };
 pub use files::{PHASE_CENTRES_FILE, image_json, pretty, stage_outputs, write_outputs};
 pub use imaging::{
-    FormedImage, RunningImage, form_image, form_image_rma, form_scene_image, image_grids,
-    image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
+    FormedImage, RunningImage, apparent_rcs_m2, form_image, form_image_rma, form_scene_image,
+    image_grids, image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
 };
 pub use output::{MARKER, OutputError, Staging};
 pub use plan::{
-    RobotPlan, echo_model, horn, plan_scene, plan_scene_with_robot, robot_plan, steering,
-    stripmap_request, viewpoint_W, world_beamwidths_rad,
+    PlanChecks, RobotPlan, echo_model, horn, plan_scene, plan_scene_with, plan_scene_with_robot,
+    robot_plan, steering, stripmap_request, viewpoint_W, world_beamwidths_rad,
 };
 pub use progress::{NoProgress, Progress};
 pub use rcs::{RCS_MAX_POINTS, RcsError, SphereRcs, sphere_rcs};

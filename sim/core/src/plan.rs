@@ -38,6 +38,7 @@ pub fn stripmap_request(scene: &Scene) -> StripmapRequest {
             LinesKey::Vertical => LineAxis::Vertical,
         }),
         steering: steering(scene),
+        spacing_floor_db: s.acquisition.spacing_floor_db,
     }
 }
 
@@ -117,7 +118,7 @@ fn plan_error(scene: &Scene, robot: Option<&str>, e: PlanError) -> SceneError {
         PlanError::OutOfRange { name, .. } => {
             let key = match *name {
                 "standoff_m" | "accel_time_s" | "permittivity" | "pivot_range_m" | "profile"
-                | "lines" => {
+                | "lines" | "spacing_floor_db" => {
                     format!("acquisition.{name}")
                 }
                 n if n.starts_with("aperture_m") => format!("acquisition.{n}"),
@@ -249,8 +250,38 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
 /// ([`TimeOptimalPlanner`]); [`plan_scene`] alone uses the head acceleration of
 /// `accel_time_s`.
 pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>), SceneError> {
+    plan_scene_with(scene, &PlanChecks::default())
+}
+
+/// What [`plan_scene_with`] checks beyond the planner's rules and the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlanChecks {
+    /// Every object of the scene in front of the radar, lit by a pulse and in its sight
+    /// (a scan of the whole scene); off for a scan of a part of it (the cognitive loop's
+    /// local scans), where objects outside the patch are out of the beam by design.
+    pub objects_lit: bool,
+}
+
+impl Default for PlanChecks {
+    fn default() -> Self {
+        Self { objects_lit: true }
+    }
+}
+
+/// [`plan_scene_with_robot`] with the radar-side checks of `checks`.
+pub fn plan_scene_with(
+    scene: &Scene,
+    checks: &PlanChecks,
+) -> Result<(Plan, Option<RobotPlan>), SceneError> {
+    let radar_side = |plan: &Plan| match checks.objects_lit {
+        true => check_radar_side(scene, plan),
+        false => Ok(()),
+    };
     let Some(arm) = robot_setup(scene)? else {
-        return Ok((plan_scene(scene)?, None));
+        let plan =
+            plan_stripmap(&stripmap_request(scene)).map_err(|e| plan_error(scene, None, e))?;
+        radar_side(&plan)?;
+        return Ok((plan, None));
     };
     let req = stripmap_request(scene);
     let plan = match req.profile {
@@ -260,7 +291,7 @@ pub fn plan_scene_with_robot(scene: &Scene) -> Result<(Plan, Option<RobotPlan>),
             .plan(&req),
     }
     .map_err(|e| plan_error(scene, Some(&arm.origin), e))?;
-    check_radar_side(scene, &plan)?;
+    radar_side(&plan)?;
     let robot = check_on_arm(scene, &plan, arm)?;
     Ok((plan, Some(robot)))
 }

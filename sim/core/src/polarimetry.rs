@@ -167,10 +167,20 @@ fn rest_to_rest_s(distance: f64, speed: f64, accel: f64) -> f64 {
     }
 }
 
-/// The move from the last pose of `a` to the first of `b` (s): joint by joint on the arm,
-/// the slowest joint's time; without one, the head's straight line.
+/// The move from the last pose of `a` to the first of `b` (s).
 fn transition_s(a: &Pass, b: &Pass) -> Result<f64, String> {
-    match (&a.robot, &b.robot) {
+    move_between_s((&a.plan, a.robot.as_ref()), (&b.plan, b.robot.as_ref()))
+}
+
+/// The rest-to-rest move from the last pose of plan `a` to the first of plan `b` (each
+/// with its arm check, if any) (s): joint by joint on the arm under its speed and
+/// acceleration limits, the slowest joint's time; without one, the head's straight line at
+/// `a`'s speed and acceleration.
+pub fn move_between_s(
+    a: (&Plan, Option<&RobotPlan>),
+    b: (&Plan, Option<&RobotPlan>),
+) -> Result<f64, String> {
+    match (a.1, b.1) {
         (Some(ra), Some(rb)) => {
             let (v, acc) = planner::feasibility::joint_limits(&ra.robot, &ra.config)
                 .map_err(|e| e.to_string())?;
@@ -184,14 +194,13 @@ fn transition_s(a: &Pass, b: &Pass) -> Result<f64, String> {
                 .fold(0.0, f64::max))
         }
         _ => {
-            let (Some(from), Some(to)) = (a.plan.pulse_list.last(), b.plan.pulse_list.first())
-            else {
+            let (Some(from), Some(to)) = (a.0.pulse_list.last(), b.0.pulse_list.first()) else {
                 return Ok(0.0);
             };
             Ok(rest_to_rest_s(
                 (to.p_WH - from.p_WH).norm(),
-                a.plan.speed_mps,
-                a.plan.accel_mps2,
+                a.0.speed_mps,
+                a.0.accel_mps2,
             ))
         }
     }

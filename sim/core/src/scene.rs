@@ -183,6 +183,10 @@ pub struct AcquisitionSection {
     /// Line orientation of a time-optimal plan: "horizontal" or "vertical"; default:
     /// whichever is faster.
     pub lines: Option<LinesKey>,
+    /// Sample by the beam-limited rule for everything the horns light within this many dB
+    /// of boresight (two-way) instead of the paper's eqs. (8)-(9) (dB; default: the
+    /// paper's rule). What a survey or a small patch inside a wide beam needs.
+    pub spacing_floor_db: Option<f64>,
 }
 
 /// `[acquisition] profile`.

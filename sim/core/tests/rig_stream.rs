@@ -152,6 +152,7 @@ fn the_running_image_ends_bit_identical_to_the_final_image() {
                 every: 100,
                 sink: &mut sink,
             }),
+            stop_after_s: None,
         },
     )
     .unwrap();

@@ -127,6 +127,7 @@ pub fn execute_planned_on(
             seed,
             progress: opts.progress,
             live: None,
+            stop_after_s: None,
         },
     )
 }

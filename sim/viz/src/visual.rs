@@ -67,6 +67,8 @@ use std::path::Path;
 
 /// Name of the recording file in a run's output folder.
 pub const RRD_FILE: &str = "run.rrd";
+/// The visual log's stream (what [`open`] gives), for callers that hold one.
+pub type Recording = RecordingStream;
 /// Rerun application id of twin recordings.
 pub const APP_ID: &str = "twin";
 /// The simulated-time timeline (duration).
@@ -1036,11 +1038,34 @@ pub fn log_live_image(
     pulses: usize,
     t_s: f64,
 ) -> Result<(), VisualError> {
+    log_image_at(rec, "image/live", image, pulses, t_s)
+}
+
+/// A decision of the cognitive loop at `t_s` (s, the adaptive run's clock) on
+/// `adaptive/decisions`, a text log.
+pub fn log_decision(rec: &RecordingStream, t_s: f64, text: &str) -> Result<(), VisualError> {
+    rec.set_duration_secs(TIMELINE_TIME, t_s);
+    let out = rec
+        .log("adaptive/decisions", &rerun::TextLog::new(text))
+        .map_err(lg("adaptive/decisions"));
+    rec.reset_time();
+    out
+}
+
+/// An image's planes under `entity` at `t_s` (s) after `pulses` pulses, in dB below its
+/// peak: the running image of `twin run` and of each scan of `twin run --adaptive`.
+pub fn log_image_at(
+    rec: &RecordingStream,
+    entity: &str,
+    image: &Image,
+    pulses: usize,
+    t_s: f64,
+) -> Result<(), VisualError> {
     rec.set_duration_secs(TIMELINE_TIME, t_s);
     rec.set_time_sequence(TIMELINE_PULSE, pulses.saturating_sub(1) as i64);
     let max = image.max().max(f32::MIN_POSITIVE);
     let mut out = Ok(());
-    for p in planes("image/live", image) {
+    for p in planes(entity, image) {
         out = rec
             .log(p.name.as_str(), &plane_image(&p, max))
             .map_err(lg(&p.name));

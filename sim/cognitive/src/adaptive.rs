@@ -1,0 +1,697 @@
+//! The adaptive run: the three layers around the streaming rig.
+//!
+//! The survey flies first; while it flies the skill layer keeps its running image and the
+//! rule layer looks at it every `live_every` pulses (the timeline of `decisions.json`).
+//! When it ends, the rule layer's cues go to the knowledge layer, which issues local
+//! scans one at a time; every plan passes the planner's and the arm's checks before a rig
+//! is built for it, and each scan's own cues confirm or reject the survey's. Rigs come
+//! from a factory the caller gives (the loop never names one), so the same loop runs on
+//! the ideal rig, the twin and the R17.
+
+use crate::knowledge::{LocalScan, Policy, PolicyOptions};
+use crate::rule::{CfarOptions, Cue, cfar_peaks};
+use crate::skill::{ImageMeasures, measure};
+use planner::Plan;
+use rand_core::Rng;
+use serde::Serialize;
+use sim_core::polarimetry::move_between_s;
+use sim_core::{
+    Ending, ExecuteOptions, FormedImage, LiveImage, PlanChecks, Progress, Rig, RobotPlan, RunError,
+    RunProducts, Scene, SceneError, execute_planned, named_rng, plan_scene_with,
+};
+
+/// Builds the rig of each scan for its scene, plan, robot check and seed.
+pub type RigFactory<'a> =
+    dyn FnMut(&Scene, &Plan, Option<&RobotPlan>, u64) -> Result<Box<dyn Rig>, RunError> + 'a;
+
+/// What the loop tells the outside as it goes (the visual log, a terminal).
+pub trait Observer {
+    /// A scan `label` starts at `t0_s` on the run's clock.
+    fn scan_started(&mut self, _label: &str, _plan: &Plan, _t0_s: f64) {}
+    /// The running image of scan `label` after `pulses` pulses, at `t_s` on the run's clock.
+    fn running_image(&mut self, _label: &str, _image: &FormedImage, _pulses: usize, _t_s: f64) {}
+    /// A decision was taken.
+    fn decision(&mut self, _d: &Decision) {}
+}
+
+/// An observer that ignores everything.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+/// Errors of the adaptive run: the survey cannot be planned or run (a local scan the
+/// planner refuses is a decision, not an error).
+#[derive(Debug, thiserror::Error)]
+pub enum AdaptiveError {
+    /// The survey's plan was refused.
+    #[error("the survey: {0}")]
+    Survey(SceneError),
+    /// The move between two scans cannot be timed (the arm's limits are missing).
+    #[error("the move between scans: {reason}")]
+    Move {
+        /// Why.
+        reason: String,
+    },
+    /// A scan failed to run.
+    #[error("{label}: {source}")]
+    Run {
+        /// The scan.
+        label: String,
+        /// Why.
+        source: RunError,
+    },
+}
+
+/// Settings of [`run_adaptive`].
+pub struct AdaptiveOptions<'a> {
+    /// The policy.
+    pub policy: PolicyOptions,
+    /// The run's seed: scan k's rig is seeded from `named_rng(seed, "adaptive-scan", k)`.
+    pub seed: u64,
+    /// Where progress goes (display only).
+    pub progress: &'a dyn Progress,
+}
+
+/// What the policy did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    /// The coarse scan of the whole area.
+    Survey,
+    /// A scan of a patch around cues.
+    LocalScan,
+    /// A scan not flown (refused by the planner or past the budget).
+    Skip,
+    /// The run ends.
+    Stop,
+}
+
+/// A plan, as `decisions.json` summarises it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanSummary {
+    /// Acquisition mode.
+    pub mode: String,
+    /// Target centre (m).
+    pub target_center_m: [f64; 3],
+    /// Target extent [y, z] (m).
+    pub target_size_m: [f64; 2],
+    /// Aperture [y, z] (m).
+    pub aperture_m: [f64; 2],
+    /// Nyquist limits of the sampling rule used [along, across] (m).
+    pub sample_spacing_m: [f64; 2],
+    /// Planned spacing [along, across] (m).
+    pub pulse_spacing_m: [f64; 2],
+    /// Beam-limited sampling floor (dB); `None`: the paper's eqs. (8)-(9).
+    pub spacing_floor_db: Option<f64>,
+    /// Pulses planned.
+    pub pulses: usize,
+    /// Observation time (s).
+    pub observation_time_s: f64,
+    /// Cross-range resolution [y, z] (m).
+    pub cross_range_resolution_m: [f64; 2],
+    /// Image voxel (m).
+    pub voxel_m: f64,
+}
+
+impl PlanSummary {
+    fn of(scene: &Scene, plan: &Plan) -> Self {
+        Self {
+            mode: plan.mode.clone(),
+            target_center_m: plan.target_center_m,
+            target_size_m: plan.target_size_m,
+            aperture_m: plan.aperture_m,
+            sample_spacing_m: plan.sample_spacing_m,
+            pulse_spacing_m: plan.pulse_spacing_m,
+            spacing_floor_db: scene.spec.acquisition.spacing_floor_db,
+            pulses: plan.pulses,
+            observation_time_s: plan.observation_time_s,
+            cross_range_resolution_m: plan.cross_range_resolution_m,
+            voxel_m: sim_core::voxel_m(scene, plan),
+        }
+    }
+}
+
+/// What a scan cost.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Cost {
+    /// The move from the previous scan's end to this one's start (s; an estimate at the
+    /// arm's joint limits, or the head's speed and acceleration without an arm).
+    pub transit_s: f64,
+    /// Observation time flown (s): the plan's, or up to the last pulse when stopped.
+    pub observation_s: f64,
+    /// Pulses recorded.
+    pub pulses: usize,
+    /// How the acquisition ended: "complete" or the stop reason.
+    pub ended: String,
+}
+
+/// An object the run found.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Detection {
+    /// The scan whose image located it.
+    pub scan: String,
+    /// Where (m, world frame): the local image's CFAR peak.
+    pub p_W_m: [f64; 3],
+    /// Signal to background in that image (dB).
+    pub snr_db: f64,
+    /// Cross-range resolution of that image's plan [y, z] (m).
+    pub resolution_m: [f64; 2],
+    /// Whether the resolution meets the goal.
+    pub goal_met: bool,
+}
+
+/// What a scan showed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Cues of this scan's image (the survey's cues, or the local image's).
+    pub cues_found: usize,
+    /// Survey cues a local scan confirmed (indices into the survey's cues).
+    pub confirmed: Vec<usize>,
+    /// Survey cues it found nothing at.
+    pub rejected: Vec<usize>,
+    /// The detections it located.
+    pub detections: Vec<Detection>,
+}
+
+/// One decision of the knowledge layer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Decision {
+    /// When it was taken (s, the run's clock: scans and moves so far).
+    pub t_s: f64,
+    /// The scan it concerns ("survey", "scan-01", ...), if any.
+    pub scan: Option<String>,
+    /// The cues that caused it.
+    pub cues: Vec<Cue>,
+    /// What it did.
+    pub action: Action,
+    /// Why.
+    pub reason: String,
+    /// The plan issued.
+    pub plan: Option<PlanSummary>,
+    /// What it cost.
+    pub cost: Option<Cost>,
+    /// What the scan showed.
+    pub outcome: Option<Outcome>,
+}
+
+/// The skill and rule layers on a running image.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimelineEntry {
+    /// The scan.
+    pub scan: String,
+    /// Run clock (s).
+    pub t_s: f64,
+    /// The skill layer's measures.
+    pub measures: ImageMeasures,
+    /// CFAR cues on the running image.
+    pub cues: usize,
+}
+
+/// `decisions.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Decisions {
+    /// The whole run: scans and the moves between them (s).
+    pub observation_time_s: f64,
+    /// The budget (s), if any.
+    pub budget_s: Option<f64>,
+    /// The goal resolution (m), if any.
+    pub goal_resolution_m: Option<f64>,
+    /// The seed.
+    pub seed: u64,
+    /// CFAR false-alarm probability per independent cell.
+    pub pfa: f64,
+    /// Every decision, in order.
+    pub decisions: Vec<Decision>,
+    /// What the objects found are.
+    pub detections: Vec<Detection>,
+    /// The skill and rule layers on the running images.
+    pub timeline: Vec<TimelineEntry>,
+}
+
+/// One flown scan.
+#[derive(Debug, Clone)]
+pub struct Scan {
+    /// "survey", "scan-01", ...
+    pub label: String,
+    /// The scene it was planned from.
+    pub scene: Scene,
+    /// What it produced.
+    pub products: RunProducts,
+    /// The rule layer's cues on its image.
+    pub cues: Vec<Cue>,
+    /// The patch of a local scan (`None` for the survey).
+    pub patch: Option<LocalScan>,
+}
+
+/// The run.
+#[derive(Debug, Clone)]
+pub struct AdaptiveRun {
+    /// The survey.
+    pub survey: Scan,
+    /// The local scans flown, in order.
+    pub locals: Vec<Scan>,
+    /// `decisions.json`.
+    pub decisions: Decisions,
+    /// A hardware fault that ended the run (the arm was stopped; what was recorded before
+    /// it is in the scans, the last one partial).
+    pub fault: Option<String>,
+}
+
+/// The loop's state between scans.
+struct Loop<'a, 'b> {
+    policy: Policy,
+    opts: &'a AdaptiveOptions<'a>,
+    rigs: &'a mut RigFactory<'b>,
+    observer: &'a mut dyn Observer,
+    clock_s: f64,
+    scans: u64,
+    timeline: Vec<TimelineEntry>,
+    decisions: Vec<Decision>,
+    fault: Option<String>,
+}
+
+/// Run the cognitive loop on `scene` (module docs).
+pub fn run_adaptive(
+    scene: &Scene,
+    rigs: &mut RigFactory<'_>,
+    opts: &AdaptiveOptions<'_>,
+    observer: &mut dyn Observer,
+) -> Result<AdaptiveRun, AdaptiveError> {
+    let mut lp = Loop {
+        policy: Policy::new(scene, opts.policy),
+        opts,
+        rigs,
+        observer,
+        clock_s: 0.0,
+        scans: 0,
+        timeline: Vec::new(),
+        decisions: Vec::new(),
+        fault: None,
+    };
+    let survey_scene = lp.policy.survey_scene();
+    let (plan, robot) =
+        plan_scene_with(&survey_scene, &PlanChecks::default()).map_err(AdaptiveError::Survey)?;
+    let stop = opts.policy.budget_s;
+    let survey = lp.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
+    let cfar = lp.cfar(&survey.scene, &survey.products);
+    let survey_cues = cfar_peaks(&survey.products.formed.image, &cfar);
+    let cost = lp.cost(&survey.products, 0.0);
+    lp.clock_s += cost.observation_s;
+    let over_budget = !survey.products.acq.ending.is_complete();
+    lp.decide(Decision {
+        t_s: 0.0,
+        scan: Some(survey.label.clone()),
+        cues: Vec::new(),
+        action: Action::Survey,
+        reason: "survey the whole target area at the coarse sampling".into(),
+        plan: Some(PlanSummary::of(&survey.scene, &survey.products.plan)),
+        cost: Some(cost),
+        outcome: Some(Outcome {
+            cues_found: survey_cues.len(),
+            confirmed: Vec::new(),
+            rejected: Vec::new(),
+            detections: Vec::new(),
+        }),
+    });
+    let survey = Scan {
+        cues: survey_cues,
+        ..survey
+    };
+    let mut locals: Vec<Scan> = Vec::new();
+    let mut detections = Vec::new();
+    let start = survey
+        .products
+        .acq
+        .pulses
+        .last()
+        .map_or_else(|| survey.products.plan.aperture_center_W(), |r| r.p_WMid());
+    let scans = match over_budget || lp.fault.is_some() {
+        true => Vec::new(),
+        false => lp.policy.local_scans(&survey.cues, &start),
+    };
+    // Where the last scan left the arm: the end of its plan.
+    let mut at = (survey.products.plan.clone(), survey.products.robot.clone());
+    for scan in scans {
+        if lp.fault.is_some() {
+            break;
+        }
+        let cues: Vec<Cue> = scan.cues.iter().map(|&i| survey.cues[i].clone()).collect();
+        let Some((local_scene, plan, robot, note)) = lp.plan_local(&scan, &cues) else {
+            continue;
+        };
+        let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
+            .map_err(|reason| AdaptiveError::Move { reason })?;
+        let budget_left = opts.policy.budget_s.map(|b| b - lp.clock_s - transit);
+        if let Some(left) = budget_left.filter(|l| *l < plan.observation_time_s) {
+            lp.decide(Decision {
+                t_s: lp.clock_s,
+                scan: None,
+                cues,
+                action: Action::Skip,
+                reason: format!(
+                    "the budget leaves {left:.1} s after the {transit:.1} s move; the scan needs {:.1} s",
+                    plan.observation_time_s
+                ),
+                plan: Some(PlanSummary::of(&local_scene, &plan)),
+                cost: None,
+                outcome: None,
+            });
+            continue;
+        }
+        lp.clock_s += transit;
+        let label = format!("scan-{:02}", locals.len() + 1);
+        let flown = lp.fly(&label, local_scene, plan, robot, lp.clock_s, None)?;
+        let cfar = lp.cfar(&flown.scene, &flown.products);
+        let found = cfar_peaks(&flown.products.formed.image, &cfar);
+        let outcome = confirm(&scan, &survey.cues, &found, &label, &flown.products, &lp);
+        detections.extend(outcome.detections.iter().cloned());
+        let cost = lp.cost(&flown.products, transit);
+        let t = lp.clock_s - transit;
+        lp.clock_s += cost.observation_s;
+        lp.decide(Decision {
+            t_s: t,
+            scan: Some(label.clone()),
+            cues,
+            action: Action::LocalScan,
+            reason: format!(
+                "look closer at {} survey cue(s) in a {:.3} x {:.3} m patch ({}){note}",
+                scan.cues.len(),
+                scan.size_m[0],
+                scan.size_m[1],
+                scan.mode
+            ),
+            plan: Some(PlanSummary::of(&flown.scene, &flown.products.plan)),
+            cost: Some(cost),
+            outcome: Some(outcome),
+        });
+        at = (flown.products.plan.clone(), flown.products.robot.clone());
+        locals.push(Scan {
+            cues: found,
+            patch: Some(scan),
+            ..flown
+        });
+    }
+    let reason = match (survey.cues.is_empty(), over_budget) {
+        _ if lp.fault.is_some() => format!(
+            "{}: the arm was stopped",
+            lp.fault.as_deref().unwrap_or_default()
+        ),
+        (_, true) => "the budget ended during the survey".to_string(),
+        (true, false) => format!(
+            "no cue above the CFAR threshold (Pfa {:e} per independent cell) in the survey",
+            opts.policy.pfa
+        ),
+        (false, false) => "every survey cue looked at (or skipped)".into(),
+    };
+    lp.decide(Decision {
+        t_s: lp.clock_s,
+        scan: None,
+        cues: Vec::new(),
+        action: Action::Stop,
+        reason,
+        plan: None,
+        cost: None,
+        outcome: None,
+    });
+    let decisions = Decisions {
+        observation_time_s: lp.clock_s,
+        budget_s: opts.policy.budget_s,
+        goal_resolution_m: opts.policy.goal_resolution_m,
+        seed: opts.seed,
+        pfa: opts.policy.pfa,
+        decisions: lp.decisions,
+        detections,
+        timeline: lp.timeline,
+    };
+    Ok(AdaptiveRun {
+        survey,
+        locals,
+        decisions,
+        fault: lp.fault,
+    })
+}
+
+impl Loop<'_, '_> {
+    fn decide(&mut self, d: Decision) {
+        self.observer.decision(&d);
+        self.decisions.push(d);
+    }
+
+    /// The CFAR settings for a scan's image.
+    fn cfar(&self, scene: &Scene, products: &RunProducts) -> CfarOptions {
+        let res = products.plan.cross_range_resolution_m;
+        let r = res[0]
+            .max(res[1])
+            .max(sim_core::voxel_m(scene, &products.plan));
+        CfarOptions {
+            pfa: self.opts.policy.pfa,
+            resolution_m: r,
+            training_m: 2.0 * r,
+        }
+    }
+
+    /// Plan a local scan (a spotlight falls back to stripmap when refused); a refusal is
+    /// a `Skip` decision and `None`.
+    fn plan_local(
+        &mut self,
+        scan: &LocalScan,
+        cues: &[Cue],
+    ) -> Option<(Scene, Plan, Option<RobotPlan>, String)> {
+        let checks = PlanChecks { objects_lit: false };
+        let scene = self.policy.local_scene(scan);
+        let first = plan_scene_with(&scene, &checks);
+        let (scene, planned, note) = match first {
+            Err(e) if scan.mode == "spotlight" => {
+                let fallback = self.policy.local_scene(&self.policy.as_stripmap(scan));
+                let p = plan_scene_with(&fallback, &checks);
+                (
+                    fallback,
+                    p,
+                    format!(
+                        "; the spotlight for the goal resolution was refused ({e}), flown as stripmap"
+                    ),
+                )
+            }
+            r => (scene, r, String::new()),
+        };
+        match planned {
+            Ok((plan, robot)) => Some((scene, plan, robot, note)),
+            Err(e) => {
+                self.decide(Decision {
+                    t_s: self.clock_s,
+                    scan: None,
+                    cues: cues.to_vec(),
+                    action: Action::Skip,
+                    reason: format!("the planner refused the local scan: {e}"),
+                    plan: None,
+                    cost: None,
+                    outcome: None,
+                });
+                None
+            }
+        }
+    }
+
+    /// Fly `plan` of `scene` on a fresh rig from the factory, the running image watched.
+    fn fly(
+        &mut self,
+        label: &str,
+        scene: Scene,
+        plan: Plan,
+        robot: Option<RobotPlan>,
+        t0_s: f64,
+        stop_after_s: Option<f64>,
+    ) -> Result<Scan, AdaptiveError> {
+        let err = |source| AdaptiveError::Run {
+            label: label.to_string(),
+            source,
+        };
+        let seed = named_rng(self.opts.seed, "adaptive-scan", self.scans).next_u64();
+        self.scans += 1;
+        self.observer.scan_started(label, &plan, t0_s);
+        let mut rig = (self.rigs)(&scene, &plan, robot.as_ref(), seed).map_err(err)?;
+        let cfar_r = plan.cross_range_resolution_m[0].max(plan.cross_range_resolution_m[1]);
+        let pfa = self.opts.policy.pfa;
+        let observer = &mut *self.observer;
+        let timeline = &mut self.timeline;
+        let mut sink = |im: &FormedImage, pulses: usize, t_s: f64| {
+            let t = t0_s + t_s;
+            observer.running_image(label, im, pulses, t);
+            let cues = cfar_peaks(
+                &im.image,
+                &CfarOptions {
+                    pfa,
+                    resolution_m: cfar_r,
+                    training_m: 2.0 * cfar_r,
+                },
+            );
+            timeline.push(TimelineEntry {
+                scan: label.to_string(),
+                t_s: t,
+                measures: measure(&im.image, pulses, t),
+                cues: cues.len(),
+            });
+        };
+        let products = execute_planned(
+            &scene,
+            plan,
+            robot,
+            rig.as_mut(),
+            ExecuteOptions {
+                seed,
+                progress: self.opts.progress,
+                live: Some(LiveImage {
+                    every: self.opts.policy.live_every.max(1),
+                    sink: &mut sink,
+                }),
+                stop_after_s: stop_after_s.map(|b| b - t0_s),
+            },
+        )
+        .map_err(err)?;
+        // A hardware fault keeps what was recorded (execute_planned imaged it) and ends
+        // the run; any other fault fails it.
+        match &products.acq.ending {
+            Ending::Fault(e @ sim_core::RigError::Hardware { .. }) => {
+                self.fault = Some(e.to_string());
+            }
+            Ending::Fault(e) => return Err(err(RunError::Rig(e.clone()))),
+            _ => {}
+        }
+        Ok(Scan {
+            label: label.to_string(),
+            scene,
+            products,
+            cues: Vec::new(),
+            patch: None,
+        })
+    }
+
+    fn cost(&self, p: &RunProducts, transit_s: f64) -> Cost {
+        let observation_s = match p.acq.ending {
+            Ending::Complete => p.plan.observation_time_s,
+            _ => p.acq.pulses.last().map_or(0.0, |r| r.t_s),
+        };
+        Cost {
+            transit_s,
+            observation_s,
+            pulses: p.acq.pulses.len(),
+            ended: p
+                .acq
+                .ending
+                .stop_reason()
+                .unwrap_or_else(|| "complete".into()),
+        }
+    }
+}
+
+/// The survey cues a local scan confirms: those with a cue of the local image within a
+/// resolution cell plus the survey's voxel; each local cue inside the patch is a detection.
+fn confirm(
+    scan: &LocalScan,
+    survey: &[Cue],
+    found: &[Cue],
+    label: &str,
+    products: &RunProducts,
+    lp: &Loop<'_, '_>,
+) -> Outcome {
+    let res = products.plan.cross_range_resolution_m;
+    let goal = lp.opts.policy.goal_resolution_m;
+    let reach = res[0].max(res[1]) + lp.policy.coarse_voxel_m();
+    let inside = |c: &Cue| {
+        (c.p_W_m[1] - scan.center_m[1]).abs() <= 0.5 * scan.size_m[0]
+            && (c.p_W_m[2] - scan.center_m[2]).abs() <= 0.5 * scan.size_m[1]
+    };
+    let (confirmed, rejected): (Vec<usize>, Vec<usize>) = scan.cues.iter().partition(|&&i| {
+        found.iter().any(|f| {
+            let (a, b) = (f.p_W_m, survey[i].p_W_m);
+            ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt() <= reach
+        })
+    });
+    let detections = found
+        .iter()
+        .filter(|c| inside(c))
+        .map(|c| Detection {
+            scan: label.to_string(),
+            p_W_m: c.p_W_m,
+            snr_db: c.evidence.snr_db,
+            resolution_m: res,
+            goal_met: goal.is_none_or(|g| res[0].max(res[1]) <= g * (1.0 + 1e-9)),
+        })
+        .collect();
+    Outcome {
+        cues_found: found.len(),
+        confirmed,
+        rejected,
+        detections,
+    }
+}
+
+/// One object of the scene (where the scene lists them: the twin's truth) in the final
+/// image whose patch holds it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ObjectResult {
+    /// The object.
+    pub name: String,
+    /// The scan whose image holds it.
+    pub scan: String,
+    /// Refined peak (m).
+    pub peak_m: Option<[f64; 3]>,
+    /// Distance from the peak to the object's reference (m).
+    pub position_error_m: Option<f64>,
+    /// Peak magnitude (image units).
+    pub peak_value: Option<f64>,
+    /// The peak's apparent radar cross-section (m², [`sim_core::apparent_rcs_m2`]):
+    /// comparable between scans sampled differently.
+    pub apparent_rcs_m2: Option<f64>,
+}
+
+/// Each metric object of the scene in the first local image whose patch holds its
+/// reference, with its metrics there and the apparent RCS of its peak.
+pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
+    let mut out = Vec::new();
+    let Some(first) = run.locals.first() else {
+        return Ok(out);
+    };
+    for obj in &first.products.objects {
+        let p = match obj.reference {
+            radar_model::Reference::Point(p) => p,
+            radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
+        };
+        let holds = |s: &&Scan| {
+            s.patch.as_ref().is_some_and(|c| {
+                (p.y - c.center_m[1]).abs() <= 0.5 * c.size_m[0]
+                    && (p.z - c.center_m[2]).abs() <= 0.5 * c.size_m[1]
+            })
+        };
+        let Some(scan) = run.locals.iter().find(holds) else {
+            continue;
+        };
+        let Some(m) = scan
+            .products
+            .metrics
+            .objects
+            .iter()
+            .find(|m| m.name == obj.name)
+        else {
+            continue;
+        };
+        let rcs = match (m.peak_m, m.peak_value) {
+            (Some(at), Some(v)) => Some(sim_core::apparent_rcs_m2(
+                &scan.scene,
+                &scan.products.plan,
+                &scan.products.acq,
+                &at.into(),
+                v,
+            )?),
+            _ => None,
+        };
+        out.push(ObjectResult {
+            name: obj.name.clone(),
+            scan: scan.label.clone(),
+            peak_m: m.peak_m,
+            position_error_m: m.position_error_m,
+            peak_value: m.peak_value,
+            apparent_rcs_m2: rcs,
+        });
+    }
+    Ok(out)
+}

@@ -1,0 +1,252 @@
+//! The knowledge layer: the policy that turns cues into the next plan.
+//!
+//! 1. **Survey.** A fast coarse scan of the whole target area, sampled by the beam-limited
+//!    rule for what the horns light within `coarse_floor_db` of boresight
+//!    ([`planner::rules::beam_nyquist_spacing_m`]: alias-free for every object brighter
+//!    than that below its own peak, whatever the area's extent), imaged on a coarse voxel
+//!    of half the beam-limited resolution (a peak between voxels loses at most ~1 dB).
+//! 2. **Look closer.** The survey's CFAR cues, merged into patches (cues closer than a
+//!    patch), each get a local scan: a patch of the cues' extent plus half a survey voxel on
+//!    each side, its aperture the patch plus `aperture_margin` scan extensions per side,
+//!    sampled by the beam-limited rule at `fine_floor_db` and imaged on the scene's voxel.
+//!    The patches are visited nearest first from where the survey ended.
+//! 3. **Goal.** A goal resolution finer than the stripmap's beam limit `λ_c / (2Θ)` turns
+//!    the local scan into a spotlight with the angular aperture the spotlight rule asks
+//!    for (`λ_c / (4 sin(Δθ/2))`); if the arm cannot fly it, the stripmap scan is flown and
+//!    the goal recorded as not met.
+//! 4. **Budget.** A scan that would end past the time budget is not flown (or stopped at
+//!    the budget); the run ends there.
+//!
+//! The media: `[acquisition] permittivity` (an estimate the operator or a wall cue gives)
+//! tightens every sampling rule through λ_min, as in the paper.
+
+use planner::Vec3;
+use planner::rules;
+use serde::Serialize;
+use sim_core::{Algorithm, Mode, Scene};
+
+use crate::rule::Cue;
+
+/// The policy's settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolicyOptions {
+    /// Time budget of the whole run: scans and the moves between them (s); `None`: none.
+    pub budget_s: Option<f64>,
+    /// Cross-range resolution goal per detection (m); `None`: the scene's stripmap
+    /// resolution.
+    pub goal_resolution_m: Option<f64>,
+    /// CFAR false-alarm probability per independent cell.
+    pub pfa: f64,
+    /// Floor (dB, two-way) of the survey's beam-limited sampling.
+    pub coarse_floor_db: f64,
+    /// Floor (dB, two-way) of the local scans' beam-limited sampling.
+    pub fine_floor_db: f64,
+    /// Aperture of a local scan beyond its patch, in scan extensions `R tan(Θ/2)` per side.
+    pub aperture_margin: f64,
+    /// The rule layer looks at the running image every this many pulses.
+    pub live_every: usize,
+}
+
+impl Default for PolicyOptions {
+    fn default() -> Self {
+        Self {
+            budget_s: None,
+            goal_resolution_m: None,
+            pfa: 1e-6,
+            coarse_floor_db: 20.0,
+            fine_floor_db: 30.0,
+            aperture_margin: 1.5,
+            live_every: 200,
+        }
+    }
+}
+
+/// A local scan the policy asks for.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LocalScan {
+    /// The cues it looks at (indices into the survey's cues).
+    pub cues: Vec<usize>,
+    /// Patch centre (m, world frame): the target centre of its plan.
+    pub center_m: [f64; 3],
+    /// Patch extent [along world y, along world z] (m).
+    pub size_m: [f64; 2],
+    /// "stripmap" or "spotlight".
+    pub mode: &'static str,
+}
+
+/// The policy of one scene.
+#[derive(Debug, Clone)]
+pub struct Policy {
+    /// The scene surveyed.
+    pub scene: Scene,
+    /// Its settings.
+    pub opts: PolicyOptions,
+}
+
+impl Policy {
+    /// The policy for `scene`.
+    pub fn new(scene: &Scene, opts: PolicyOptions) -> Self {
+        Self {
+            scene: scene.clone(),
+            opts,
+        }
+    }
+
+    /// Centre wavelength λ_c (m) in air.
+    fn wavelength_center_m(&self) -> f64 {
+        rules::wavelength_m(self.scene.spec.radar.center_frequency_hz, 1.0)
+    }
+
+    /// The stripmap's beam-limited cross-range resolution `λ_c / (2Θ)` (m), the coarser of
+    /// the two axes.
+    pub fn stripmap_resolution_m(&self) -> f64 {
+        let th = sim_core::world_beamwidths_rad(&self.scene);
+        let lc = self.wavelength_center_m();
+        rules::cross_range_resolution_beam_m(lc, th[0].min(th[1]))
+    }
+
+    /// The survey's voxel: half the stripmap resolution (m).
+    pub fn coarse_voxel_m(&self) -> f64 {
+        0.5 * self.stripmap_resolution_m()
+    }
+
+    /// The survey: the scene with the coarse sampling and voxel, one image slice.
+    pub fn survey_scene(&self) -> Scene {
+        let mut s = self.scene.clone();
+        s.spec.acquisition.spacing_floor_db = Some(self.opts.coarse_floor_db);
+        single_slice(&mut s, self.coarse_voxel_m());
+        s
+    }
+
+    /// Merge `cues` into patches and order them nearest first from `start_W` (m, world
+    /// frame: where the head is when the survey ends).
+    pub fn local_scans(&self, cues: &[Cue], start_W: &Vec3) -> Vec<LocalScan> {
+        let res = self.stripmap_resolution_m();
+        let goal = self.opts.goal_resolution_m;
+        let mode = match goal {
+            Some(g) if g < res => "spotlight",
+            _ => "stripmap",
+        };
+        let depth = self.scene.spec.target.center_m[0];
+        // A refined survey cue is good to a fraction of the survey's voxel: the patch
+        // takes half a voxel on each side.
+        let pad = self.coarse_voxel_m();
+        // Single linkage: cues within a resolution cell plus a patch's margins of each
+        // other share a patch.
+        let link = 2.0 * res;
+        let mut group: Vec<usize> = (0..cues.len()).collect();
+        for i in 0..cues.len() {
+            for j in 0..i {
+                if dist_yz(&cues[i].p_W_m, &cues[j].p_W_m) <= link {
+                    let (a, b) = (group[i], group[j]);
+                    for g in &mut group {
+                        if *g == a {
+                            *g = b;
+                        }
+                    }
+                }
+            }
+        }
+        let mut patches: Vec<LocalScan> = Vec::new();
+        let mut roots: Vec<usize> = group.clone();
+        roots.sort_unstable();
+        roots.dedup();
+        for r in roots {
+            let members: Vec<usize> = (0..cues.len()).filter(|&i| group[i] == r).collect();
+            let (lo, hi) = members.iter().fold(
+                ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+                |(lo, hi), &i| {
+                    let p = cues[i].p_W_m;
+                    (
+                        [lo[0].min(p[1]), lo[1].min(p[2])],
+                        [hi[0].max(p[1]), hi[1].max(p[2])],
+                    )
+                },
+            );
+            patches.push(LocalScan {
+                cues: members,
+                center_m: [depth, 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+                size_m: [hi[0] - lo[0] + pad, hi[1] - lo[1] + pad],
+                mode,
+            });
+        }
+        // Nearest first, from where the head is (ties in patch order).
+        let mut at = [start_W.x, start_W.y, start_W.z];
+        let mut ordered = Vec::with_capacity(patches.len());
+        while !patches.is_empty() {
+            let k = (0..patches.len())
+                .min_by(|&a, &b| {
+                    dist_yz(&patches[a].center_m, &at)
+                        .total_cmp(&dist_yz(&patches[b].center_m, &at))
+                        .then(a.cmp(&b))
+                })
+                .unwrap_or(0);
+            let p = patches.remove(k);
+            at = p.center_m;
+            ordered.push(p);
+        }
+        ordered
+    }
+
+    /// The scene of a local scan: the patch (and the CFAR ring around it) as the target,
+    /// the fine sampling, the aperture the patch plus the margin, the scene's voxel; a spotlight sized for the
+    /// goal resolution when the scan asks for one.
+    pub fn local_scene(&self, scan: &LocalScan) -> Scene {
+        let mut s = self.scene.clone();
+        let th = sim_core::world_beamwidths_rad(&self.scene);
+        let r = s.spec.acquisition.standoff_m;
+        s.spec.target.center_m = scan.center_m;
+        // The image reaches past the patch by the rule layer's CFAR ring (a guard and two
+        // training cells of a resolution each side), so its cues can be confirmed.
+        let ring = 6.0 * self.stripmap_resolution_m();
+        s.spec.target.size_m = [scan.size_m[0] + ring, scan.size_m[1] + ring];
+        let a = &mut s.spec.acquisition;
+        a.spacing_floor_db = Some(self.opts.fine_floor_db);
+        a.speed_mps = None;
+        let margin = |k: usize| 2.0 * self.opts.aperture_margin * rules::scan_extension_m(r, th[k]);
+        a.aperture_m = Some([scan.size_m[0] + margin(0), scan.size_m[1] + margin(1)]);
+        a.mode = Mode::Stripmap;
+        if let (Some(goal), "spotlight") = (self.opts.goal_resolution_m, scan.mode) {
+            // λ_c / (4 sin(Δθ/2)) = goal: the line that subtends Δθ at range R.
+            let half = (self.wavelength_center_m() / (4.0 * goal)).min(0.99).asin();
+            let l = 2.0 * r * half.tan();
+            a.mode = Mode::Spotlight;
+            a.aperture_m = Some([l, l]);
+        }
+        single_slice(&mut s, planner_free_voxel(&self.scene));
+        s
+    }
+
+    /// The spotlight scan of `scan` turned into stripmap (when the arm cannot fly the
+    /// spotlight).
+    pub fn as_stripmap(&self, scan: &LocalScan) -> LocalScan {
+        LocalScan {
+            mode: "stripmap",
+            ..scan.clone()
+        }
+    }
+}
+
+/// The scene's voxel without a plan: as set, else λ_c / 8 (what [`sim_core::voxel_m`]
+/// gives for any plan of the scene in air).
+fn planner_free_voxel(scene: &Scene) -> f64 {
+    scene
+        .spec
+        .imaging
+        .voxel_m
+        .unwrap_or(rules::wavelength_m(scene.spec.radar.center_frequency_hz, 1.0) / 8.0)
+}
+
+/// One image slice through the target centre on voxels of `voxel_m`, by backprojection.
+fn single_slice(s: &mut Scene, voxel_m: f64) {
+    let im = &mut s.spec.imaging;
+    im.algorithm = Algorithm::Backprojection;
+    im.voxel_m = Some(voxel_m);
+    im.slice_offsets_m = Some(vec![0.0]);
+    im.volume = None;
+}
+
+/// Distance in the aperture's y-z plane (m).
+fn dist_yz(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
