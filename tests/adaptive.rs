@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{ok, read_json, repo, scene_toml, twin, twin_run, write};
+use common::{ok, read_json, repo, scene_toml, twin_run, write};
 use sim_cognitive::{AdaptiveOptions, NoObserver, PolicyOptions, final_objects, run_adaptive};
 use sim_core::{NoProgress, Scene, apparent_rcs_m2};
 use sim_physics::{RigKind, SimOptions, build_rig, execute};
@@ -151,15 +151,7 @@ fn adaptive_bad_input_exits_2() {
         vec!["--adaptive", "--rig", "replay:nowhere"],
     ] {
         let out = dir.path().join("out");
-        let o = twin()
-            .arg("run")
-            .arg(&scene)
-            .arg("--out")
-            .arg(&out)
-            .args(["--quiet", "--no-rrd"])
-            .args(&args)
-            .output()
-            .unwrap();
+        let o = twin_run(&scene, &out, &args);
         assert_eq!(
             o.status.code(),
             Some(2),

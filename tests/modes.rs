@@ -21,14 +21,7 @@ fn run_pair(dir: &Path, mode: &str) -> (serde_json::Value, serde_json::Value) {
     );
     let scene = common::write(dir, "pair.toml", &edited);
     let out = dir.join("out");
-    let o = twin()
-        .arg("run")
-        .arg(&scene)
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-rrd"])
-        .output()
-        .unwrap();
+    let o = common::twin_run(&scene, &out, &[]);
     ok(&o);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("twin rig"), "{stdout}");

@@ -8,7 +8,7 @@
 //! from a factory the caller gives (the loop never names one), so the same loop runs on
 //! the ideal rig, the twin and the R17.
 
-use crate::knowledge::{LocalScan, Policy, PolicyOptions};
+use crate::knowledge::{LocalScan, Policy, PolicyOptions, dist_yz};
 use crate::rule::{CfarOptions, Cue, cfar_peaks};
 use crate::skill::{ImageMeasures, measure};
 use planner::Plan;
@@ -292,7 +292,7 @@ pub fn run_adaptive(
         plan_scene_with(&survey_scene, &PlanChecks::default()).map_err(AdaptiveError::Survey)?;
     let stop = opts.policy.budget_s;
     let survey = lp.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
-    let cfar = lp.cfar(&survey.scene, &survey.products);
+    let cfar = cfar_options(opts.policy.pfa, &survey.scene, &survey.products.plan);
     let survey_cues = cfar_peaks(&survey.products.formed.image, &cfar);
     let cost = lp.cost(&survey.products, 0.0);
     lp.clock_s += cost.observation_s;
@@ -360,7 +360,7 @@ pub fn run_adaptive(
         lp.clock_s += transit;
         let label = format!("scan-{:02}", locals.len() + 1);
         let flown = lp.fly(&label, local_scene, plan, robot, lp.clock_s, None)?;
-        let cfar = lp.cfar(&flown.scene, &flown.products);
+        let cfar = cfar_options(opts.policy.pfa, &flown.scene, &flown.products.plan);
         let found = cfar_peaks(&flown.products.formed.image, &cfar);
         let outcome = confirm(&scan, &survey.cues, &found, &label, &flown.products, &lp);
         detections.extend(outcome.detections.iter().cloned());
@@ -436,19 +436,6 @@ impl Loop<'_, '_> {
         self.decisions.push(d);
     }
 
-    /// The CFAR settings for a scan's image.
-    fn cfar(&self, scene: &Scene, products: &RunProducts) -> CfarOptions {
-        let res = products.plan.cross_range_resolution_m;
-        let r = res[0]
-            .max(res[1])
-            .max(sim_core::voxel_m(scene, &products.plan));
-        CfarOptions {
-            pfa: self.opts.policy.pfa,
-            resolution_m: r,
-            training_m: 2.0 * r,
-        }
-    }
-
     /// Plan a local scan (a spotlight falls back to stripmap when refused); a refusal is
     /// a `Skip` decision and `None`.
     fn plan_local(
@@ -509,21 +496,13 @@ impl Loop<'_, '_> {
         self.scans += 1;
         self.observer.scan_started(label, &plan, t0_s);
         let mut rig = (self.rigs)(&scene, &plan, robot.as_ref(), seed).map_err(err)?;
-        let cfar_r = plan.cross_range_resolution_m[0].max(plan.cross_range_resolution_m[1]);
-        let pfa = self.opts.policy.pfa;
+        let cfar = cfar_options(self.opts.policy.pfa, &scene, &plan);
         let observer = &mut *self.observer;
         let timeline = &mut self.timeline;
         let mut sink = |im: &FormedImage, pulses: usize, t_s: f64| {
             let t = t0_s + t_s;
             observer.running_image(label, im, pulses, t);
-            let cues = cfar_peaks(
-                &im.image,
-                &CfarOptions {
-                    pfa,
-                    resolution_m: cfar_r,
-                    training_m: 2.0 * cfar_r,
-                },
-            );
+            let cues = cfar_peaks(&im.image, &cfar);
             timeline.push(TimelineEntry {
                 scan: label.to_string(),
                 t_s: t,
@@ -583,6 +562,18 @@ impl Loop<'_, '_> {
     }
 }
 
+/// The rule layer's CFAR settings for the images of `plan` of `scene`: the guard and the
+/// merge distance a resolution cell (at least a voxel), the training ring two.
+fn cfar_options(pfa: f64, scene: &Scene, plan: &Plan) -> CfarOptions {
+    let res = plan.cross_range_resolution_m;
+    let r = res[0].max(res[1]).max(sim_core::voxel_m(scene, plan));
+    CfarOptions {
+        pfa,
+        resolution_m: r,
+        training_m: 2.0 * r,
+    }
+}
+
 /// The survey cues a local scan confirms: those with a cue of the local image within a
 /// resolution cell plus the survey's voxel; each local cue inside the patch is a detection.
 fn confirm(
@@ -596,19 +587,14 @@ fn confirm(
     let res = products.plan.cross_range_resolution_m;
     let goal = lp.opts.policy.goal_resolution_m;
     let reach = res[0].max(res[1]) + lp.policy.coarse_voxel_m();
-    let inside = |c: &Cue| {
-        (c.p_W_m[1] - scan.center_m[1]).abs() <= 0.5 * scan.size_m[0]
-            && (c.p_W_m[2] - scan.center_m[2]).abs() <= 0.5 * scan.size_m[1]
-    };
     let (confirmed, rejected): (Vec<usize>, Vec<usize>) = scan.cues.iter().partition(|&&i| {
-        found.iter().any(|f| {
-            let (a, b) = (f.p_W_m, survey[i].p_W_m);
-            ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt() <= reach
-        })
+        found
+            .iter()
+            .any(|f| dist_yz(&f.p_W_m, &survey[i].p_W_m) <= reach)
     });
     let detections = found
         .iter()
-        .filter(|c| inside(c))
+        .filter(|c| scan.contains(c.p_W_m[1], c.p_W_m[2]))
         .map(|c| Detection {
             scan: label.to_string(),
             p_W_m: c.p_W_m,
@@ -651,17 +637,8 @@ pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
     let Some(first) = run.locals.first() else {
         return Ok(out);
     };
-    for obj in &first.products.objects {
-        let p = match obj.reference {
-            radar_model::Reference::Point(p) => p,
-            radar_model::Reference::Segment(a, b) => 0.5 * (a + b),
-        };
-        let holds = |s: &&Scan| {
-            s.patch.as_ref().is_some_and(|c| {
-                (p.y - c.center_m[1]).abs() <= 0.5 * c.size_m[0]
-                    && (p.z - c.center_m[2]).abs() <= 0.5 * c.size_m[1]
-            })
-        };
+    for (p, name) in first.products.object_markers() {
+        let holds = |s: &&Scan| s.patch.as_ref().is_some_and(|c| c.contains(p.y, p.z));
         let Some(scan) = run.locals.iter().find(holds) else {
             continue;
         };
@@ -670,7 +647,7 @@ pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
             .metrics
             .objects
             .iter()
-            .find(|m| m.name == obj.name)
+            .find(|m| m.name == name)
         else {
             continue;
         };
@@ -685,7 +662,7 @@ pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
             _ => None,
         };
         out.push(ObjectResult {
-            name: obj.name.clone(),
+            name,
             scan: scan.label.clone(),
             peak_m: m.peak_m,
             position_error_m: m.position_error_m,

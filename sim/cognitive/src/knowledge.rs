@@ -74,6 +74,14 @@ pub struct LocalScan {
     pub mode: &'static str,
 }
 
+impl LocalScan {
+    /// True when the point `(y, z)` (m, world) lies in the patch.
+    pub fn contains(&self, y_m: f64, z_m: f64) -> bool {
+        (y_m - self.center_m[1]).abs() <= 0.5 * self.size_m[0]
+            && (z_m - self.center_m[2]).abs() <= 0.5 * self.size_m[1]
+    }
+}
+
 /// The policy of one scene.
 #[derive(Debug, Clone)]
 pub struct Policy {
@@ -114,7 +122,7 @@ impl Policy {
     pub fn survey_scene(&self) -> Scene {
         let mut s = self.scene.clone();
         s.spec.acquisition.spacing_floor_db = Some(self.opts.coarse_floor_db);
-        single_slice(&mut s, self.coarse_voxel_m());
+        single_slice(&mut s, Some(self.coarse_voxel_m()));
         s
     }
 
@@ -213,7 +221,8 @@ impl Policy {
             a.mode = Mode::Spotlight;
             a.aperture_m = Some([l, l]);
         }
-        single_slice(&mut s, planner_free_voxel(&self.scene));
+        let voxel = s.spec.imaging.voxel_m;
+        single_slice(&mut s, voxel);
         s
     }
 
@@ -227,26 +236,17 @@ impl Policy {
     }
 }
 
-/// The scene's voxel without a plan: as set, else λ_c / 8 (what [`sim_core::voxel_m`]
-/// gives for any plan of the scene in air).
-fn planner_free_voxel(scene: &Scene) -> f64 {
-    scene
-        .spec
-        .imaging
-        .voxel_m
-        .unwrap_or(rules::wavelength_m(scene.spec.radar.center_frequency_hz, 1.0) / 8.0)
-}
-
-/// One image slice through the target centre on voxels of `voxel_m`, by backprojection.
-fn single_slice(s: &mut Scene, voxel_m: f64) {
+/// One image slice through the target centre on voxels of `voxel_m` (`None`: the
+/// default of [`sim_core::voxel_m`]), by backprojection.
+fn single_slice(s: &mut Scene, voxel_m: Option<f64>) {
     let im = &mut s.spec.imaging;
     im.algorithm = Algorithm::Backprojection;
-    im.voxel_m = Some(voxel_m);
+    im.voxel_m = voxel_m;
     im.slice_offsets_m = Some(vec![0.0]);
     im.volume = None;
 }
 
 /// Distance in the aperture's y-z plane (m).
-fn dist_yz(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+pub(crate) fn dist_yz(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
