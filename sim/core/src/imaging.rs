@@ -142,7 +142,21 @@ impl FormedImage {
 /// thin shell behind a compensated wall shifts the image by its own `(n - 1) d` in range
 /// (2 mm for the suitcase's 3 mm lid) and defocuses by the angular variation of its excess
 /// `d (sqrt(n² - sin²θ) - cos θ)` (0.4 mm over 30° for the lid), well under a range cell.
+///
+/// `[imaging.wall]` replaces this choice by the slab it gives, and `[imaging] free_space =
+/// true` images without any.
 pub fn imaging_slab(scene: &Scene) -> Option<radar_model::Slab> {
+    let im = &scene.spec.imaging;
+    if im.free_space == Some(true) {
+        return None;
+    }
+    if let Some(w) = im.wall {
+        return Some(radar_model::Slab {
+            x_front_m: w.x_front_m,
+            thickness_m: w.thickness_m,
+            relative_permittivity: w.permittivity,
+        });
+    }
     let excess = |w: &radar_model::Wall| (w.material.permittivity.sqrt() - 1.0) * w.thickness_m;
     scene
         .walls()
@@ -437,68 +451,4 @@ impl RunningImage {
     pub fn formed(&self) -> FormedImage {
         FormedImage::from_complex(&self.grid, self.inner.image())
     }
-}
-
-/// The apparent radar cross-section (m²) of the image's response at `p_W` (m, world):
-/// `σ = (|I(p_W)| / |I₁(p_W)|)²`, where `I₁` is the image at `p_W` of an isotropic 1 m²
-/// point target there (behind the scene's walls), synthesised noise-free by the scene's echo model at every measured
-/// pulse pose of `acq` and imaged the way the scene images (window, oversample, wall).
-/// This calibrates images radiometrically: it does not depend on how densely or how far
-/// the aperture was sampled, so scans sampled differently compare (a sphere of radius a
-/// tends to π a² in the optical limit). `value` is `|I(p_W)|`.
-pub fn apparent_rcs_m2(
-    scene: &Scene,
-    plan: &Plan,
-    acq: &Acquisition,
-    p_W: &Vec3,
-    value: f64,
-) -> Result<f64, RunError> {
-    let mut model = crate::plan::echo_model(scene, plan)?;
-    // The walls stay: the calibration target sits behind them as the object does.
-    model.scene = radar_model::RadarScene {
-        objects: vec![radar_model::Scatterer::Point {
-            name: "calibration".into(),
-            p_W: *p_W,
-            rcs_m2: 1.0,
-        }],
-        walls: std::mem::take(&mut model.scene.walls),
-    };
-    model.noise = None;
-    let mut rng = crate::rng::named_rng(0, "calibration", 0);
-    let echoes: Vec<Vec<radar_model::Complex32>> = acq
-        .pulses
-        .iter()
-        .map(|p| {
-            let ant = |p_WA: Vec3| radar_model::Antenna {
-                p_WA,
-                R_WA: p.R_WH,
-                e_A: Vec3::z(),
-            };
-            model.echo(&ant(p.p_WTx), &ant(p.p_WRx), &mut rng)
-        })
-        .collect::<Result<_, _>>()?;
-    let pulses: Vec<BackprojectionPulse<'_>> = acq
-        .pulses
-        .iter()
-        .zip(&echoes)
-        .map(|(p, e)| BackprojectionPulse {
-            p_WTx: p.p_WTx,
-            p_WRx: p.p_WRx,
-            echo: e,
-        })
-        .collect();
-    let im = &scene.spec.imaging;
-    let compressor = RangeCompressor::new(acq.waveform, im.window, im.oversample.unwrap_or(8));
-    let one = match imaging_slab(scene) {
-        Some(slab) => {
-            radar_model::backproject_voxels_through(&compressor, &pulses, &[*p_W], &slab, &|_| {})?
-        }
-        None => radar_model::backproject_voxels(&compressor, &pulses, &[*p_W], &|_| {})?,
-    };
-    let unit = f64::from(one.first().map_or(0.0, |z| z.norm()));
-    Ok(if unit > 0.0 {
-        (value / unit).powi(2)
-    } else {
-        0.0
-    })
 }

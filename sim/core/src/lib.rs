@@ -11,6 +11,7 @@
 //! `replay` (a recording streamed through the seam).
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
+mod calibration;
 pub mod cphd;
 mod error;
 pub mod estimation;
@@ -30,6 +31,7 @@ mod rng;
 mod scene;
 pub mod sensors;
 
+pub use calibration::{apparent_rcs_m2, mean_echo, mirror_echo};
 pub use cphd::read::read as read_cphd;
 pub use cphd::write::write as write_cphd;
 pub use error::RunError;
@@ -39,8 +41,8 @@ pub use execute::{
 };
 pub use files::{PHASE_CENTRES_FILE, image_json, pretty, stage_outputs, write_outputs};
 pub use imaging::{
-    FormedImage, RunningImage, apparent_rcs_m2, form_image, form_image_rma, form_scene_image,
-    image_grids, image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
+    FormedImage, RunningImage, form_image, form_image_rma, form_scene_image, image_grids,
+    image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
 };
 pub use output::{MARKER, OutputError, Staging};
 pub use plan::{
@@ -59,7 +61,7 @@ pub use rig::{
 pub use rng::named_rng;
 pub use scene::{
     AcquisitionSection, Algorithm, BUILTIN_R17_URDF, BoxObject, ErrorsSection, ImagingSection,
-    ImuSection, LinesKey, LinkObject, MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind,
+    ImagingWall, ImuSection, LinesKey, LinkObject, MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind,
     ObjectSection, ObjectTable, PointObject, Polarisation, ProfileKey, RadarSection, Scene,
     SceneError, SceneFile, SensorsSection, SphereObject, TargetSection, TwinSection, VolumeSection,
 };

@@ -452,6 +452,24 @@ pub struct ImagingSection {
     pub volume: Option<VolumeSection>,
     /// Range-profile upsampling factor for backprojection (default 8).
     pub oversample: Option<usize>,
+    /// `[imaging.wall]`: the slab to image through instead of the scene's walls, e.g. an
+    /// estimate of a wall whose material the imager does not know (the cognitive loop's
+    /// wall cue). Default: the scene's own walls ([`crate::imaging_slab`]).
+    pub wall: Option<ImagingWall>,
+    /// Image as if in free space, ignoring the scene's walls (default false).
+    pub free_space: Option<bool>,
+}
+
+/// `[imaging.wall]`: a dielectric slab normal to world x that the imager refracts through.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImagingWall {
+    /// x of the face toward the radar (m).
+    pub x_front_m: f64,
+    /// Thickness (m, > 0).
+    pub thickness_m: f64,
+    /// Relative permittivity ε_r (≥ 1).
+    pub permittivity: f64,
 }
 
 /// `[sensors.imu]`: start from a part class and override single values. Keys carry units:
@@ -1252,6 +1270,25 @@ impl Scene {
                         "offsets must increase in equal steps (they stack into one array)",
                     ));
                 }
+            }
+        }
+        if let Some(w) = &im.wall {
+            fin("imaging.wall.x_front_m", &[w.x_front_m])?;
+            pos("imaging.wall.thickness_m", w.thickness_m)?;
+            if !(w.permittivity.is_finite() && w.permittivity >= 1.0) {
+                return Err(self.error(
+                    "imaging.wall.permittivity",
+                    format!(
+                        "must be a relative permittivity >= 1 (got {})",
+                        w.permittivity
+                    ),
+                ));
+            }
+            if im.free_space == Some(true) {
+                return Err(self.error(
+                    "imaging.free_space",
+                    "free_space = true ignores every wall: drop it or [imaging.wall]",
+                ));
             }
         }
         if let Some(v) = &im.volume {
