@@ -5,13 +5,16 @@
 //! issue asks 1 dB: the local scans' narrower angular span focuses the spheres, whose
 //! specular point moves with the view angle, 0.9-1.45 dB more coherently; a margin of two
 //! scan extensions meets 1 dB at a time ratio of 0.62); an empty scene ends after the survey
-//! with no cue; the outputs and the bad-input errors.
+//! with no cue; behind a wall of unknown permittivity the survey estimates it and the
+//! scans image through it; the outputs and the bad-input errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
 use common::{ok, read_json, repo, scene_toml, twin_run, write};
-use sim_cognitive::{AdaptiveOptions, NoObserver, PolicyOptions, final_objects, run_adaptive};
+use sim_cognitive::{
+    Action, AdaptiveOptions, NoObserver, PolicyOptions, final_objects, run_adaptive,
+};
 use sim_core::{NoProgress, Scene, apparent_rcs_m2};
 use sim_physics::{RigKind, SimOptions, build_rig, execute};
 
@@ -60,6 +63,11 @@ fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
     // The three spheres stand out; the horizontal link under VV is 5.5 dB weaker and
     // below the 1e-6 threshold over the absorber's clutter in both images.
     assert!(found.len() >= 3, "{}", found.len());
+    // The absorber behind the objects is one face past the gate: no wall.
+    assert!(
+        run.survey_free_space.is_none(),
+        "a wall cue on the field scene"
+    );
     let finals = final_objects(&run).unwrap();
     let ratio = run.decisions.observation_time_s / full.plan.observation_time_s;
     eprintln!(
@@ -98,6 +106,61 @@ fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
     }
     assert!(bad.is_empty(), "{bad:?}");
     assert!(ratio <= 0.5, "{ratio}");
+}
+
+/// Behind a wall of unknown permittivity (`scenes/through_wall.toml`, ε_r = 4, 6 cm, on the
+/// ideal rig): the survey's mean echo gives the wall (issue 14: permittivity within 10 %;
+/// the rule layer's fit is exact to the noise here, 0.01 % measured, so 1 % is pinned); the
+/// survey re-imaged through the estimate gains more on each sphere's peak than the
+/// free-space image's range defocus alone costs it (a Hann range response (√ε − 1) d =
+/// 6 cm off its peak is −3.79 dB; the angular spread of the excess path adds more,
+/// 4.6 dB measured); the two spheres' patches share one local scan, which images both
+/// within a quarter of its 5 mm voxel.
+#[test]
+fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
+    let scene = Scene::load(&repo().join("scenes/through_wall.toml")).unwrap();
+    let mut rigs = |s: &Scene, p: &planner::Plan, r: Option<&sim_core::RobotPlan>, seed| {
+        build_rig(RigKind::Ideal, s, p, r, seed, None)
+    };
+    let run = run_adaptive(
+        &scene,
+        &mut rigs,
+        &AdaptiveOptions {
+            policy: PolicyOptions::default(),
+            seed: scene.seed(),
+            progress: &NoProgress,
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    let wall = run
+        .decisions
+        .decisions
+        .iter()
+        .find(|d| d.action == Action::Reimage)
+        .and_then(|d| d.wall.clone())
+        .expect("no wall cue");
+    assert!((wall.permittivity / 4.0 - 1.0).abs() < 0.01, "{wall:?}");
+    assert!((wall.thickness_m / 0.06 - 1.0).abs() < 0.01, "{wall:?}");
+    assert!((wall.x_front_m - 0.50).abs() < 1e-3, "{wall:?}");
+    let free = run
+        .survey_free_space
+        .as_ref()
+        .expect("the free-space survey");
+    let through = &run.survey.products.metrics.objects;
+    for (a, b) in free.products.metrics.objects.iter().zip(through) {
+        let gain_db = 20.0 * (b.peak_value.unwrap() / a.peak_value.unwrap()).log10();
+        eprintln!("{}: through the estimated wall {gain_db:+.2} dB", a.name);
+        assert!(gain_db > 3.79, "{}: {gain_db} dB", a.name);
+    }
+    assert_eq!(run.locals.len(), 1, "{:?}", run.decisions.decisions);
+    let finals = final_objects(&run).unwrap();
+    assert_eq!(finals.len(), 2, "{finals:?}");
+    for f in &finals {
+        let e = f.position_error_m.unwrap();
+        eprintln!("{}: {:.2} mm from the truth", f.name, 1e3 * e);
+        assert!(e < 1.25e-3, "{f:?}");
+    }
 }
 
 /// The CLI writes decisions.json, metrics.json and a run folder per scan; an empty scene

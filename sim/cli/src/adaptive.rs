@@ -7,7 +7,8 @@ use crate::rigs::{RunRig, make_r17_rig, make_rig};
 use crate::run::{RunOptions, out_dir_of};
 use serde::Serialize;
 use sim_cognitive::{
-    AdaptiveError, AdaptiveOptions, AdaptiveRun, Decision, Observer, PolicyOptions, run_adaptive,
+    AdaptiveError, AdaptiveOptions, AdaptiveRun, Decision, Observer, PolicyOptions, WallSampling,
+    run_adaptive,
 };
 use sim_core::{FormedImage, RunError, Scene, Staging, pretty, stage_outputs};
 use sim_viz::visual;
@@ -16,6 +17,25 @@ use std::path::PathBuf;
 /// The adaptive run's decisions.
 pub const DECISIONS_JSON: &str = "decisions.json";
 
+/// `--wall-sampling`: [`sim_cognitive::WallSampling`] on the command line.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum WallSamplingArg {
+    /// The beam rule in air, unchanged by the wall.
+    #[default]
+    Air,
+    /// The paper's λ_min / sqrt(ε) rule.
+    Medium,
+}
+
+impl From<WallSamplingArg> for WallSampling {
+    fn from(a: WallSamplingArg) -> Self {
+        match a {
+            WallSamplingArg::Air => WallSampling::Air,
+            WallSamplingArg::Medium => WallSampling::Medium,
+        }
+    }
+}
+
 /// Settings of `--adaptive`.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct AdaptiveArgs {
@@ -23,6 +43,14 @@ pub struct AdaptiveArgs {
     pub budget_s: Option<f64>,
     /// `--goal-resolution-m R`.
     pub goal_resolution_m: Option<f64>,
+    /// `--wall-sampling`.
+    pub wall_sampling: WallSamplingArg,
+}
+
+/// The rigs an adaptive run can fly (a replay cannot: the loop decides where to scan).
+enum LiveRig<'a> {
+    Sim(crate::rigs::RigArg),
+    R17(&'a sim_hw::PortSpec),
 }
 
 /// What the adaptive run reports.
@@ -64,12 +92,14 @@ pub fn run(
             )
             .into());
     }
-    if let RunRig::Replay(p) = &opts.rig {
-        anyhow::bail!(crate::BadArgs(format!(
+    let live = match &opts.rig {
+        RunRig::Replay(p) => anyhow::bail!(crate::BadArgs(format!(
             "--adaptive decides where to scan next: it cannot replay a recording ({})",
             p.display()
-        )));
-    }
+        ))),
+        RunRig::Sim(arg) => LiveRig::Sim(*arg),
+        RunRig::R17(port) => LiveRig::R17(port),
+    };
     let seed = opts.seed.unwrap_or_else(|| scene.seed());
     let staging = Staging::new(&out_dir_of(scene, opts)).map_err(RunError::from)?;
     let rrd = staging.path(visual::RRD_FILE);
@@ -82,16 +112,15 @@ pub fn run(
                     robot: Option<&sim_core::RobotPlan>,
                     seed: u64|
      -> Result<Box<dyn sim_core::Rig>, RunError> {
-        match &opts.rig {
-            RunRig::Sim(arg) => make_rig(*arg, s, plan, robot, seed),
-            RunRig::R17(port) => make_r17_rig(port, &opts.r17, s, plan, robot)
+        match live {
+            LiveRig::Sim(arg) => make_rig(arg, s, plan, robot, seed),
+            LiveRig::R17(port) => make_r17_rig(port, &opts.r17, s, plan, robot)
                 .map(|r| Box::new(r) as Box<dyn sim_core::Rig>)
                 .map_err(|e| {
                     RunError::Rig(sim_core::RigError::Hardware {
                         reason: e.to_string(),
                     })
                 }),
-            RunRig::Replay(_) => Err(RunError::Rig(sim_core::RigError::EmptyPlan)),
         }
     };
     let bars = Bars::new(opts.progress);
@@ -109,6 +138,7 @@ pub fn run(
                 live_every: opts
                     .live_image_every
                     .unwrap_or(PolicyOptions::default().live_every),
+                wall_sampling: args.wall_sampling.into(),
                 ..PolicyOptions::default()
             },
             seed,
@@ -127,7 +157,10 @@ pub fn run(
     if let Some(e) = observer.err {
         return Err(e.into());
     }
-    for scan in std::iter::once(&run.survey).chain(&run.locals) {
+    let scans = std::iter::once(&run.survey)
+        .chain(&run.survey_free_space)
+        .chain(&run.locals);
+    for scan in scans {
         let sub = Staging::new(&staging.path(&scan.label)).map_err(RunError::from)?;
         stage_outputs(&scan.products, &sub)?;
         sim_viz::stage_pngs(&scan.scene, &scan.products, &sub)?;

@@ -101,6 +101,17 @@ enum Command {
         /// limit asks for a spotlight.
         #[arg(long, value_name = "R", requires = "adaptive")]
         goal_resolution_m: Option<f64>,
+        /// How an adaptive run samples local scans behind a wall it found: "air" (the
+        /// horns' beam rule, unchanged by the wall) or "medium" (the paper's
+        /// λ_min / sqrt(ε) rule).
+        #[arg(
+            long,
+            value_enum,
+            value_name = "RULE",
+            requires = "adaptive",
+            default_value_t
+        )]
+        wall_sampling: adaptive::WallSamplingArg,
     },
     /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
     /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
@@ -513,6 +524,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             adaptive,
             budget_s,
             goal_resolution_m,
+            wall_sampling,
         } => {
             for (name, v) in [
                 ("--budget-s", budget_s),
@@ -559,6 +571,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 let args = adaptive::AdaptiveArgs {
                     budget_s,
                     goal_resolution_m,
+                    wall_sampling,
                 };
                 let summary = match adaptive::run(&scene, &opts, args) {
                     Ok(s) => s,

@@ -9,6 +9,7 @@
 //! the ideal rig, the twin and the R17.
 
 use crate::knowledge::{LocalScan, Policy, PolicyOptions, dist_yz};
+use crate::rule::wall::{WallCue, WallData, WallOptions, wall_cue};
 use crate::rule::{CfarOptions, Cue, cfar_peaks};
 use crate::skill::{ImageMeasures, measure};
 use planner::Plan;
@@ -17,7 +18,7 @@ use serde::Serialize;
 use sim_core::polarimetry::move_between_s;
 use sim_core::{
     Ending, ExecuteOptions, FormedImage, LiveImage, PlanChecks, Progress, Rig, RobotPlan, RunError,
-    RunProducts, Scene, SceneError, execute_planned, named_rng, plan_scene_with,
+    RunProducts, Scene, SceneError, execute_planned, image_acquisition, named_rng, plan_scene_with,
 };
 
 /// Builds the rig of each scan for its scene, plan, robot check and seed.
@@ -77,6 +78,8 @@ pub struct AdaptiveOptions<'a> {
 pub enum Action {
     /// The coarse scan of the whole area.
     Survey,
+    /// Re-image the survey through a wall the rule layer found.
+    Reimage,
     /// A scan of a patch around cues.
     LocalScan,
     /// A scan not flown (refused by the planner or past the budget).
@@ -164,6 +167,8 @@ pub struct Detection {
 pub struct Outcome {
     /// Cues of this scan's image (the survey's cues, or the local image's).
     pub cues_found: usize,
+    /// The wall the rule layer found in this scan's mean echo (the survey's).
+    pub wall_found: Option<WallCue>,
     /// Survey cues a local scan confirmed (indices into the survey's cues).
     pub confirmed: Vec<usize>,
     /// Survey cues it found nothing at.
@@ -181,6 +186,8 @@ pub struct Decision {
     pub scan: Option<String>,
     /// The cues that caused it.
     pub cues: Vec<Cue>,
+    /// The wall cue the plan and its imaging were derived through, if any.
+    pub wall: Option<WallCue>,
     /// What it did.
     pub action: Action,
     /// Why.
@@ -245,8 +252,11 @@ pub struct Scan {
 /// The run.
 #[derive(Debug, Clone)]
 pub struct AdaptiveRun {
-    /// The survey.
+    /// The survey (imaged through the wall the rule layer found in it, if any).
     pub survey: Scan,
+    /// The survey as first imaged, as if in free space, when a wall cue re-imaged it
+    /// (label "survey-free-space").
+    pub survey_free_space: Option<Scan>,
     /// The local scans flown, in order.
     pub locals: Vec<Scan>,
     /// `decisions.json`.
@@ -291,7 +301,21 @@ pub fn run_adaptive(
     let (plan, robot) =
         plan_scene_with(&survey_scene, &PlanChecks::default()).map_err(AdaptiveError::Survey)?;
     let stop = opts.policy.budget_s;
-    let survey = lp.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
+    let mut survey = lp.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
+    let wall = survey_wall(&survey).map_err(|source| AdaptiveError::Run {
+        label: survey.label.clone(),
+        source,
+    })?;
+    let survey_t = survey.products.plan.observation_time_s;
+    let mut survey_free_space = None;
+    if let Some(w) = &wall {
+        lp.policy.set_wall(Some(w.clone()));
+        survey_free_space = Some(Scan {
+            label: format!("{}-free-space", survey.label),
+            ..survey.clone()
+        });
+        survey = lp.reimage(survey)?;
+    }
     let cfar = cfar_options(opts.policy.pfa, &survey.scene, &survey.products.plan);
     let survey_cues = cfar_peaks(&survey.products.formed.image, &cfar);
     let cost = lp.cost(&survey.products, 0.0);
@@ -301,17 +325,37 @@ pub fn run_adaptive(
         t_s: 0.0,
         scan: Some(survey.label.clone()),
         cues: Vec::new(),
+        wall: None,
         action: Action::Survey,
         reason: "survey the whole target area at the coarse sampling".into(),
         plan: Some(PlanSummary::of(&survey.scene, &survey.products.plan)),
         cost: Some(cost),
         outcome: Some(Outcome {
             cues_found: survey_cues.len(),
+            wall_found: wall.clone(),
             confirmed: Vec::new(),
             rejected: Vec::new(),
             detections: Vec::new(),
         }),
     });
+    if let Some(w) = &wall {
+        lp.decide(Decision {
+            t_s: lp.clock_s.min(survey_t),
+            scan: Some(survey.label.clone()),
+            cues: Vec::new(),
+            wall: Some(w.clone()),
+            action: Action::Reimage,
+            reason: format!(
+                "a wall {:.1} mm thick of permittivity {:.2} at x = {:.3} m: re-image the survey through it, image the local scans through it",
+                1e3 * w.thickness_m,
+                w.permittivity,
+                w.x_front_m
+            ),
+            plan: None,
+            cost: None,
+            outcome: None,
+        });
+    }
     let survey = Scan {
         cues: survey_cues,
         ..survey
@@ -346,6 +390,7 @@ pub fn run_adaptive(
                 t_s: lp.clock_s,
                 scan: None,
                 cues,
+                wall: lp.policy.wall.clone(),
                 action: Action::Skip,
                 reason: format!(
                     "the budget leaves {left:.1} s after the {transit:.1} s move; the scan needs {:.1} s",
@@ -371,6 +416,7 @@ pub fn run_adaptive(
             t_s: t,
             scan: Some(label.clone()),
             cues,
+            wall: lp.policy.wall.clone(),
             action: Action::LocalScan,
             reason: format!(
                 "look closer at {} survey cue(s) in a {:.3} x {:.3} m patch ({}){note}",
@@ -406,6 +452,7 @@ pub fn run_adaptive(
         t_s: lp.clock_s,
         scan: None,
         cues: Vec::new(),
+        wall: None,
         action: Action::Stop,
         reason,
         plan: None,
@@ -424,6 +471,7 @@ pub fn run_adaptive(
     };
     Ok(AdaptiveRun {
         survey,
+        survey_free_space,
         locals,
         decisions,
         fault: lp.fault,
@@ -467,6 +515,7 @@ impl Loop<'_, '_> {
                     t_s: self.clock_s,
                     scan: None,
                     cues: cues.to_vec(),
+                    wall: self.policy.wall.clone(),
                     action: Action::Skip,
                     reason: format!("the planner refused the local scan: {e}"),
                     plan: None,
@@ -544,6 +593,24 @@ impl Loop<'_, '_> {
         })
     }
 
+    /// The survey imaged again, through the media the policy now knows.
+    fn reimage(&self, scan: Scan) -> Result<Scan, AdaptiveError> {
+        let scene = self.policy.survey_scene();
+        let p = scan.products;
+        let products =
+            image_acquisition(&scene, p.plan, p.robot, p.acq, p.seed, self.opts.progress).map_err(
+                |source| AdaptiveError::Run {
+                    label: scan.label.clone(),
+                    source,
+                },
+            )?;
+        Ok(Scan {
+            scene,
+            products,
+            ..scan
+        })
+    }
+
     fn cost(&self, p: &RunProducts, transit_s: f64) -> Cost {
         let observation_s = match p.acq.ending {
             Ending::Complete => p.plan.observation_time_s,
@@ -560,6 +627,34 @@ impl Loop<'_, '_> {
                 .unwrap_or_else(|| "complete".into()),
         }
     }
+}
+
+/// The rule layer's wall cue on a scan's mean echo, the gate ending two range cells in
+/// front of the target's depth (where the objects begin).
+fn survey_wall(scan: &Scan) -> Result<Option<WallCue>, RunError> {
+    let (acq, plan) = (&scan.products.acq, &scan.products.plan);
+    if acq.pulses.len() < 2 {
+        return Ok(None);
+    }
+    let k = acq.pulses.len() as f64;
+    let mean = sim_core::mean_echo(acq.pulses.iter().map(|r| r.echo.as_slice()));
+    let data = WallData {
+        waveform: acq.waveform,
+        mean_echo: &mean,
+        x_aperture_m: acq.pulses.iter().map(|r| r.p_WMid().x).sum::<f64>() / k,
+        baseline_m: acq
+            .pulses
+            .iter()
+            .map(|r| (r.p_WTx - r.p_WRx).norm())
+            .sum::<f64>()
+            / k,
+        gate_end_x_m: scan.scene.spec.target.center_m[0] - 2.0 * plan.range_resolution_m,
+    };
+    wall_cue(
+        &data,
+        &mut |x| sim_core::mirror_echo(&scan.scene, plan, acq, x),
+        &WallOptions::default(),
+    )
 }
 
 /// The rule layer's CFAR settings for the images of `plan` of `scene`: the guard and the
@@ -605,6 +700,7 @@ fn confirm(
         .collect();
     Outcome {
         cues_found: found.len(),
+        wall_found: None,
         confirmed,
         rejected,
         detections,

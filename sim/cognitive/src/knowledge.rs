@@ -9,7 +9,9 @@
 //!    patch), each get a local scan: a patch of the cues' extent plus half a survey voxel on
 //!    each side, its aperture the patch plus `aperture_margin` scan extensions per side,
 //!    sampled by the beam-limited rule at `fine_floor_db` and imaged on the scene's voxel.
-//!    The patches are visited nearest first from where the survey ended.
+//!    Patches whose apertures flown as one cover no more area than apart become one (no
+//!    slower, and no object then sits one-sided in a neighbour's beam). The patches are
+//!    visited nearest first from where the survey ended.
 //! 3. **Goal.** A goal resolution finer than the stripmap's beam limit `λ_c / (2Θ)` turns
 //!    the local scan into a spotlight with the angular aperture the spotlight rule asks
 //!    for (`λ_c / (4 sin(Δθ/2))`); if the arm cannot fly it, the stripmap scan is flown and
@@ -17,15 +19,38 @@
 //! 4. **Budget.** A scan that would end past the time budget is not flown (or stopped at
 //!    the budget); the run ends there.
 //!
-//! The media: `[acquisition] permittivity` (an estimate the operator or a wall cue gives)
-//! tightens every sampling rule through λ_min, as in the paper.
+//! 5. **Walls.** The survey is imaged as if in free space (nothing is known of the media
+//!    yet) unless the scene gives `[imaging.wall]`. A wall cue from the survey's mean echo
+//!    ([`crate::rule::wall`]) re-images the survey through the estimated slab before its
+//!    CFAR cues are taken, and every local scan is imaged through it; its sampling follows
+//!    [`WallSampling`].
+//!
+//! `[acquisition] permittivity` (an estimate the operator gives) tightens every sampling
+//! rule through λ_min, as in the paper.
 
 use planner::Vec3;
 use planner::rules;
 use serde::Serialize;
-use sim_core::{Algorithm, Mode, Scene};
+use sim_core::{Algorithm, ImagingWall, Mode, Scene};
 
 use crate::rule::Cue;
+use crate::rule::wall::WallCue;
+
+/// How the local scans behind a wall cue are sampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallSampling {
+    /// As in air: the beam-limited rule unchanged. The horns radiate in air, and by
+    /// Fermat's principle the two-way path to any point, behind a wall or not, changes
+    /// along the aperture at most as fast as `2 sin θ_air` (θ_air the air ray's angle,
+    /// inside the beam): the wall bends where the rays go, not how fast the phase moves
+    /// at the aperture.
+    Air,
+    /// The paper's rule for dielectric media: λ_min / sqrt(ε̂) in every sampling rule
+    /// (exact for antennas that radiate into the medium, e.g. ground-coupled; for a
+    /// radar standing off a wall it oversamples by sqrt(ε̂) along each axis).
+    Medium,
+}
 
 /// The policy's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,6 +70,8 @@ pub struct PolicyOptions {
     pub aperture_margin: f64,
     /// The rule layer looks at the running image every this many pulses.
     pub live_every: usize,
+    /// How local scans behind a wall cue are sampled.
+    pub wall_sampling: WallSampling,
 }
 
 impl Default for PolicyOptions {
@@ -57,6 +84,7 @@ impl Default for PolicyOptions {
             fine_floor_db: 30.0,
             aperture_margin: 1.5,
             live_every: 200,
+            wall_sampling: WallSampling::Air,
         }
     }
 }
@@ -89,6 +117,8 @@ pub struct Policy {
     pub scene: Scene,
     /// Its settings.
     pub opts: PolicyOptions,
+    /// The wall the rule layer found in front of the target, if any.
+    pub wall: Option<WallCue>,
 }
 
 impl Policy {
@@ -97,6 +127,31 @@ impl Policy {
         Self {
             scene: scene.clone(),
             opts,
+            wall: None,
+        }
+    }
+
+    /// What the rule layer found of the media: later scenes are imaged through `wall`.
+    pub fn set_wall(&mut self, wall: Option<WallCue>) {
+        self.wall = wall;
+    }
+
+    /// The media as known: image through the wall cue, or as in free space when there is
+    /// none and the scene gives no `[imaging.wall]` of its own.
+    fn apply_media(&self, s: &mut Scene) {
+        let im = &mut s.spec.imaging;
+        match &self.wall {
+            Some(w) => {
+                im.wall = Some(ImagingWall {
+                    x_front_m: w.x_front_m,
+                    thickness_m: w.thickness_m,
+                    permittivity: w.permittivity,
+                    loss_tangent: Some(w.loss_tangent),
+                });
+                im.free_space = None;
+            }
+            None if im.wall.is_none() => im.free_space = Some(true),
+            None => {}
         }
     }
 
@@ -118,11 +173,13 @@ impl Policy {
         0.5 * self.stripmap_resolution_m()
     }
 
-    /// The survey: the scene with the coarse sampling and voxel, one image slice.
+    /// The survey: the scene with the coarse sampling and voxel, one image slice, the media
+    /// as known.
     pub fn survey_scene(&self) -> Scene {
         let mut s = self.scene.clone();
         s.spec.acquisition.spacing_floor_db = Some(self.opts.coarse_floor_db);
         single_slice(&mut s, Some(self.coarse_voxel_m()));
+        self.apply_media(&mut s);
         s
     }
 
@@ -178,6 +235,7 @@ impl Policy {
                 mode,
             });
         }
+        let mut patches = self.merge_overlapping(patches);
         // Nearest first, from where the head is (ties in patch order).
         let mut at = [start_W.x, start_W.y, start_W.z];
         let mut ordered = Vec::with_capacity(patches.len());
@@ -196,23 +254,71 @@ impl Policy {
         ordered
     }
 
+    /// A local scan's aperture [y, z] (m): the patch plus `aperture_margin` scan
+    /// extensions per side.
+    fn aperture_of(&self, size_m: [f64; 2]) -> [f64; 2] {
+        let th = sim_core::world_beamwidths_rad(&self.scene);
+        let r = self.scene.spec.acquisition.standoff_m;
+        let margin = |k: usize| 2.0 * self.opts.aperture_margin * rules::scan_extension_m(r, th[k]);
+        [size_m[0] + margin(0), size_m[1] + margin(1)]
+    }
+
+    /// Patches whose apertures, flown as one, cover no more than the two apart (the
+    /// bounding aperture's area at most the sum of theirs) become one patch, until no pair
+    /// does (pairs in index order). One scan is then no slower, and each object is seen
+    /// from both sides: a neighbour inside another patch's beam footprint but outside its
+    /// patch is seen one-sided there, and its smeared response (−13 dB 20 cm away, for
+    /// the through-the-wall scene's spheres) biases that patch's peaks.
+    fn merge_overlapping(&self, mut patches: Vec<LocalScan>) -> Vec<LocalScan> {
+        let area = |s: [f64; 2]| {
+            let a = self.aperture_of(s);
+            a[0] * a[1]
+        };
+        let bounds = |p: &LocalScan| {
+            let h = [0.5 * p.size_m[0], 0.5 * p.size_m[1]];
+            (
+                [p.center_m[1] - h[0], p.center_m[2] - h[1]],
+                [p.center_m[1] + h[0], p.center_m[2] + h[1]],
+            )
+        };
+        'search: loop {
+            for i in 0..patches.len() {
+                for j in i + 1..patches.len() {
+                    let ((lo_i, hi_i), (lo_j, hi_j)) = (bounds(&patches[i]), bounds(&patches[j]));
+                    let lo = [lo_i[0].min(lo_j[0]), lo_i[1].min(lo_j[1])];
+                    let hi = [hi_i[0].max(hi_j[0]), hi_i[1].max(hi_j[1])];
+                    let size = [hi[0] - lo[0], hi[1] - lo[1]];
+                    if area(size) <= area(patches[i].size_m) + area(patches[j].size_m) {
+                        let b = patches.remove(j);
+                        let a = &mut patches[i];
+                        a.cues.extend(b.cues);
+                        a.cues.sort_unstable();
+                        a.center_m = [a.center_m[0], 0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+                        a.size_m = size;
+                        continue 'search;
+                    }
+                }
+            }
+            return patches;
+        }
+    }
+
     /// The scene of a local scan: the patch (and the CFAR ring around it) as the target,
     /// the fine sampling, the aperture the patch plus the margin, the scene's voxel; a spotlight sized for the
     /// goal resolution when the scan asks for one.
     pub fn local_scene(&self, scan: &LocalScan) -> Scene {
         let mut s = self.scene.clone();
-        let th = sim_core::world_beamwidths_rad(&self.scene);
         let r = s.spec.acquisition.standoff_m;
         s.spec.target.center_m = scan.center_m;
         // The image reaches past the patch by the rule layer's CFAR ring (a guard and two
         // training cells of a resolution each side), so its cues can be confirmed.
         let ring = 6.0 * self.stripmap_resolution_m();
         s.spec.target.size_m = [scan.size_m[0] + ring, scan.size_m[1] + ring];
+        let aperture = self.aperture_of(scan.size_m);
         let a = &mut s.spec.acquisition;
         a.spacing_floor_db = Some(self.opts.fine_floor_db);
         a.speed_mps = None;
-        let margin = |k: usize| 2.0 * self.opts.aperture_margin * rules::scan_extension_m(r, th[k]);
-        a.aperture_m = Some([scan.size_m[0] + margin(0), scan.size_m[1] + margin(1)]);
+        a.aperture_m = Some(aperture);
         a.mode = Mode::Stripmap;
         if let (Some(goal), "spotlight") = (self.opts.goal_resolution_m, scan.mode) {
             // λ_c / (4 sin(Δθ/2)) = goal: the line that subtends Δθ at range R.
@@ -221,8 +327,12 @@ impl Policy {
             a.mode = Mode::Spotlight;
             a.aperture_m = Some([l, l]);
         }
+        if let (Some(w), WallSampling::Medium) = (&self.wall, self.opts.wall_sampling) {
+            a.permittivity = Some(w.permittivity);
+        }
         let voxel = s.spec.imaging.voxel_m;
         single_slice(&mut s, voxel);
+        self.apply_media(&mut s);
         s
     }
 
@@ -236,13 +346,21 @@ impl Policy {
     }
 }
 
-/// One image slice through the target centre on voxels of `voxel_m` (`None`: the
+/// One image slice, at the scene's middle slice offset (or through the target centre),
+/// on voxels of `voxel_m` (`None`: the
 /// default of [`sim_core::voxel_m`]), by backprojection.
 fn single_slice(s: &mut Scene, voxel_m: Option<f64>) {
     let im = &mut s.spec.imaging;
     im.algorithm = Algorithm::Backprojection;
     im.voxel_m = voxel_m;
-    im.slice_offsets_m = Some(vec![0.0]);
+    // The scene's own depth of interest: its middle slice (where the author put the
+    // objects' faces), or the target's depth.
+    let depth = im
+        .slice_offsets_m
+        .as_ref()
+        .and_then(|o| o.get(o.len() / 2).copied())
+        .unwrap_or(0.0);
+    im.slice_offsets_m = Some(vec![depth]);
     im.volume = None;
 }
 

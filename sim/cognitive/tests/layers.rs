@@ -101,8 +101,11 @@ fn field_policy(opts: PolicyOptions) -> Policy {
 }
 
 // Cues closer than two stripmap resolutions (2 λc/2Θ = 10.7 cm) share a patch; patches
-// are flown nearest first from where the survey ended; a goal finer than λc/2Θ asks for a
-// spotlight whose angular aperture meets it (λc / (4 sin(Δθ/2)) = goal).
+// whose apertures flown as one cover no more than apart merge (here the pair at y ≈ −0.19
+// and the cue at (0, 0.4): 0.177 m² as one, 0.185 m² apart; the cue at (0.2, 0.3) would
+// take 0.19 m² with its neighbour against 0.17 m²); patches are flown nearest first from
+// where the survey ended; a goal finer than λc/2Θ asks for a spotlight whose angular
+// aperture meets it (λc / (4 sin(Δθ/2)) = goal).
 #[test]
 fn policy_on_hand_built_cues() {
     let p = field_policy(PolicyOptions::default());
@@ -116,12 +119,13 @@ fn policy_on_hand_built_cues() {
     ];
     let scans = p.local_scans(&cues, &Vec3::new(0.345, 0.3, 0.3));
     let groups: Vec<Vec<usize>> = scans.iter().map(|s| s.cues.clone()).collect();
-    assert_eq!(groups, vec![vec![1], vec![3], vec![0, 2]]);
-    let pair = &scans[2];
+    assert_eq!(groups, vec![vec![1], vec![0, 2, 3]]);
+    let pair = &scans[1];
     let v = p.coarse_voxel_m();
-    assert!((pair.size_m[0] - (0.03 + v)).abs() < 1e-12);
-    assert!((pair.size_m[1] - (0.02 + v)).abs() < 1e-12);
-    assert!((pair.center_m[1] + 0.185).abs() < 1e-12);
+    assert!((pair.size_m[0] - (0.2 + v)).abs() < 1e-12);
+    assert!((pair.size_m[1] - (0.07 + v)).abs() < 1e-12);
+    assert!((pair.center_m[1] + 0.1).abs() < 1e-12);
+    assert!((pair.center_m[2] - 0.435).abs() < 1e-12);
     assert_eq!(pair.mode, "stripmap");
     // The local scene: beam-limited sampling at the fine floor, the aperture the patch plus
     // 1.5 scan extensions a side.

@@ -39,6 +39,29 @@ fn reference_echoes(
     Ok(echoes)
 }
 
+/// The walls as the imager assumes them: the slab of `[imaging.wall]` (laterally
+/// unbounded; it only refracts, its face echo lies ranges away from any point the
+/// calibration is asked about), none with `[imaging] free_space`, else the scene's.
+fn imaging_walls(scene: &Scene) -> Vec<radar_model::Wall> {
+    let im = &scene.spec.imaging;
+    match (im.wall, im.free_space) {
+        (Some(w), _) => vec![radar_model::Wall {
+            name: "imaging wall".into(),
+            x_front_m: w.x_front_m,
+            thickness_m: w.thickness_m,
+            center_yz_m: [0.0, 0.0],
+            size_yz_m: [f64::INFINITY, f64::INFINITY],
+            material: radar_model::media::Dielectric {
+                permittivity: w.permittivity,
+                loss_tangent: w.loss_tangent.unwrap_or(0.0),
+            },
+            reflects: false,
+        }],
+        (None, Some(true)) => Vec::new(),
+        _ => scene.walls(),
+    }
+}
+
 /// The apparent radar cross-section (m²) of the image's response at `p_W` (m, world):
 /// `σ = (|I(p_W)| / |I₁(p_W)|)²`, where `I₁` is the image at `p_W` of an isotropic 1 m²
 /// point target there (behind the scene's walls), synthesised noise-free by the scene's
@@ -54,15 +77,15 @@ pub fn apparent_rcs_m2(
     p_W: &Vec3,
     value: f64,
 ) -> Result<f64, RunError> {
-    let model = crate::plan::echo_model(scene, plan)?;
-    // The walls stay: the calibration target sits behind them as the object does.
+    // The walls stay: the calibration target sits behind them as the object does, behind
+    // the walls the imager assumes (an estimate where `[imaging.wall]` gives one).
     let reference = radar_model::RadarScene {
         objects: vec![radar_model::Scatterer::Point {
             name: "calibration".into(),
             p_W: *p_W,
             rcs_m2: 1.0,
         }],
-        walls: model.scene.walls,
+        walls: imaging_walls(scene),
     };
     let echoes = reference_echoes(scene, plan, acq, reference)?;
     let pulses: Vec<BackprojectionPulse<'_>> = acq

@@ -92,7 +92,7 @@ pub fn execute_planned(
     rig: &mut dyn Rig,
     opts: ExecuteOptions<'_>,
 ) -> Result<RunProducts, RunError> {
-    let (grid, extra_slices) = image_grids(scene, &plan)?;
+    let (grid, _) = image_grids(scene, &plan)?;
     let seed = opts.seed;
     let progress = opts.progress;
     let sigma = match rig.replays_recording() {
@@ -160,6 +160,21 @@ pub fn execute_planned(
         (l.sink)(&img.formed(), img.pulses(), t);
     }
 
+    image_acquisition(scene, plan, robot, acq, seed, progress)
+}
+
+/// The products of a run from what its rig recorded: `acq` imaged the way `scene` images
+/// (grids, algorithm, wall), its metrics and pose report. Re-imaging a recorded scan with
+/// other imaging settings (e.g. through a wall estimated from it) calls this directly.
+pub fn image_acquisition(
+    scene: &Scene,
+    plan: Plan,
+    robot: Option<RobotPlan>,
+    acq: Acquisition,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Result<RunProducts, RunError> {
+    let (grid, extra_slices) = image_grids(scene, &plan)?;
     let image_on = |g: &Grid, label: &'static str| -> Result<FormedImage, RunError> {
         let n = g.len() as u64;
         let im = form_scene_image(scene, &acq, &plan, g, &|d| {

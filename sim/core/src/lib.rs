@@ -37,7 +37,7 @@ pub use cphd::write::write as write_cphd;
 pub use error::RunError;
 pub use execute::{
     ErrorStats, ExecuteOptions, LiveImage, PoseReport, RunProducts, execute_planned,
-    inject_phase_center_error, phase_center_error, pose_report,
+    image_acquisition, inject_phase_center_error, phase_center_error, pose_report,
 };
 pub use files::{PHASE_CENTRES_FILE, image_json, pretty, stage_outputs, write_outputs};
 pub use imaging::{

@@ -470,6 +470,9 @@ pub struct ImagingWall {
     pub thickness_m: f64,
     /// Relative permittivity ε_r (≥ 1).
     pub permittivity: f64,
+    /// Loss tangent tan δ (≥ 0; default 0): only the radiometric calibration of the
+    /// images ([`crate::apparent_rcs_m2`]) uses it.
+    pub loss_tangent: Option<f64>,
 }
 
 /// `[sensors.imu]`: start from a part class and override single values. Keys carry units:
@@ -1282,6 +1285,14 @@ impl Scene {
                         "must be a relative permittivity >= 1 (got {})",
                         w.permittivity
                     ),
+                ));
+            }
+            if let Some(t) = w.loss_tangent
+                && !(t.is_finite() && t >= 0.0)
+            {
+                return Err(self.error(
+                    "imaging.wall.loss_tangent",
+                    format!("must be finite and >= 0 (got {t})"),
                 ));
             }
             if im.free_space == Some(true) {
