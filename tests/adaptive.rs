@@ -6,7 +6,8 @@
 //! specular point moves with the view angle, 0.9-1.45 dB more coherently; a margin of two
 //! scan extensions meets 1 dB at a time ratio of 0.62); an empty scene ends after the survey
 //! with no cue; behind a wall of unknown permittivity the survey estimates it and the
-//! scans image through it; the outputs and the bad-input errors.
+//! scans image through it; the polarimetric pass tells links from spheres; the outputs and
+//! the bad-input errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -163,6 +164,88 @@ fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
     }
 }
 
+/// The field scene's arm and horns with a 2 cm sphere and a 6 mm link 40 cm apart, no
+/// absorber, polarisation `pol`, the link from `from` to `to` (m).
+fn sphere_and_link(pol: &str, from: [f64; 3], to: [f64; 3]) -> String {
+    let t = std::fs::read_to_string(repo().join("scenes/field.toml")).unwrap();
+    let head = &t[..t.find("[[objects]]").unwrap()];
+    let imaging = &t[t.find("[imaging]").unwrap()..];
+    format!(
+        "{}[[objects]]\nkind = \"sphere\"\nname = \"sphere\"\ncenter_m = [0.85, -0.20, 0.45]\nradius_m = 0.02\nmaterial = \"metal\"\n\n[[objects]]\nkind = \"link\"\nname = \"link\"\nfrom_m = {from:?}\nto_m = {to:?}\nradius_m = 0.006\nmaterial = \"metal\"\n\n{imaging}",
+        head.replace(
+            "polarisation = \"VV\"",
+            &format!("polarisation = \"{pol}\"")
+        )
+    )
+}
+
+/// `--polarimetric`: each local scan is flown again in the other co-polar channel (the R17
+/// rolls the head a quarter turn) and the HH/VV ratio of the apparent RCS tells the link
+/// from the sphere. The twin's link returns ρ = (ka)²/(1 + (ka)²) across its axis
+/// (ka = 1.005 at 8 GHz for 6 mm: ρ² = −5.97 dB), the sphere alike in both: the measured
+/// ratios are ∓5.84, ±5.82 dB and −0.05, +0.20 dB, pinned within 0.5 dB.
+#[test]
+fn polarimetric_cue_tells_links_from_spheres() {
+    let dir = tempfile::tempdir().unwrap();
+    let ka: f64 = std::f64::consts::TAU * 8e9 / 299_792_458.0 * 0.006;
+    let rho2_db = 20.0 * (ka * ka / (1.0 + ka * ka)).log10();
+    let cases = [
+        (
+            "VV",
+            [0.864, 0.20, 0.30],
+            [0.864, 0.20, 0.40],
+            "elongated-vertical",
+            rho2_db,
+        ),
+        (
+            "HH",
+            [0.864, 0.15, 0.35],
+            [0.864, 0.25, 0.35],
+            "elongated-horizontal",
+            -rho2_db,
+        ),
+    ];
+    for (pol, from, to, shape, ratio_db) in cases {
+        let scene = write(
+            dir.path(),
+            &format!("{pol}.toml"),
+            &sphere_and_link(pol, from, to),
+        );
+        let out = dir.path().join(pol);
+        ok(&twin_run(
+            &scene,
+            &out,
+            &["--adaptive", "--rig", "ideal", "--polarimetric"],
+        ));
+        let d = read_json(&out.join("decisions.json"));
+        let passes = d["decisions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x["action"] == "polarimetric-pass")
+            .count();
+        assert_eq!(passes, 2, "{d}");
+        let dets = d["detections"].as_array().unwrap();
+        assert_eq!(dets.len(), 2, "{d}");
+        for det in dets {
+            let p = &det["polarimetry"];
+            let y = det["p_W_m"][1].as_f64().unwrap();
+            let r = p["ratio_db"].as_f64().unwrap();
+            let (want_shape, want) = if y < 0.0 {
+                ("compact", 0.0)
+            } else {
+                (shape, ratio_db)
+            };
+            assert_eq!(p["shape"], want_shape, "{pol} {det}");
+            assert!(
+                (r - want).abs() < 0.5,
+                "{pol}: {r} dB, want {want} dB: {det}"
+            );
+        }
+        assert!(out.join("scan-01-hh").exists() || out.join("scan-01-vv").exists());
+    }
+}
+
 /// The CLI writes decisions.json, metrics.json and a run folder per scan; an empty scene
 /// ends after the survey.
 #[test]
@@ -212,6 +295,9 @@ fn adaptive_bad_input_exits_2() {
         vec!["--adaptive", "--goal-resolution-m", "nan"],
         vec!["--budget-s", "10"],
         vec!["--adaptive", "--rig", "replay:nowhere"],
+        vec!["--polarimetric"],
+        vec!["--wall-sampling", "medium"],
+        vec!["--adaptive", "--wall-sampling", "ground"],
     ] {
         let out = dir.path().join("out");
         let o = twin_run(&scene, &out, &args);

@@ -45,6 +45,8 @@ pub struct AdaptiveArgs {
     pub goal_resolution_m: Option<f64>,
     /// `--wall-sampling`.
     pub wall_sampling: WallSamplingArg,
+    /// `--polarimetric`.
+    pub polarimetric: bool,
 }
 
 /// The rigs an adaptive run can fly (a replay cannot: the loop decides where to scan).
@@ -139,6 +141,7 @@ pub fn run(
                     .live_image_every
                     .unwrap_or(PolicyOptions::default().live_every),
                 wall_sampling: args.wall_sampling.into(),
+                polarimetric: args.polarimetric,
                 ..PolicyOptions::default()
             },
             seed,

@@ -112,6 +112,10 @@ enum Command {
             default_value_t
         )]
         wall_sampling: adaptive::WallSamplingArg,
+        /// Fly each local scan of an adaptive run again in the other co-polar channel (HH
+        /// for VV) for the HH/VV cue of its detections: elongated metal or compact.
+        #[arg(long, requires = "adaptive")]
+        polarimetric: bool,
     },
     /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
     /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
@@ -525,6 +529,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             budget_s,
             goal_resolution_m,
             wall_sampling,
+            polarimetric,
         } => {
             for (name, v) in [
                 ("--budget-s", budget_s),
@@ -572,6 +577,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     budget_s,
                     goal_resolution_m,
                     wall_sampling,
+                    polarimetric,
                 };
                 let summary = match adaptive::run(&scene, &opts, args) {
                     Ok(s) => s,

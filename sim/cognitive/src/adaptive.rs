@@ -9,10 +9,11 @@
 //! the ideal rig, the twin and the R17.
 
 use crate::knowledge::{LocalScan, Policy, PolicyOptions, dist_yz};
+use crate::rule::polarimetric::{PolarimetricCue, PolarimetricOptions, polarimetric_cue};
 use crate::rule::wall::{WallCue, WallData, WallOptions, wall_cue};
 use crate::rule::{CfarOptions, Cue, cfar_peaks};
 use crate::skill::{ImageMeasures, measure};
-use planner::Plan;
+use planner::{Plan, Vec3};
 use rand_core::Rng;
 use serde::Serialize;
 use sim_core::polarimetry::move_between_s;
@@ -82,6 +83,8 @@ pub enum Action {
     Reimage,
     /// A scan of a patch around cues.
     LocalScan,
+    /// A local scan flown again in the other co-polar channel.
+    PolarimetricPass,
     /// A scan not flown (refused by the planner or past the budget).
     Skip,
     /// The run ends.
@@ -160,6 +163,8 @@ pub struct Detection {
     pub resolution_m: [f64; 2],
     /// Whether the resolution meets the goal.
     pub goal_met: bool,
+    /// The HH/VV cue, when the policy flies the other co-polar channel.
+    pub polarimetry: Option<PolarimetricCue>,
 }
 
 /// What a scan showed.
@@ -374,6 +379,8 @@ pub fn run_adaptive(
     };
     // Where the last scan left the arm: the end of its plan.
     let mut at = (survey.products.plan.clone(), survey.products.robot.clone());
+    // Local scans flown so far (their polarimetric passes not counted): the labels.
+    let mut local_count = 0;
     for scan in scans {
         if lp.fault.is_some() {
             break;
@@ -403,11 +410,13 @@ pub fn run_adaptive(
             continue;
         }
         lp.clock_s += transit;
-        let label = format!("scan-{:02}", locals.len() + 1);
+        let label = format!("scan-{:02}", local_count + 1);
+        local_count += 1;
         let flown = lp.fly(&label, local_scene, plan, robot, lp.clock_s, None)?;
         let cfar = cfar_options(opts.policy.pfa, &flown.scene, &flown.products.plan);
         let found = cfar_peaks(&flown.products.formed.image, &cfar);
         let outcome = confirm(&scan, &survey.cues, &found, &label, &flown.products, &lp);
+        let first_new = detections.len();
         detections.extend(outcome.detections.iter().cloned());
         let cost = lp.cost(&flown.products, transit);
         let t = lp.clock_s - transit;
@@ -435,6 +444,12 @@ pub fn run_adaptive(
             patch: Some(scan),
             ..flown
         });
+        if let (true, None, Some(first)) = (opts.policy.polarimetric, &lp.fault, locals.last())
+            && let Some(pass) =
+                lp.polarimetric_pass(first, &mut detections[first_new..], &mut at)?
+        {
+            locals.push(pass);
+        }
     }
     let reason = match (survey.cues.is_empty(), over_budget) {
         _ if lp.fault.is_some() => format!(
@@ -593,6 +608,112 @@ impl Loop<'_, '_> {
         })
     }
 
+    /// Fly `first`'s patch again in the other co-polar channel and give each of its
+    /// detections `dets` the polarimetric cue; a pass the planner refuses, or past the
+    /// budget, is a `Skip` decision and `None`. `at` follows the arm.
+    fn polarimetric_pass(
+        &mut self,
+        first: &Scan,
+        dets: &mut [Detection],
+        at: &mut (Plan, Option<RobotPlan>),
+    ) -> Result<Option<Scan>, AdaptiveError> {
+        use sim_core::Polarisation::{HH, VV};
+        let channel = first.scene.polarisation();
+        let other = match channel {
+            VV => HH,
+            HH => VV,
+            cross => {
+                self.skip(format!(
+                    "no co-polar partner for {cross:?}: no polarimetric pass"
+                ));
+                return Ok(None);
+            }
+        };
+        let scene = first.scene.channel_scene(other);
+        let (plan, robot) = match plan_scene_with(&scene, &PlanChecks { objects_lit: false }) {
+            Ok(p) => p,
+            Err(e) => {
+                self.skip(format!("the planner refused the {other:?} pass: {e}"));
+                return Ok(None);
+            }
+        };
+        let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
+            .map_err(|reason| AdaptiveError::Move { reason })?;
+        if let Some(left) = self
+            .opts
+            .policy
+            .budget_s
+            .map(|b| b - self.clock_s - transit)
+            && left < plan.observation_time_s
+        {
+            self.skip(format!(
+                "the budget leaves {left:.1} s for the {other:?} pass; it needs {:.1} s",
+                plan.observation_time_s
+            ));
+            return Ok(None);
+        }
+        self.clock_s += transit;
+        let label = format!("{}-{}", first.label, format!("{other:?}").to_lowercase());
+        let pass = self.fly(&label, scene, plan, robot, self.clock_s, None)?;
+        let err = |source| AdaptiveError::Run {
+            label: label.clone(),
+            source,
+        };
+        for d in dets.iter_mut() {
+            let p = Vec3::from(d.p_W_m);
+            let (a, b) = (
+                peak_rcs(first, &p).map_err(err)?,
+                peak_rcs(&pass, &p).map_err(err)?,
+            );
+            let (hh, vv) = if other == HH { (b, a) } else { (a, b) };
+            d.polarimetry = polarimetric_cue(hh, vv, &PolarimetricOptions::default());
+        }
+        let cost = self.cost(&pass.products, transit);
+        let t = self.clock_s - transit;
+        self.clock_s += cost.observation_s;
+        self.decide(Decision {
+            t_s: t,
+            scan: Some(label.clone()),
+            cues: Vec::new(),
+            wall: self.policy.wall.clone(),
+            action: Action::PolarimetricPass,
+            reason: format!(
+                "fly {}'s patch again in {other:?} for the HH/VV cue of its {} detection(s)",
+                first.label,
+                dets.len()
+            ),
+            plan: Some(PlanSummary::of(&pass.scene, &pass.products.plan)),
+            cost: Some(cost),
+            outcome: Some(Outcome {
+                cues_found: 0,
+                wall_found: None,
+                confirmed: Vec::new(),
+                rejected: Vec::new(),
+                detections: dets.to_vec(),
+            }),
+        });
+        *at = (pass.products.plan.clone(), pass.products.robot.clone());
+        Ok(Some(Scan {
+            patch: first.patch.clone(),
+            ..pass
+        }))
+    }
+
+    /// A `Skip` decision now, for `reason`.
+    fn skip(&mut self, reason: String) {
+        self.decide(Decision {
+            t_s: self.clock_s,
+            scan: None,
+            cues: Vec::new(),
+            wall: self.policy.wall.clone(),
+            action: Action::Skip,
+            reason,
+            plan: None,
+            cost: None,
+            outcome: None,
+        });
+    }
+
     /// The survey imaged again, through the media the policy now knows.
     fn reimage(&self, scan: Scan) -> Result<Scan, AdaptiveError> {
         let scene = self.policy.survey_scene();
@@ -626,6 +747,31 @@ impl Loop<'_, '_> {
                 .stop_reason()
                 .unwrap_or_else(|| "complete".into()),
         }
+    }
+}
+
+/// The apparent RCS (m²) of the peak nearest `p_W` (m) in `scan`'s image (the metrics'
+/// interpolated peak); 0 when there is none above the metrics' floor.
+fn peak_rcs(scan: &Scan, p_W: &Vec3) -> Result<f64, RunError> {
+    let prods = &scan.products;
+    let obj = radar_model::metrics::MetricObject {
+        name: "detection".into(),
+        reference: radar_model::Reference::Point(*p_W),
+    };
+    let m = sim_core::image_metrics(
+        &prods.formed,
+        &[obj],
+        &sim_core::metrics_config(&prods.plan),
+    )?;
+    match m
+        .objects
+        .first()
+        .and_then(|o| Some((o.peak_m?, o.peak_value?)))
+    {
+        Some((at, v)) => {
+            sim_core::apparent_rcs_m2(&scan.scene, &prods.plan, &prods.acq, &at.into(), v)
+        }
+        None => Ok(0.0),
     }
 }
 
@@ -696,6 +842,7 @@ fn confirm(
             snr_db: c.evidence.snr_db,
             resolution_m: res,
             goal_met: goal.is_none_or(|g| res[0].max(res[1]) <= g * (1.0 + 1e-9)),
+            polarimetry: None,
         })
         .collect();
     Outcome {

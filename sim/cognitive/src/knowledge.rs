@@ -25,6 +25,10 @@
 //!    CFAR cues are taken, and every local scan is imaged through it; its sampling follows
 //!    [`WallSampling`].
 //!
+//! 6. **Polarimetry** (`polarimetric`): each local scan is flown again in the other
+//!    co-polar channel, the head rolled a quarter turn, and each detection gets the HH/VV
+//!    cue ([`crate::rule::polarimetric`]): elongated metal or a compact object.
+//!
 //! `[acquisition] permittivity` (an estimate the operator gives) tightens every sampling
 //! rule through λ_min, as in the paper.
 
@@ -72,6 +76,9 @@ pub struct PolicyOptions {
     pub live_every: usize,
     /// How local scans behind a wall cue are sampled.
     pub wall_sampling: WallSampling,
+    /// Fly each local scan again in the other co-polar channel (HH for VV, VV for HH) for
+    /// the polarimetric cue of its detections ([`crate::rule::polarimetric`]).
+    pub polarimetric: bool,
 }
 
 impl Default for PolicyOptions {
@@ -85,6 +92,7 @@ impl Default for PolicyOptions {
             aperture_margin: 1.5,
             live_every: 200,
             wall_sampling: WallSampling::Air,
+            polarimetric: false,
         }
     }
 }

@@ -3,8 +3,8 @@
 //!
 //! - [`skill`]: the running image of a scan, range profiles, cheap measures on them;
 //! - [`rule`]: detectors that turn an image into cues with positions and confidence
-//!   (CFAR peaks), and the scan's mean echo into a wall cue (depth, permittivity,
-//!   thickness, loss);
+//!   (CFAR peaks), the scan's mean echo into a wall cue (depth, permittivity,
+//!   thickness, loss), two co-polar images into a polarimetric cue (HH/VV);
 //! - [`knowledge`]: the policy that turns cues into the next plan (a coarse survey, then a
 //!   local scan per patch of cues, within a time budget and toward a resolution goal);
 //! - [`adaptive`]: the loop that flies the plans on rigs the caller builds and records
@@ -24,5 +24,6 @@ pub use adaptive::{
     NoObserver, ObjectResult, Observer, RigFactory, Scan, final_objects, run_adaptive,
 };
 pub use knowledge::{LocalScan, Policy, PolicyOptions, WallSampling};
+pub use rule::polarimetric::{PolarimetricCue, PolarimetricOptions, Shape, polarimetric_cue};
 pub use rule::wall::{WallCue, WallOptions, wall_cue};
 pub use rule::{CfarOptions, Cue, CueKind, cfar_peaks};

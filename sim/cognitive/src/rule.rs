@@ -19,6 +19,7 @@
 //! local maximum (in its 3ⁿ neighbourhood) above the threshold; detections closer than a
 //! resolution cell are one cue, the strongest.
 
+pub mod polarimetric;
 pub mod wall;
 
 use radar_model::Image;
