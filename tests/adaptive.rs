@@ -1,13 +1,11 @@
 //! Pins the cognitive loop end to end: on `scenes/field.toml` (four objects in an area
-//! larger than the suitcase) `twin run --adaptive` finds every object the full fine scan's
-//! image shows above the same CFAR threshold, with peaks within 5 mm of the full scan's, in
-//! at most half its observation time (issue 14's goals), and apparent RCS within 1.5 dB (the
-//! issue asks 1 dB: the local scans' narrower angular span focuses the spheres, whose
-//! specular point moves with the view angle, 0.9-1.45 dB more coherently; a margin of two
-//! scan extensions meets 1 dB at a time ratio of 0.62); an empty scene ends after the survey
-//! with no cue; behind a wall of unknown permittivity the survey estimates it and the
-//! scans image through it; the polarimetric pass tells links from spheres; the outputs and
-//! the bad-input errors.
+//! larger than the suitcase, physics twin) and on three scenes generated from a seed (three
+//! spheres at uniform places, ideal rig), `twin run --adaptive` finds every object the full
+//! fine scan's image shows above the same CFAR threshold, with peaks within 5 mm and
+//! apparent RCS within 1 dB of the full scan's, in at most half its observation time (issue
+//! 14's goals); an empty scene ends after the survey with no cue; behind a wall of unknown
+//! permittivity the survey estimates it and the scans image through it; the polarimetric
+//! pass tells links from spheres; the outputs and the bad-input errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -19,27 +17,45 @@ use sim_cognitive::{
 use sim_core::{NoProgress, Scene, apparent_rcs_m2};
 use sim_physics::{RigKind, SimOptions, build_rig, execute};
 
-/// The full fine scan and the adaptive run of the field scene on the physics twin.
-#[test]
-fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
-    let scene = Scene::load(&repo().join("scenes/field.toml")).unwrap();
-    let full = execute(&scene, &SimOptions::default()).unwrap();
+/// The full fine scan and the adaptive run of one scene on one rig, compared: the objects
+/// the full scan's image shows above the adaptive run's CFAR threshold (same Pfa, a cue
+/// within a resolution cell of the object's peak), and for each the adaptive run's peak
+/// distance to the full scan's (m) and apparent RCS against it (dB).
+struct Comparison {
+    ratio: f64,
+    found: usize,
+    /// (name, distance m, RCS dB)
+    objects: Vec<(String, f64, f64)>,
+    run: sim_cognitive::AdaptiveRun,
+}
+
+fn compare(scene: &Scene, kind: RigKind) -> Comparison {
+    compare_with(scene, kind, PolicyOptions::default())
+}
+
+fn compare_with(scene: &Scene, kind: RigKind, policy: PolicyOptions) -> Comparison {
+    let full = execute(
+        scene,
+        &SimOptions {
+            rig: kind,
+            ..SimOptions::default()
+        },
+    )
+    .unwrap();
     let mut rigs = |s: &Scene, p: &planner::Plan, r: Option<&sim_core::RobotPlan>, seed| {
-        build_rig(RigKind::Twin, s, p, r, seed, None)
+        build_rig(kind, s, p, r, seed, None)
     };
     let run = run_adaptive(
-        &scene,
+        scene,
         &mut rigs,
         &AdaptiveOptions {
-            policy: PolicyOptions::default(),
+            policy,
             seed: scene.seed(),
             progress: &NoProgress,
         },
         &mut NoObserver,
     )
     .unwrap();
-    // What the full scan finds: its objects with a CFAR cue (same Pfa) within a
-    // resolution cell of their peak.
     let res = full.plan.cross_range_resolution_m[0];
     let cues = sim_cognitive::cfar_peaks(
         &full.formed.image,
@@ -61,52 +77,116 @@ fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
             })
         })
         .collect();
-    // The three spheres stand out; the horizontal link under VV is 5.5 dB weaker and
-    // below the 1e-6 threshold over the absorber's clutter in both images.
-    assert!(found.len() >= 3, "{}", found.len());
-    // The absorber behind the objects is one face past the gate: no wall.
-    assert!(
-        run.survey_free_space.is_none(),
-        "a wall cue on the field scene"
-    );
     let finals = final_objects(&run).unwrap();
     let ratio = run.decisions.observation_time_s / full.plan.observation_time_s;
     eprintln!(
-        "field: full {:.1} s, adaptive {:.1} s (ratio {ratio:.3}), {} scans",
+        "{}: full {:.1} s, adaptive {:.1} s (ratio {ratio:.3}), {} scans",
+        scene.spec.name,
         full.plan.observation_time_s,
         run.decisions.observation_time_s,
         run.locals.len() + 1
     );
-    let mut bad = Vec::new();
-    for o in &found {
-        let a = finals
-            .iter()
-            .find(|f| f.name == o.name)
-            .unwrap_or_else(|| panic!("{} not imaged by the adaptive run", o.name));
-        let (p, q) = (o.peak_m.unwrap(), a.peak_m.unwrap());
-        let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
-        let full_rcs = apparent_rcs_m2(
-            &scene,
-            &full.plan,
-            &full.acq,
-            &p.into(),
-            o.peak_value.unwrap(),
-        )
-        .unwrap();
-        let db = 10.0 * (a.apparent_rcs_m2.unwrap() / full_rcs).log10();
-        eprintln!(
-            "  {}: peak {:.2} mm from the full scan's, apparent RCS {:+.2} dB ({:.3e} m² full)",
-            o.name,
-            1e3 * d,
-            db,
-            full_rcs
-        );
-        if d > 5e-3 || db.abs() > 1.5 {
-            bad.push(format!("{}: {d} m, {db} dB", o.name));
+    let objects = found
+        .iter()
+        .map(|o| {
+            let Some(a) = finals.iter().find(|f| f.name == o.name) else {
+                eprintln!("  {}: not imaged by the adaptive run", o.name);
+                return (o.name.clone(), f64::INFINITY, f64::INFINITY);
+            };
+            let (p, q) = (o.peak_m.unwrap(), a.peak_m.unwrap());
+            let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+            let full_rcs =
+                apparent_rcs_m2(scene, &full.plan, &full.acq, &p.into(), o.peak_value.unwrap())
+                    .unwrap();
+            let db = 10.0 * (a.apparent_rcs_m2.unwrap() / full_rcs).log10();
+            eprintln!(
+                "  {}: peak {:.2} mm from the full scan's, apparent RCS {db:+.2} dB ({full_rcs:.3e} m² full)",
+                o.name,
+                1e3 * d
+            );
+            (o.name.clone(), d, db)
+        })
+        .collect();
+    Comparison {
+        ratio,
+        found: found.len(),
+        objects,
+        run,
+    }
+}
+
+/// Issue 14's goals: every object found, peaks within 5 mm, apparent RCS within 1 dB,
+/// ratio at most 0.5.
+fn check(c: &Comparison) {
+    let bad: Vec<_> = c
+        .objects
+        .iter()
+        .filter(|(_, d, db)| *d > 5e-3 || db.abs() > 1.0)
+        .collect();
+    assert!(bad.is_empty(), "{bad:?}");
+    assert!(c.ratio <= 0.5, "{}", c.ratio);
+}
+
+/// The field scene on the physics twin.
+#[test]
+fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
+    let scene = Scene::load(&repo().join("scenes/field.toml")).unwrap();
+    let c = compare(&scene, RigKind::Twin);
+    // The three spheres stand out; the horizontal link under VV is 5.5 dB weaker and
+    // below the 1e-6 threshold over the absorber's clutter in both images.
+    assert!(c.found >= 3, "{}", c.found);
+    // The absorber behind the objects is one face past the gate: no wall.
+    assert!(
+        c.run.survey_free_space.is_none(),
+        "a wall cue on the field scene"
+    );
+    check(&c);
+}
+
+/// Generated scene `k` (see [`adaptive_runs_on_generated_scenes`]) and its spheres
+/// [y, z, radius] (m).
+fn generated_scene(k: u64) -> (Scene, Vec<[f64; 3]>) {
+    let text = std::fs::read_to_string(repo().join("scenes/field.toml")).unwrap();
+    let head = &text[..text.find("[[objects]]\nkind = \"sphere\"").unwrap()];
+    let imaging = &text[text.find("[imaging]").unwrap()..];
+    let mut rng = sim_core::named_rng(7, "generated-scene", k);
+    let mut u = || (rand_core::Rng::next_u64(&mut rng) >> 11) as f64 / (1u64 << 53) as f64;
+    let mut spheres: Vec<[f64; 3]> = Vec::new();
+    while spheres.len() < 3 {
+        let (y, z, r) = (-0.27 + 0.54 * u(), 0.27 + 0.26 * u(), 0.015 + 0.01 * u());
+        if spheres.iter().all(|s| (s[0] - y).hypot(s[1] - z) >= 0.12) {
+            spheres.push([y, z, r]);
         }
     }
-    assert!(bad.is_empty(), "{bad:?}");
-    assert!(ratio <= 0.5, "{ratio}");
+    let objects: String = spheres
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            format!(
+                "[[objects]]\nkind = \"sphere\"\nname = \"s{i}\"\ncenter_m = [0.85, {}, {}]\nradius_m = {}\nmaterial = \"metal\"\n\n",
+                s[0], s[1], s[2]
+            )
+        })
+        .collect();
+    let t = format!(
+        "{}{objects}{imaging}",
+        head.replace("name = \"field\"", &format!("name = \"generated{k}\""))
+    );
+    let scene = Scene::parse(std::path::Path::new(&format!("generated{k}.toml")), &t).unwrap();
+    (scene, spheres)
+}
+
+/// Scenes generated from a seed: the field scene's arm, horns and absorber with three
+/// metal spheres (radius 1.5-2.5 cm) at uniform places in its 0.6 x 0.32 m target area
+/// (3 cm inside its edges, at least 12 cm apart), on the ideal rig.
+#[test]
+fn adaptive_runs_on_generated_scenes() {
+    for k in 0..3u64 {
+        let (scene, spheres) = generated_scene(k);
+        let c = compare(&scene, RigKind::Ideal);
+        assert!(c.found >= 1, "generated{k}: {spheres:?}");
+        check(&c);
+    }
 }
 
 /// Behind a wall of unknown permittivity (`scenes/through_wall.toml`, ε_r = 4, 6 cm, on the
@@ -116,7 +196,7 @@ fn adaptive_run_matches_the_full_fine_scan_in_half_the_time() {
 /// free-space image's range defocus alone costs it (a Hann range response (√ε − 1) d =
 /// 6 cm off its peak is −3.79 dB; the angular spread of the excess path adds more,
 /// 4.6 dB measured); the two spheres' patches share one local scan, which images both
-/// within a quarter of its 5 mm voxel.
+/// within a quarter of its 5 mm voxel (0.4 mm measured; 2.5 mm in the combined image).
 #[test]
 fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
     let scene = Scene::load(&repo().join("scenes/through_wall.toml")).unwrap();
@@ -155,12 +235,29 @@ fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
         assert!(gain_db > 3.79, "{}: {gain_db} dB", a.name);
     }
     assert_eq!(run.locals.len(), 1, "{:?}", run.decisions.decisions);
+    let local = &run.locals[0].products.metrics.objects;
+    assert_eq!(local.len(), 2, "{local:?}");
+    for o in local {
+        let e = o.position_error_m.unwrap();
+        eprintln!(
+            "{}: {:.2} mm from the truth in the local image",
+            o.name,
+            1e3 * e
+        );
+        assert!(e < 1.25e-3, "{o:?}");
+    }
+    // The combined image (the survey's sliding-mode pulses, 41 mm apart, and the local
+    // scan's) within the issue's 5 mm.
     let finals = final_objects(&run).unwrap();
     assert_eq!(finals.len(), 2, "{finals:?}");
     for f in &finals {
         let e = f.position_error_m.unwrap();
-        eprintln!("{}: {:.2} mm from the truth", f.name, 1e3 * e);
-        assert!(e < 1.25e-3, "{f:?}");
+        eprintln!(
+            "{}: {:.2} mm from the truth in the combined image",
+            f.name,
+            1e3 * e
+        );
+        assert!(e < 5e-3, "{f:?}");
     }
 }
 

@@ -77,6 +77,9 @@ struct AdaptiveMetrics<'a> {
 #[derive(Debug, Clone, Serialize)]
 struct ImageMetrics<'a> {
     scan: &'a str,
+    /// True when the metrics are of the scan's combined image (the survey's pulses and
+    /// its own: `<scan>-combined/`).
+    combined: bool,
     metrics: &'a radar_model::metrics::Metrics,
 }
 
@@ -164,10 +167,18 @@ pub fn run(
         .chain(&run.survey_free_space)
         .chain(&run.locals);
     for scan in scans {
-        let sub = Staging::new(&staging.path(&scan.label)).map_err(RunError::from)?;
-        stage_outputs(&scan.products, &sub)?;
-        sim_viz::stage_pngs(&scan.scene, &scan.products, &sub)?;
-        sub.commit().map_err(RunError::from)?;
+        let combined = scan
+            .combined
+            .iter()
+            .map(|c| (format!("{}-combined", scan.label), c));
+        for (label, products) in
+            std::iter::once((scan.label.clone(), &scan.products)).chain(combined)
+        {
+            let sub = Staging::new(&staging.path(&label)).map_err(RunError::from)?;
+            stage_outputs(products, &sub)?;
+            sim_viz::stage_pngs(&scan.scene, products, &sub)?;
+            sub.commit().map_err(RunError::from)?;
+        }
     }
     staging
         .write_text(DECISIONS_JSON, &pretty(&run.decisions))
@@ -179,7 +190,8 @@ pub fn run(
             .iter()
             .map(|s| ImageMetrics {
                 scan: &s.label,
-                metrics: &s.products.metrics,
+                combined: s.combined.is_some(),
+                metrics: &s.combined.as_ref().unwrap_or(&s.products).metrics,
             })
             .collect(),
         objects: sim_cognitive::final_objects(&run)?,

@@ -252,6 +252,12 @@ pub struct Scan {
     pub cues: Vec<Cue>,
     /// The patch of a local scan (`None` for the survey).
     pub patch: Option<LocalScan>,
+    /// A local scan's patch imaged from the survey's pulses and this scan's together
+    /// (label "scan-NN-combined"): backprojection is a sum over pulses, so this is what
+    /// the run knows of the patch; the survey adds the wide angles the local aperture
+    /// leaves out, the local scan the dense sampling and the signal. The detections'
+    /// final images. `None` for the survey and the polarimetric passes.
+    pub combined: Option<RunProducts>,
 }
 
 /// The run.
@@ -439,9 +445,11 @@ pub fn run_adaptive(
             outcome: Some(outcome),
         });
         at = (flown.products.plan.clone(), flown.products.robot.clone());
+        let combined = lp.combine(&survey, &flown)?;
         locals.push(Scan {
             cues: found,
             patch: Some(scan),
+            combined: Some(combined),
             ..flown
         });
         if let (true, None, Some(first)) = (opts.policy.polarimetric, &lp.fault, locals.last())
@@ -605,6 +613,7 @@ impl Loop<'_, '_> {
             products,
             cues: Vec::new(),
             patch: None,
+            combined: None,
         })
     }
 
@@ -697,6 +706,32 @@ impl Loop<'_, '_> {
             patch: first.patch.clone(),
             ..pass
         }))
+    }
+
+    /// `local`'s patch imaged from the survey's pulses and its own ([`Scan::combined`]).
+    fn combine(&self, survey: &Scan, local: &Scan) -> Result<RunProducts, AdaptiveError> {
+        let (s, l) = (&survey.products, &local.products);
+        let acq = sim_core::Acquisition {
+            rig: l.acq.rig.clone(),
+            waveform: l.acq.waveform,
+            pulses: s.acq.pulses.iter().chain(&l.acq.pulses).cloned().collect(),
+            truth: None,
+            telemetry: None,
+            ending: l.acq.ending.clone(),
+        };
+        let plan = l.plan.clone();
+        image_acquisition(
+            &local.scene,
+            plan,
+            l.robot.clone(),
+            acq,
+            l.seed,
+            self.opts.progress,
+        )
+        .map_err(|source| AdaptiveError::Run {
+            label: format!("{}-combined", local.label),
+            source,
+        })
     }
 
     /// A `Skip` decision now, for `reason`.
@@ -873,8 +908,9 @@ pub struct ObjectResult {
     pub apparent_rcs_m2: Option<f64>,
 }
 
-/// Each metric object of the scene in the first local image whose patch holds its
-/// reference, with its metrics there and the apparent RCS of its peak.
+/// Each metric object of the scene in the first local scan whose patch holds its
+/// reference, with its metrics in that scan's combined image ([`Scan::combined`]) and the
+/// apparent RCS of its peak there.
 pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
     let mut out = Vec::new();
     let Some(first) = run.locals.first() else {
@@ -885,20 +921,15 @@ pub fn final_objects(run: &AdaptiveRun) -> Result<Vec<ObjectResult>, RunError> {
         let Some(scan) = run.locals.iter().find(holds) else {
             continue;
         };
-        let Some(m) = scan
-            .products
-            .metrics
-            .objects
-            .iter()
-            .find(|m| m.name == name)
-        else {
+        let products = scan.combined.as_ref().unwrap_or(&scan.products);
+        let Some(m) = products.metrics.objects.iter().find(|m| m.name == name) else {
             continue;
         };
         let rcs = match (m.peak_m, m.peak_value) {
             (Some(at), Some(v)) => Some(sim_core::apparent_rcs_m2(
                 &scan.scene,
-                &scan.products.plan,
-                &scan.products.acq,
+                &products.plan,
+                &products.acq,
                 &at.into(),
                 v,
             )?),

@@ -4,7 +4,9 @@
 //!    rule for what the horns light within `coarse_floor_db` of boresight
 //!    ([`planner::rules::beam_nyquist_spacing_m`]: alias-free for every object brighter
 //!    than that below its own peak, whatever the area's extent), imaged on a coarse voxel
-//!    of half the beam-limited resolution (a peak between voxels loses at most ~1 dB).
+//!    of half the beam-limited resolution (a peak between voxels loses at most ~1 dB),
+//!    the scan's mean echo removed first (`[imaging] background = "mean"`: planes parallel
+//!    to the aperture vanish, objects stay).
 //! 2. **Look closer.** The survey's CFAR cues, merged into patches (cues closer than a
 //!    patch), each get a local scan: a patch of the cues' extent plus half a survey voxel on
 //!    each side, its aperture the patch plus `aperture_margin` scan extensions per side,
@@ -35,7 +37,7 @@
 use planner::Vec3;
 use planner::rules;
 use serde::Serialize;
-use sim_core::{Algorithm, ImagingWall, Mode, Scene};
+use sim_core::{Algorithm, Background, ImagingWall, Mode, Scene};
 
 use crate::rule::Cue;
 use crate::rule::wall::WallCue;
@@ -87,7 +89,7 @@ impl Default for PolicyOptions {
             budget_s: None,
             goal_resolution_m: None,
             pfa: 1e-6,
-            coarse_floor_db: 20.0,
+            coarse_floor_db: 18.0,
             fine_floor_db: 30.0,
             aperture_margin: 1.5,
             live_every: 200,
@@ -181,12 +183,15 @@ impl Policy {
         0.5 * self.stripmap_resolution_m()
     }
 
-    /// The survey: the scene with the coarse sampling and voxel, one image slice, the media
-    /// as known.
+    /// The survey: the scene with the coarse sampling and voxel, one image slice, the
+    /// scan's mean echo removed before imaging (planes parallel to the aperture, such as
+    /// an absorber wall behind the objects, would otherwise spread a sheet of clutter over
+    /// the image that hides weak objects from the CFAR), the media as known.
     pub fn survey_scene(&self) -> Scene {
         let mut s = self.scene.clone();
         s.spec.acquisition.spacing_floor_db = Some(self.opts.coarse_floor_db);
         single_slice(&mut s, Some(self.coarse_voxel_m()));
+        s.spec.imaging.background = Some(Background::Mean);
         self.apply_media(&mut s);
         s
     }

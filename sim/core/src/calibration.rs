@@ -66,7 +66,7 @@ fn imaging_walls(scene: &Scene) -> Vec<radar_model::Wall> {
 /// `σ = (|I(p_W)| / |I₁(p_W)|)²`, where `I₁` is the image at `p_W` of an isotropic 1 m²
 /// point target there (behind the scene's walls), synthesised noise-free by the scene's
 /// echo model at every measured pulse pose of `acq` and imaged the way the scene images
-/// (window, oversample, wall). This calibrates images radiometrically: it does not depend
+/// (window, oversample, wall, background removal). This calibrates images radiometrically: it does not depend
 /// on how densely or how far the aperture was sampled, so scans sampled differently
 /// compare (a sphere of radius a tends to π a² in the optical limit). `value` is
 /// `|I(p_W)|`. A reference that images to zero (no pulse sees `p_W`) gives 0.
@@ -87,7 +87,13 @@ pub fn apparent_rcs_m2(
         }],
         walls: imaging_walls(scene),
     };
-    let echoes = reference_echoes(scene, plan, acq, reference)?;
+    let mut echoes = reference_echoes(scene, plan, acq, reference)?;
+    if scene.spec.imaging.background == Some(crate::scene::Background::Mean) {
+        let mean = mean_echo(echoes.iter().map(Vec::as_slice));
+        for e in &mut echoes {
+            *e = crate::imaging::subtract(e, &mean);
+        }
+    }
     let pulses: Vec<BackprojectionPulse<'_>> = acq
         .pulses
         .iter()

@@ -380,6 +380,14 @@ pub fn form_scene_image(
 ) -> Result<FormedImage, RunError> {
     let im = &scene.spec.imaging;
     let slab = imaging_slab(scene);
+    let cleaned;
+    let acq = match im.background {
+        Some(crate::scene::Background::Mean) => {
+            cleaned = without_mean(acq);
+            &cleaned
+        }
+        _ => acq,
+    };
     match im.algorithm {
         Algorithm::Backprojection => Ok(form_image(
             acq,
@@ -391,6 +399,42 @@ pub fn form_scene_image(
         )?),
         Algorithm::Rma => form_image_rma(acq, plan, im.window, grid, slab.as_ref()),
     }
+}
+
+/// The echoes less their mean over the pulses (`[imaging] background = "mean"`), with the
+/// pulses' poses; no truth or telemetry (imaging reads neither).
+fn without_mean(acq: &Acquisition) -> Acquisition {
+    let mean = crate::calibration::mean_echo(acq.pulses.iter().map(|p| p.echo.as_slice()));
+    let pulses = acq
+        .pulses
+        .iter()
+        .map(|p| crate::rig::PulseRecord {
+            echo: subtract(&p.echo, &mean),
+            ..p.clone()
+        })
+        .collect();
+    Acquisition {
+        rig: acq.rig.clone(),
+        waveform: acq.waveform,
+        pulses,
+        truth: None,
+        telemetry: None,
+        ending: acq.ending.clone(),
+    }
+}
+
+/// `echo − mean`, sample by sample.
+pub(crate) fn subtract(
+    echo: &[radar_model::Complex32],
+    mean: &[radar_model::Complex64],
+) -> Vec<radar_model::Complex32> {
+    echo.iter()
+        .zip(
+            mean.iter()
+                .chain(std::iter::repeat(&radar_model::Complex64::new(0.0, 0.0))),
+        )
+        .map(|(z, m)| radar_model::Complex32::new(z.re - m.re as f32, z.im - m.im as f32))
+        .collect()
 }
 
 /// Image metrics of a formed image, from its complex values.

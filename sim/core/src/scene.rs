@@ -458,6 +458,24 @@ pub struct ImagingSection {
     pub wall: Option<ImagingWall>,
     /// Image as if in free space, ignoring the scene's walls (default false).
     pub free_space: Option<bool>,
+    /// Background removal before imaging (default "none").
+    pub background: Option<Background>,
+}
+
+/// `[imaging] background`: what is removed from the echoes before imaging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Background {
+    /// Nothing.
+    None,
+    /// The scan's mean echo, subtracted from every pulse (ground-penetrating radar's
+    /// background removal): a plane parallel to the aperture (an absorber wall, a wall's
+    /// face, a table top seen from above) returns the same echo at every pulse of a scan
+    /// that keeps the head's orientation and vanishes; an object's echo changes range and
+    /// phase from pulse to pulse and keeps all but its own mean (about 1/N of it for N
+    /// pulses that see it). The running image (`--live-image-every`) stays raw: the mean is
+    /// known only at the end.
+    Mean,
 }
 
 /// `[imaging.wall]`: a dielectric slab normal to world x that the imager refracts through.
