@@ -229,7 +229,10 @@ fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
         .as_ref()
         .expect("the free-space survey");
     let through = &run.survey.products.metrics.objects;
+    assert_eq!(free.products.metrics.objects.len(), 2);
+    assert_eq!(through.len(), 2);
     for (a, b) in free.products.metrics.objects.iter().zip(through) {
+        assert_eq!(a.name, b.name);
         let gain_db = 20.0 * (b.peak_value.unwrap() / a.peak_value.unwrap()).log10();
         eprintln!("{}: through the estimated wall {gain_db:+.2} dB", a.name);
         assert!(gain_db > 3.79, "{}: {gain_db} dB", a.name);

@@ -114,7 +114,7 @@
 //! Noise: circular complex Gaussian per sample with `E|n|² = σ_n²` ([`NoiseSpec`]).
 
 use crate::antenna::{Antenna, HornPattern};
-use crate::media::{Dielectric, PlanePolarisation, SlabPath, slab};
+use crate::media::{Dielectric, SlabPath, slab_copolar};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
@@ -269,13 +269,7 @@ impl Reflection {
                 let one = Complex64::new(1.0, 0.0);
                 gamma * (one - e) / (one - gamma * gamma * e)
             }
-            Reflection::WallFace { material, d, theta } => {
-                // In the radar's fixed frame the TM coefficient of this convention changes
-                // sign (at normal incidence r_TM = −r_TE): co-polar R = (R_TE − R_TM)/2.
-                let (r_te, _) = slab(&material, d, f, theta, PlanePolarisation::Te);
-                let (r_tm, _) = slab(&material, d, f, theta, PlanePolarisation::Tm);
-                0.5 * (r_te - r_tm)
-            }
+            Reflection::WallFace { material, d, theta } => slab_copolar(&material, d, f, theta),
             Reflection::SphereSpecular { a } => {
                 let ka = sphere_ka(a, f);
                 if ka >= SPHERE_RAY_MIN_KA {

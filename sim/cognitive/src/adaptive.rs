@@ -178,7 +178,8 @@ pub struct Outcome {
     pub confirmed: Vec<usize>,
     /// Survey cues it found nothing at.
     pub rejected: Vec<usize>,
-    /// The detections it located.
+    /// The detections it located (a local scan's carry their polarimetric cue in the
+    /// decision of the pass that measured it, and in `decisions.json`'s `detections`).
     pub detections: Vec<Detection>,
 }
 
@@ -675,7 +676,19 @@ impl Loop<'_, '_> {
                 peak_rcs(&pass, &p).map_err(err)?,
             );
             let (hh, vv) = if other == HH { (b, a) } else { (a, b) };
-            d.polarimetry = polarimetric_cue(hh, vv, &PolarimetricOptions::default());
+            d.polarimetry = match (hh.1, vv.1) {
+                (false, false) => None,
+                _ => polarimetric_cue(hh.0, vv.0, &PolarimetricOptions::default()).map(|c| {
+                    PolarimetricCue {
+                        floor_in: match (hh.1, vv.1) {
+                            (false, _) => Some("HH".into()),
+                            (_, false) => Some("VV".into()),
+                            _ => None,
+                        },
+                        ..c
+                    }
+                }),
+            };
         }
         let cost = self.cost(&pass.products, transit);
         let t = self.clock_s - transit;
@@ -785,33 +798,37 @@ impl Loop<'_, '_> {
     }
 }
 
-/// The apparent RCS (m²) of the peak nearest `p_W` (m) in `scan`'s image (the metrics'
-/// interpolated peak); 0 when there is none above the metrics' floor.
-fn peak_rcs(scan: &Scan, p_W: &Vec3) -> Result<f64, RunError> {
+/// The apparent RCS (m²) of `scan`'s image at `p_W` (m): of the metrics' interpolated peak
+/// nearest it when that lies within a resolution cell of it (`true`), else of the image's
+/// floor there (the metrics' floor below the image's maximum: an upper bound on what is
+/// there, `false`).
+fn peak_rcs(scan: &Scan, p_W: &Vec3) -> Result<(f64, bool), RunError> {
     let prods = &scan.products;
+    let cfg = sim_core::metrics_config(&prods.plan);
     let obj = radar_model::metrics::MetricObject {
         name: "detection".into(),
         reference: radar_model::Reference::Point(*p_W),
     };
-    let m = sim_core::image_metrics(
-        &prods.formed,
-        &[obj],
-        &sim_core::metrics_config(&prods.plan),
-    )?;
+    let m = sim_core::image_metrics(&prods.formed, &[obj], &cfg)?;
+    let res = prods.plan.cross_range_resolution_m;
+    let near = |at: &[f64; 3]| (Vec3::from(*at) - p_W).norm() <= res[0].max(res[1]);
+    let rcs =
+        |at: &Vec3, v: f64| sim_core::apparent_rcs_m2(&scan.scene, &prods.plan, &prods.acq, at, v);
     match m
         .objects
         .first()
         .and_then(|o| Some((o.peak_m?, o.peak_value?)))
     {
-        Some((at, v)) => {
-            sim_core::apparent_rcs_m2(&scan.scene, &prods.plan, &prods.acq, &at.into(), v)
+        Some((at, v)) if near(&at) => Ok((rcs(&at.into(), v)?, true)),
+        _ => {
+            let floor = m.max_value * 10f64.powf(cfg.floor_db / 20.0);
+            Ok((rcs(p_W, floor)?, false))
         }
-        None => Ok(0.0),
     }
 }
 
 /// The rule layer's wall cue on a scan's mean echo, the gate ending two range cells in
-/// front of the target's depth (where the objects begin).
+/// front of the depth its image is formed at (the objects' faces).
 fn survey_wall(scan: &Scan) -> Result<Option<WallCue>, RunError> {
     let (acq, plan) = (&scan.products.acq, &scan.products.plan);
     if acq.pulses.len() < 2 {
@@ -829,13 +846,25 @@ fn survey_wall(scan: &Scan) -> Result<Option<WallCue>, RunError> {
             .map(|r| (r.p_WTx - r.p_WRx).norm())
             .sum::<f64>()
             / k,
-        gate_end_x_m: scan.scene.spec.target.center_m[0] - 2.0 * plan.range_resolution_m,
+        gate_end_x_m: image_depth_m(&scan.scene) - 2.0 * plan.range_resolution_m,
     };
     wall_cue(
         &data,
         &mut |x| sim_core::mirror_echo(&scan.scene, plan, acq, x),
         &WallOptions::default(),
     )
+}
+
+/// The nearest depth `scene` images at (m, world x): the target's x plus its most negative
+/// slice offset (never past the target's x), or the near face of its volume.
+fn image_depth_m(scene: &Scene) -> f64 {
+    let im = &scene.spec.imaging;
+    let x = scene.spec.target.center_m[0];
+    match (&im.volume, &im.slice_offsets_m) {
+        (Some(v), _) => v.center_m.map_or(x, |c| c[0]) - 0.5 * v.size_m[0],
+        (None, Some(o)) => x + o.iter().copied().fold(0.0, f64::min),
+        (None, None) => x,
+    }
 }
 
 /// The rule layer's CFAR settings for the images of `plan` of `scene`: the guard and the

@@ -4,8 +4,9 @@
 //! in physical units (m², reflection coefficients) whatever the sampling, range and horns.
 //! On hardware the same references are measured (a calibration sphere, a metal plate).
 
+use crate::background::{mean_echo, subtract};
 use crate::error::RunError;
-use crate::imaging::imaging_slab;
+use crate::imaging::{imaging_slab, imaging_walls};
 use crate::rig::Acquisition;
 use crate::scene::Scene;
 use planner::{Plan, Vec3};
@@ -39,29 +40,6 @@ fn reference_echoes(
     Ok(echoes)
 }
 
-/// The walls as the imager assumes them: the slab of `[imaging.wall]` (laterally
-/// unbounded; it only refracts, its face echo lies ranges away from any point the
-/// calibration is asked about), none with `[imaging] free_space`, else the scene's.
-fn imaging_walls(scene: &Scene) -> Vec<radar_model::Wall> {
-    let im = &scene.spec.imaging;
-    match (im.wall, im.free_space) {
-        (Some(w), _) => vec![radar_model::Wall {
-            name: "imaging wall".into(),
-            x_front_m: w.x_front_m,
-            thickness_m: w.thickness_m,
-            center_yz_m: [0.0, 0.0],
-            size_yz_m: [f64::INFINITY, f64::INFINITY],
-            material: radar_model::media::Dielectric {
-                permittivity: w.permittivity,
-                loss_tangent: w.loss_tangent.unwrap_or(0.0),
-            },
-            reflects: false,
-        }],
-        (None, Some(true)) => Vec::new(),
-        _ => scene.walls(),
-    }
-}
-
 /// The apparent radar cross-section (m²) of the image's response at `p_W` (m, world):
 /// `σ = (|I(p_W)| / |I₁(p_W)|)²`, where `I₁` is the image at `p_W` of an isotropic 1 m²
 /// point target there (behind the scene's walls), synthesised noise-free by the scene's
@@ -91,7 +69,7 @@ pub fn apparent_rcs_m2(
     if scene.spec.imaging.background == Some(crate::scene::Background::Mean) {
         let mean = mean_echo(echoes.iter().map(Vec::as_slice));
         for e in &mut echoes {
-            *e = crate::imaging::subtract(e, &mean);
+            *e = subtract(e, &mean);
         }
     }
     let pulses: Vec<BackprojectionPulse<'_>> = acq
@@ -155,22 +133,4 @@ pub fn mirror_echo(
         .into_iter()
         .map(|z| -z)
         .collect())
-}
-
-/// The mean of echoes, per sample, summed in order (samples a shorter echo lacks count
-/// as 0).
-pub fn mean_echo<'a>(echoes: impl IntoIterator<Item = &'a [Complex32]>) -> Vec<Complex64> {
-    let mut sum: Vec<Complex64> = Vec::new();
-    let mut n = 0usize;
-    for e in echoes {
-        if sum.len() < e.len() {
-            sum.resize(e.len(), Complex64::new(0.0, 0.0));
-        }
-        for (s, z) in sum.iter_mut().zip(e) {
-            *s += Complex64::new(f64::from(z.re), f64::from(z.im));
-        }
-        n += 1;
-    }
-    let n = n.max(1) as f64;
-    sum.into_iter().map(|s| s / n).collect()
 }

@@ -136,30 +136,39 @@ impl FormedImage {
     }
 }
 
-/// The slab the imager sees through: of the scene's walls (and plastic shells' front
-/// walls), the one that delays most, largest `(sqrt(ε_r) - 1) d` (the broadside one-way
-/// excess path, m); the first such wall on a tie. The others are not compensated: a
-/// thin shell behind a compensated wall shifts the image by its own `(n - 1) d` in range
-/// (2 mm for the suitcase's 3 mm lid) and defocuses by the angular variation of its excess
-/// `d (sqrt(n² - sin²θ) - cos θ)` (0.4 mm over 30° for the lid), well under a range cell.
-///
-/// `[imaging.wall]` replaces this choice by the slab it gives, and `[imaging] free_space =
-/// true` images without any.
-pub fn imaging_slab(scene: &Scene) -> Option<radar_model::Slab> {
+/// The walls as the imager assumes them: the slab of `[imaging.wall]` (laterally
+/// unbounded, refracting only: an estimate has no face echo to model), none with
+/// `[imaging] free_space = true`, else the scene's walls (`kind = "wall"` objects and the
+/// front walls of dielectric shells).
+pub fn imaging_walls(scene: &Scene) -> Vec<radar_model::Wall> {
     let im = &scene.spec.imaging;
-    if im.free_space == Some(true) {
-        return None;
-    }
-    if let Some(w) = im.wall {
-        return Some(radar_model::Slab {
+    match (im.wall, im.free_space) {
+        (Some(w), _) => vec![radar_model::Wall {
+            name: "imaging wall".into(),
             x_front_m: w.x_front_m,
             thickness_m: w.thickness_m,
-            relative_permittivity: w.permittivity,
-        });
+            center_yz_m: [0.0, 0.0],
+            size_yz_m: [f64::INFINITY, f64::INFINITY],
+            material: radar_model::media::Dielectric {
+                permittivity: w.permittivity,
+                loss_tangent: w.loss_tangent.unwrap_or(0.0),
+            },
+            reflects: false,
+        }],
+        (None, Some(true)) => Vec::new(),
+        _ => scene.walls(),
     }
+}
+
+/// The slab the imager sees through: of [`imaging_walls`], the one that delays most,
+/// largest `(sqrt(ε_r) - 1) d` (the broadside one-way excess path, m); the first such wall
+/// on a tie. The others are not compensated: a thin shell behind a compensated wall shifts
+/// the image by its own `(n - 1) d` in range (2 mm for the suitcase's 3 mm lid) and
+/// defocuses by the angular variation of its excess `d (sqrt(n² - sin²θ) - cos θ)` (0.4 mm
+/// over 30° for the lid), well under a range cell.
+pub fn imaging_slab(scene: &Scene) -> Option<radar_model::Slab> {
     let excess = |w: &radar_model::Wall| (w.material.permittivity.sqrt() - 1.0) * w.thickness_m;
-    scene
-        .walls()
+    imaging_walls(scene)
         .iter()
         .fold(None::<&radar_model::Wall>, |best, w| match best {
             Some(b) if excess(b) >= excess(w) => Some(b),
@@ -383,7 +392,7 @@ pub fn form_scene_image(
     let cleaned;
     let acq = match im.background {
         Some(crate::scene::Background::Mean) => {
-            cleaned = without_mean(acq);
+            cleaned = crate::background::without_mean(acq);
             &cleaned
         }
         _ => acq,
@@ -399,42 +408,6 @@ pub fn form_scene_image(
         )?),
         Algorithm::Rma => form_image_rma(acq, plan, im.window, grid, slab.as_ref()),
     }
-}
-
-/// The echoes less their mean over the pulses (`[imaging] background = "mean"`), with the
-/// pulses' poses; no truth or telemetry (imaging reads neither).
-fn without_mean(acq: &Acquisition) -> Acquisition {
-    let mean = crate::calibration::mean_echo(acq.pulses.iter().map(|p| p.echo.as_slice()));
-    let pulses = acq
-        .pulses
-        .iter()
-        .map(|p| crate::rig::PulseRecord {
-            echo: subtract(&p.echo, &mean),
-            ..p.clone()
-        })
-        .collect();
-    Acquisition {
-        rig: acq.rig.clone(),
-        waveform: acq.waveform,
-        pulses,
-        truth: None,
-        telemetry: None,
-        ending: acq.ending.clone(),
-    }
-}
-
-/// `echo − mean`, sample by sample.
-pub(crate) fn subtract(
-    echo: &[radar_model::Complex32],
-    mean: &[radar_model::Complex64],
-) -> Vec<radar_model::Complex32> {
-    echo.iter()
-        .zip(
-            mean.iter()
-                .chain(std::iter::repeat(&radar_model::Complex64::new(0.0, 0.0))),
-        )
-        .map(|(z, m)| radar_model::Complex32::new(z.re - m.re as f32, z.im - m.im as f32))
-        .collect()
 }
 
 /// Image metrics of a formed image, from its complex values.

@@ -11,6 +11,7 @@
 //! `replay` (a recording streamed through the seam).
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
+mod background;
 mod calibration;
 pub mod cphd;
 mod error;
@@ -31,7 +32,8 @@ mod rng;
 mod scene;
 pub mod sensors;
 
-pub use calibration::{apparent_rcs_m2, mean_echo, mirror_echo};
+pub use background::mean_echo;
+pub use calibration::{apparent_rcs_m2, mirror_echo};
 pub use cphd::read::read as read_cphd;
 pub use cphd::write::write as write_cphd;
 pub use error::RunError;
@@ -42,7 +44,7 @@ pub use execute::{
 pub use files::{PHASE_CENTRES_FILE, image_json, pretty, stage_outputs, write_outputs};
 pub use imaging::{
     FormedImage, RunningImage, form_image, form_image_rma, form_scene_image, image_grids,
-    image_metrics, imaging_slab, metric_objects, metrics_config, voxel_m,
+    image_metrics, imaging_slab, imaging_walls, metric_objects, metrics_config, voxel_m,
 };
 pub use output::{MARKER, OutputError, Staging};
 pub use plan::{

@@ -466,15 +466,17 @@ pub struct ImagingSection {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Background {
-    /// Nothing.
-    None,
+    /// Nothing: the echoes as recorded (`"none"`).
+    #[serde(rename = "none")]
+    Raw,
     /// The scan's mean echo, subtracted from every pulse (ground-penetrating radar's
     /// background removal): a plane parallel to the aperture (an absorber wall, a wall's
     /// face, a table top seen from above) returns the same echo at every pulse of a scan
     /// that keeps the head's orientation and vanishes; an object's echo changes range and
     /// phase from pulse to pulse and keeps all but its own mean (about 1/N of it for N
-    /// pulses that see it). The running image (`--live-image-every`) stays raw: the mean is
-    /// known only at the end.
+    /// pulses that see it). A scan that turns the head (spotlight, sliding) changes a
+    /// plane's echo from pulse to pulse, and removes it only in part. The running image
+    /// (`--live-image-every`) stays raw: the mean is known only at the end.
     Mean,
 }
 
@@ -1311,6 +1313,16 @@ impl Scene {
                 return Err(self.error(
                     "imaging.wall.loss_tangent",
                     format!("must be finite and >= 0 (got {t})"),
+                ));
+            }
+            let x_ap = s.target.center_m[0] - s.acquisition.standoff_m;
+            if w.x_front_m <= x_ap {
+                return Err(self.error(
+                    "imaging.wall.x_front_m",
+                    format!(
+                        "the wall's face ({} m) must lie beyond the aperture plane (x = {x_ap} m: target x less the standoff)",
+                        w.x_front_m
+                    ),
                 ));
             }
             if im.free_space == Some(true) {

@@ -334,3 +334,44 @@ fn twin_and_encoder_settings_are_checked() {
         "must be finite and > 0",
     );
 }
+
+// The imaging keys a wall estimate and background removal use (the suitcase's aperture
+// plane is at x = 0.845 - 0.5 m).
+#[test]
+fn imaging_wall_and_background_keys_are_checked() {
+    let with = |keys: &str| GOOD.replace("[imaging]\n", &format!("[imaging]\n{keys}"));
+    let wall = |x: f64, d: f64, eps: f64| {
+        format!(
+            "{GOOD}\n[imaging.wall]\nx_front_m = {x}\nthickness_m = {d}\npermittivity = {eps}\n"
+        )
+    };
+    check(&wall(0.6, 0.003, 2.5)).unwrap();
+    check(&with("background = \"mean\"\n")).unwrap();
+    expect_err(
+        &wall(0.6, 0.003, 0.5),
+        Some("imaging.wall.permittivity"),
+        None,
+        ">= 1",
+    );
+    expect_err(
+        &wall(0.6, 0.0, 2.5),
+        Some("imaging.wall.thickness_m"),
+        None,
+        "must be > 0",
+    );
+    expect_err(
+        &wall(0.2, 0.003, 2.5),
+        Some("imaging.wall.x_front_m"),
+        None,
+        "beyond the aperture plane",
+    );
+    let both = wall(0.6, 0.003, 2.5).replace("[imaging]\n", "[imaging]\nfree_space = true\n");
+    expect_err(
+        &both,
+        Some("imaging.free_space"),
+        None,
+        "ignores every wall",
+    );
+    let e = parse(&with("background = \"median\"\n")).expect_err("an unknown background");
+    assert!(e.to_string().contains("median"), "{e}");
+}

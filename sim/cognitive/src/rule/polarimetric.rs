@@ -61,6 +61,10 @@ pub struct PolarimetricCue {
     /// `|ratio_db|` over the threshold (dB): positive reads elongated, negative compact;
     /// the larger its size, the surer.
     pub confidence_db: f64,
+    /// The channel ("HH" or "VV") in whose image nothing stood within a resolution cell of
+    /// the detection: its figure is that image's floor there, an upper bound, so the ratio
+    /// is a bound (the object is at least this elongated). `None`: both measured.
+    pub floor_in: Option<String>,
 }
 
 /// The cue of apparent RCS `hh_rcs_m2` and `vv_rcs_m2` (m²) at one detection; `None` when
@@ -85,6 +89,7 @@ pub fn polarimetric_cue(
         ratio_db,
         shape,
         confidence_db: ratio_db.abs() - opts.threshold_db,
+        floor_in: None,
     })
 }
 

@@ -29,15 +29,20 @@
 //! echo(f) / mirror(f; x_ref) ≈ e^{−4πj f Δx / c} R(f; ε_r, d, tan δ)
 //! ```
 //!
-//! by least squares (Levenberg–Marquardt from the best point of a grid in `n`, `n d` and
-//! `tan δ`) on Hann-windowed delay profiles of data and model alike, over a gate (below);
+//! by least squares (Levenberg–Marquardt from the best few local minima of a grid in `n`,
+//! `n d` and `tan δ`, the best fit kept) on Hann-windowed delay profiles of data and model
+//! alike, over a gate (below);
 //! `x_front = x_ref + Δx`. The calibration is redone at the new depth (the mirror's
 //! spreading follows it) until `|Δx|` < 0.1 mm.
 //!
 //! # Gate
-//! Only delays from two range cells before the strongest plane echo to `gate_end_x_m`
-//! (where the caller's targets begin), with a cosine taper of one cell at each end, enter
-//! the fit: reflections behind (absorber faces, the objects themselves) stay out.
+//! Only delays from two range cells before the front face (the first echo within 12 dB of
+//! the strongest, at least two range cells past the antennas, clear of the Tx-Rx
+//! coupling's main lobe: a wall nearer than that is not looked for) to `gate_end_x_m`
+//! (where the caller's targets begin), with a cosine taper of two cells at each end, enter
+//! the fit: reflections behind (absorber faces, the objects themselves) stay out. A gate
+//! past the sweep's unambiguous delay gives no cue. Nothing within 6 dB of
+//! `min_reflectance_db` in the gate ends the search before any fit.
 //!
 //! # When it is a wall
 //! The fit is a cue when its front face reflects at least `min_reflectance_db`, its back
@@ -45,7 +50,7 @@
 //! such as an absorber's face has only one), and the model explains the gated echo to
 //! `max_misfit_db`.
 
-use radar_model::media::{Dielectric, PlanePolarisation, slab};
+use radar_model::media::{Dielectric, slab_copolar};
 use radar_model::{Complex64, SPEED_OF_LIGHT_MPS, Waveform, Window};
 use rustfft::{Fft, FftPlanner};
 use serde::Serialize;
@@ -98,7 +103,7 @@ pub struct WallEvidence {
     /// Front-face reflection `20 log10 |Γ|` at the centre frequency (dB).
     pub front_reflection_db: f64,
     /// Back-face echo relative to the front face's, `20 log10 |(1 − Γ²) e^{−2jδ}|` at the
-    /// centre frequency (dB).
+    /// centre frequency and normal incidence (dB).
     pub back_face_db: f64,
     /// Residual energy over the gated echo energy (dB).
     pub misfit_db: f64,
@@ -189,9 +194,7 @@ impl Profiler {
             permittivity: eps,
             loss_tangent: tan_d,
         };
-        let (r_te, _) = slab(&m, d, f, self.theta_rad, PlanePolarisation::Te);
-        let (r_tm, _) = slab(&m, d, f, self.theta_rad, PlanePolarisation::Tm);
-        0.5 * (r_te - r_tm)
+        slab_copolar(&m, d, f, self.theta_rad)
     }
 
     fn model(&self, mirror: &[Complex64], p: &Params) -> Vec<Complex64> {
@@ -418,9 +421,169 @@ fn delay_of_x(x: f64, x_ap: f64, b: f64) -> f64 {
     2.0 * ((x - x_ap).powi(2) + 0.25 * b * b).sqrt() / SPEED_OF_LIGHT_MPS
 }
 
+/// A fit of the slab model: its parameters at the final depth, residual energy and
+/// `(JᵀJ)⁻¹`.
+struct Fit {
+    p: Params,
+    x_front_m: f64,
+    cost: f64,
+    cov: Option<nalgebra::Matrix4<f64>>,
+    calibrations: usize,
+}
+
+/// The Hann-windowed delay profiler of `data`, ungated (`first` 0, gate of ones).
+fn profiler(w: &Waveform, n: usize) -> Profiler {
+    let len = OVERSAMPLE * n;
+    let mut planner = FftPlanner::new();
+    Profiler {
+        freqs_hz: (0..n).map(|k| w.frequency_hz(k)).collect(),
+        window: Window::Hann.weights(n),
+        fft: planner.plan_fft_inverse(len),
+        fft_forward: planner.plan_fft_forward(len),
+        len,
+        first: 0,
+        gate: vec![1.0; len],
+        theta_rad: 0.0,
+    }
+}
+
+/// The front face's profile sample: the first local maximum within 12 dB of the strongest
+/// echo between two range cells past the antennas (clear of the Tx-Rx coupling's main
+/// lobe) and `m_end` (a weak front face's back-face echo can be as strong).
+fn front_face(
+    full: &[Complex64],
+    m_end: usize,
+    dt: f64,
+    data: &WallData<'_>,
+    cell_m: f64,
+) -> Option<usize> {
+    let (x_ap, b) = (data.x_aperture_m, data.baseline_m);
+    let ahead =
+        |m: &usize| x_of_delay(*m as f64 * dt, x_ap, b).is_some_and(|x| x > x_ap + 2.0 * cell_m);
+    let strongest = (0..m_end)
+        .filter(ahead)
+        .map(|m| full[m].norm())
+        .max_by(f64::total_cmp)?;
+    (1..m_end).filter(ahead).find(|&m| {
+        let a = full[m].norm();
+        a >= 0.25 * strongest && a >= full[m - 1].norm() && a >= full[m + 1].norm()
+    })
+}
+
+/// The gate over profile samples `m0..m_end`: ones, with a cosine taper of two range
+/// cells' worth of samples at each end.
+fn gate(span: usize, taper: usize) -> Vec<f64> {
+    (0..span)
+        .map(|i| {
+            let e = i.min(span - 1 - i) as f64 / taper.max(1) as f64;
+            if e >= 1.0 {
+                1.0
+            } else {
+                0.5 - 0.5 * (std::f64::consts::PI * e).cos()
+            }
+        })
+        .collect()
+}
+
+/// Fit the slab to the gated profile `gated`, redoing the calibration at each new depth
+/// from `x_ref` (module docs).
+fn fit<E>(
+    pr: &mut Profiler,
+    data: &WallData<'_>,
+    gated: &[Complex64],
+    mut x_ref: f64,
+    mirror: &mut dyn FnMut(f64) -> Result<Vec<Complex64>, E>,
+    opts: &WallOptions,
+    cell_m: f64,
+) -> Result<Option<Fit>, E> {
+    let n = pr.freqs_hz.len();
+    let optical_max_m = (data.gate_end_x_m - x_ref).max(cell_m);
+    let mut start: Option<Params> = None;
+    let mut calibrations = 0;
+    loop {
+        pr.theta_rad = (0.5 * data.baseline_m / (x_ref - data.x_aperture_m)).atan();
+        let cal = mirror(x_ref)?;
+        calibrations += 1;
+        let from = match start {
+            Some(q) => vec![q],
+            None => {
+                let spectrum = pr.gated_spectrum(&data.mean_echo[..n]);
+                // Nothing near a reflection of `min_reflectance_db` in the gate: no wall.
+                let (d, c) = (
+                    peak_of(&pr.profile(&data.mean_echo[..n])),
+                    peak_of(&pr.profile(&cal)),
+                );
+                if d.is_nan()
+                    || c.is_nan()
+                    || d <= 0.0
+                    || c <= 0.0
+                    || 20.0 * (d / c).log10() < opts.min_reflectance_db - 6.0
+                {
+                    return Ok(None);
+                }
+                let reflection: Vec<Complex64> =
+                    spectrum.iter().zip(&cal).map(|(s, c)| s / c).collect();
+                grid_starts(pr, &reflection, opts, optical_max_m, cell_m)
+            }
+        };
+        let fits = from
+            .into_iter()
+            .map(|q| levenberg_marquardt(pr, &cal, gated, q, opts.permittivity_max));
+        let Some((q, cost, cov)) = fits.min_by(|a, b| a.1.total_cmp(&b.1)) else {
+            return Ok(None);
+        };
+        x_ref += q[3];
+        start = Some([q[0], q[1], q[2], 0.0]);
+        if q[3].abs() < DEPTH_TOLERANCE_M || calibrations >= MAX_CALIBRATIONS {
+            return Ok(Some(Fit {
+                p: q,
+                x_front_m: x_ref,
+                cost,
+                cov,
+                calibrations,
+            }));
+        }
+    }
+}
+
+/// The largest magnitude of a profile.
+fn peak_of(v: &[Complex64]) -> f64 {
+    v.iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// The evidence of fit `f` on the gated profile `gated` (module docs).
+fn evidence(f: &Fit, gated: &[Complex64], fc_hz: f64, gate_x_m: [f64; 2]) -> WallEvidence {
+    let one = Complex64::new(1.0, 0.0);
+    let idx = Dielectric {
+        permittivity: f.p[0],
+        loss_tangent: f.p[2],
+    }
+    .index();
+    let gamma = (one - idx) / (one + idx);
+    // At normal incidence and the centre frequency.
+    let delta = idx * (TAU * fc_hz / SPEED_OF_LIGHT_MPS * f.p[1]);
+    let back = (one - gamma * gamma) * (Complex64::new(0.0, -2.0) * delta).exp();
+    let samples = gated.len() as f64 / OVERSAMPLE as f64;
+    let sigma2 = f.cost / (2.0 * samples - 4.0).max(1.0);
+    let sd = |k: usize| {
+        f.cov
+            .map_or(f64::NAN, |c| (sigma2 * c[(k, k)]).max(0.0).sqrt())
+    };
+    WallEvidence {
+        front_reflection_db: 20.0 * gamma.norm().log10(),
+        back_face_db: 20.0 * back.norm().log10(),
+        misfit_db: 10.0 * (f.cost / energy(gated)).max(1e-30).log10(),
+        permittivity_sigma: sd(0),
+        thickness_sigma_m: sd(1),
+        gate_x_m,
+        calibrations: f.calibrations,
+    }
+}
+
 /// Find a wall in `data` (module docs). `mirror(x)` is the calibration: the mean echo of a
 /// perfect mirror at depth `x` over the same pulses. `Ok(None)`: no plane echo in front of
-/// the gate's end passes the tests.
+/// the gate's end passes the tests (or the gate's end lies past the sweep's unambiguous
+/// delay, or the data are too short to tell).
 pub fn wall_cue<E>(
     data: &WallData<'_>,
     mirror: &mut dyn FnMut(f64) -> Result<Vec<Complex64>, E>,
@@ -431,131 +594,61 @@ pub fn wall_cue<E>(
     if n < 8 {
         return Ok(None);
     }
-    let len = OVERSAMPLE * n;
-    let mut planner = FftPlanner::new();
-    let (fft, fft_forward) = (planner.plan_fft_inverse(len), planner.plan_fft_forward(len));
-    let dt = 1.0 / (len as f64 * w.frequency_step_hz());
+    let mut pr = profiler(&w, n);
+    let dt = 1.0 / (pr.len as f64 * w.frequency_step_hz());
     let (x_ap, b) = (data.x_aperture_m, data.baseline_m);
     let cell_m = SPEED_OF_LIGHT_MPS / (2.0 * w.bandwidth_hz);
-    // The strongest plane echo in front of the gate's end.
-    let mut pr = Profiler {
-        freqs_hz: (0..n).map(|k| w.frequency_hz(k)).collect(),
-        window: Window::Hann.weights(n),
-        fft,
-        fft_forward,
-        len,
-        first: 0,
-        gate: vec![1.0; len],
-        theta_rad: 0.0,
-    };
+    let end_delay = delay_of_x(data.gate_end_x_m, x_ap, b);
+    if end_delay >= w.unambiguous_delay_s() {
+        return Ok(None);
+    }
+    let m_end = ((end_delay / dt).floor() as usize).min(pr.len - 1);
     let full = pr.profile(&data.mean_echo[..n]);
-    let m_end = ((delay_of_x(data.gate_end_x_m, x_ap, b) / dt).floor() as usize).min(len - 1);
-    // The front face: the first local maximum within 12 dB of the strongest (a weak
-    // front face's back-face echo can be as strong).
-    let ahead =
-        |m: &usize| x_of_delay(*m as f64 * dt, x_ap, b).is_some_and(|x| x > x_ap + 0.5 * cell_m);
-    let Some(strongest) = (0..m_end)
-        .filter(ahead)
-        .map(|m| full[m].norm())
-        .max_by(f64::total_cmp)
-    else {
+    let Some(peak) = front_face(&full, m_end, dt, data, cell_m) else {
         return Ok(None);
     };
-    let peak = (1..m_end).filter(ahead).find(|&m| {
-        let a = full[m].norm();
-        a >= 0.25 * strongest && a >= full[m - 1].norm() && a >= full[m + 1].norm()
-    });
-    let Some(peak) = peak else { return Ok(None) };
-    let Some(mut x_ref) = x_of_delay(peak as f64 * dt, x_ap, b) else {
+    let Some(x_ref) = x_of_delay(peak as f64 * dt, x_ap, b) else {
         return Ok(None);
     };
-    // The gate: two cells before the peak to the gate's end, tapered over a cell.
+    // The gate: two cells before the front face to the gate's end.
     let x0 = x_ref - 2.0 * cell_m;
     let m0 = (delay_of_x(x0.max(x_ap), x_ap, b) / dt).floor() as usize;
     if m_end <= m0 + 4 {
         return Ok(None);
     }
-    let taper = ((2.0 * cell_m / SPEED_OF_LIGHT_MPS / dt).round() as usize).max(1);
-    let span = m_end - m0;
     pr.first = m0;
-    pr.gate = (0..span)
-        .map(|i| {
-            let e = i.min(span - 1 - i) as f64 / taper as f64;
-            if e >= 1.0 {
-                1.0
-            } else {
-                0.5 - 0.5 * (std::f64::consts::PI * e).cos()
-            }
-        })
-        .collect();
+    pr.gate = gate(
+        m_end - m0,
+        (2.0 * cell_m / SPEED_OF_LIGHT_MPS / dt).round() as usize,
+    );
     let gated = pr.profile(&data.mean_echo[..n]);
-    let optical_max_m = (data.gate_end_x_m - x_ref).max(cell_m);
-    let mut start: Option<Params> = None;
-    let mut calibrations = 0;
-    let (p, cost, cov) = loop {
-        pr.theta_rad = (0.5 * b / (x_ref - x_ap)).atan();
-        let cal = mirror(x_ref)?;
-        calibrations += 1;
-        let from = match start {
-            Some(q) => vec![q],
-            None => {
-                let spectrum = pr.gated_spectrum(&data.mean_echo[..n]);
-                let reflection: Vec<Complex64> =
-                    spectrum.iter().zip(&cal).map(|(s, c)| s / c).collect();
-                grid_starts(&pr, &reflection, opts, optical_max_m, cell_m)
-            }
-        };
-        let fits = from
-            .into_iter()
-            .map(|q| levenberg_marquardt(&pr, &cal, &gated, q, opts.permittivity_max));
-        let Some((q, c, jtj)) = fits.min_by(|a, b| a.1.total_cmp(&b.1)) else {
-            return Ok(None);
-        };
-        x_ref += q[3];
-        start = Some([q[0], q[1], q[2], 0.0]);
-        if q[3].abs() < DEPTH_TOLERANCE_M || calibrations >= MAX_CALIBRATIONS {
-            break (q, c, jtj);
-        }
-    };
-    let total = energy(&gated);
-    if total.is_nan() || total <= 0.0 {
+    let e = energy(&gated);
+    if e.is_nan() || e <= 0.0 {
         return Ok(None);
     }
-    let fc = w.center_frequency_hz();
-    let m = Dielectric {
-        permittivity: p[0],
-        loss_tangent: p[2],
+    let Some(f) = fit(&mut pr, data, &gated, x_ref, mirror, opts, cell_m)? else {
+        return Ok(None);
     };
-    let idx = m.index();
-    let gamma = (Complex64::new(1.0, 0.0) - idx) / (Complex64::new(1.0, 0.0) + idx);
-    let delta = idx * (TAU * fc / SPEED_OF_LIGHT_MPS * p[1]);
-    let through = (Complex64::new(0.0, -2.0) * delta).exp();
-    let back = (Complex64::new(1.0, 0.0) - gamma * gamma) * through;
-    let samples = gated.len() as f64 / OVERSAMPLE as f64;
-    let sigma2 = cost / (2.0 * samples - 4.0).max(1.0);
-    let sd = |k: usize| cov.map_or(f64::NAN, |c| (sigma2 * c[(k, k)]).max(0.0).sqrt());
-    let evidence = WallEvidence {
-        front_reflection_db: 20.0 * gamma.norm().log10(),
-        back_face_db: 20.0 * back.norm().log10(),
-        misfit_db: 10.0 * (cost / total).max(1e-30).log10(),
-        permittivity_sigma: sd(0),
-        thickness_sigma_m: sd(1),
-        gate_x_m: [x0, data.gate_end_x_m],
-        calibrations,
-    };
-    let is_wall = evidence.front_reflection_db >= opts.min_reflectance_db
-        && evidence.back_face_db >= opts.back_face_floor_db
-        && evidence.misfit_db <= opts.max_misfit_db
-        && x_ref + idx.re * p[1] < data.gate_end_x_m - cell_m
+    let ev = evidence(&f, &gated, w.center_frequency_hz(), [x0, data.gate_end_x_m]);
+    let n_re = Dielectric {
+        permittivity: f.p[0],
+        loss_tangent: f.p[2],
+    }
+    .index()
+    .re;
+    let is_wall = ev.front_reflection_db >= opts.min_reflectance_db
+        && ev.back_face_db >= opts.back_face_floor_db
+        && ev.misfit_db <= opts.max_misfit_db
+        && f.x_front_m + n_re * f.p[1] < data.gate_end_x_m - cell_m
         // A fit that ends on a bound explains the echo by something else than a slab.
-        && p[2] < 0.99 * LOSS_TANGENT_MAX
-        && p[0] < 0.99 * opts.permittivity_max;
+        && f.p[2] < 0.99 * LOSS_TANGENT_MAX
+        && f.p[0] < 0.99 * opts.permittivity_max;
     Ok(is_wall.then(|| WallCue {
-        x_front_m: x_ref,
-        thickness_m: p[1],
-        permittivity: p[0],
-        loss_tangent: p[2],
-        confidence_db: evidence.front_reflection_db - opts.min_reflectance_db,
-        evidence,
+        x_front_m: f.x_front_m,
+        thickness_m: f.p[1],
+        permittivity: f.p[0],
+        loss_tangent: f.p[2],
+        confidence_db: ev.front_reflection_db - opts.min_reflectance_db,
+        evidence: ev,
     }))
 }
