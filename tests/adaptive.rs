@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{ok, read_json, repo, scene_toml, twin_run, write};
+use common::{ok, read_json, repo, scene_toml, sphere_and_link, twin_run, write};
 use sim_cognitive::{
     Action, AdaptiveOptions, NoObserver, PolicyOptions, final_objects, run_adaptive,
 };
@@ -262,21 +262,6 @@ fn adaptive_run_behind_a_wall_estimates_it_and_images_through_it() {
         );
         assert!(e < 5e-3, "{f:?}");
     }
-}
-
-/// The field scene's arm and horns with a 2 cm sphere and a 6 mm link 40 cm apart, no
-/// absorber, polarisation `pol`, the link from `from` to `to` (m).
-fn sphere_and_link(pol: &str, from: [f64; 3], to: [f64; 3]) -> String {
-    let t = std::fs::read_to_string(repo().join("scenes/field.toml")).unwrap();
-    let head = &t[..t.find("[[objects]]").unwrap()];
-    let imaging = &t[t.find("[imaging]").unwrap()..];
-    format!(
-        "{}[[objects]]\nkind = \"sphere\"\nname = \"sphere\"\ncenter_m = [0.85, -0.20, 0.45]\nradius_m = 0.02\nmaterial = \"metal\"\n\n[[objects]]\nkind = \"link\"\nname = \"link\"\nfrom_m = {from:?}\nto_m = {to:?}\nradius_m = 0.006\nmaterial = \"metal\"\n\n{imaging}",
-        head.replace(
-            "polarisation = \"VV\"",
-            &format!("polarisation = \"{pol}\"")
-        )
-    )
 }
 
 /// `--polarimetric`: each local scan is flown again in the other co-polar channel (the R17

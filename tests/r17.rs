@@ -8,7 +8,9 @@
 
 mod common;
 
-use common::{ok, plan_json, read_json as json, repo, small_robot_scene, twin_run, write};
+use common::{
+    ok, plan_json, read_json as json, repo, small_robot_scene, sphere_and_link, twin_run, write,
+};
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -150,6 +152,80 @@ fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
         let g = 20.0 * (vb / va).log10();
         assert!(d <= 2e-3, "{name}: peaks {d} m apart");
         assert!(g.abs() <= 0.5, "{name}: peak gains differ by {g} dB");
+    }
+}
+
+/// The cognitive loop through the same seam: `twin run --adaptive --rig r17:` against a
+/// virtual R17 serving every scan's session (a sphere and a vertical link on the field
+/// scene's arm) takes the decisions the in-process twin takes and images each object as it
+/// does: the sphere's peak within 2 mm and both apparent RCS within 0.5 dB (issue 12's
+/// bounds for the suitcase; 1.7 mm and 0.36, 0.16 dB measured). The link's peak may sit
+/// anywhere along it and is not compared.
+#[test]
+fn the_adaptive_loop_flies_through_the_virtual_r17() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = write(dir.path(), "r17.toml", TEST_CONFIG);
+    let scene = write(
+        dir.path(),
+        "pair.toml",
+        &sphere_and_link("VV", [0.864, 0.20, 0.30], [0.864, 0.20, 0.40]),
+    );
+    let c = cfg.to_str().unwrap();
+    let args = [
+        "--tcp",
+        "127.0.0.1:0",
+        "--time-scale",
+        "10",
+        "--r17-config",
+        c,
+    ];
+    let server = Server::start(&scene, &args);
+    let adaptive = |rig: &str, out: &str| {
+        let mut a = vec!["--adaptive", "--rig", rig];
+        if rig.starts_with("r17:") {
+            a.extend(["--r17-time-scale", "10", "--r17-config", c]);
+        }
+        ok(&twin_run(&scene, &dir.path().join(out), &a));
+        (
+            json(&dir.path().join(out).join("decisions.json")),
+            json(&dir.path().join(out).join("metrics.json")),
+        )
+    };
+    let (dr, mr) = adaptive(&server.rig(), "r17");
+    let (dt, mt) = adaptive("twin", "twin");
+    let actions = |d: &Value| -> Vec<(String, Value)> {
+        d["decisions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| (x["action"].as_str().unwrap().to_string(), x["scan"].clone()))
+            .collect()
+    };
+    assert_eq!(actions(&dr), actions(&dt));
+    assert_eq!(dr["detections"].as_array().unwrap().len(), 2, "{dr}");
+    let objects = |m: &Value| m["objects"].as_array().unwrap().clone();
+    let (or, ot) = (objects(&mr), objects(&mt));
+    assert_eq!(or.len(), 2, "{mr}");
+    for (a, b) in or.iter().zip(&ot) {
+        assert_eq!(a["name"], b["name"]);
+        let g = 10.0
+            * (a["apparent_rcs_m2"].as_f64().unwrap() / b["apparent_rcs_m2"].as_f64().unwrap())
+                .log10();
+        assert!(g.abs() <= 0.5, "{}: {g} dB", a["name"]);
+        if a["name"] == "sphere" {
+            let p = |o: &Value| -> Vec<f64> {
+                o["peak_m"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect()
+            };
+            let (pa, pb) = (p(a), p(b));
+            let d = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2))
+                .sqrt();
+            assert!(d <= 2e-3, "sphere peaks {d} m apart");
+        }
     }
 }
 

@@ -880,7 +880,8 @@ fn cfar_options(pfa: f64, scene: &Scene, plan: &Plan) -> CfarOptions {
 }
 
 /// The survey cues a local scan confirms: those with a cue of the local image within a
-/// resolution cell plus the survey's voxel; each local cue inside the patch is a detection.
+/// resolution cell plus the survey's voxel; each local cue inside the patch grown by that
+/// reach is a detection.
 fn confirm(
     scan: &LocalScan,
     survey: &[Cue],
@@ -897,9 +898,11 @@ fn confirm(
             .iter()
             .any(|f| dist_yz(&f.p_W_m, &survey[i].p_W_m) <= reach)
     });
+    // Within the confirming reach of the patch: the peak of an elongated object (a link)
+    // may sit anywhere along it, a little outside the patch its survey cue drew.
     let detections = found
         .iter()
-        .filter(|c| scan.contains(c.p_W_m[1], c.p_W_m[2]))
+        .filter(|c| scan.contains_within(c.p_W_m[1], c.p_W_m[2], reach))
         .map(|c| Detection {
             scan: label.to_string(),
             p_W_m: c.p_W_m,

@@ -115,8 +115,14 @@ pub struct LocalScan {
 impl LocalScan {
     /// True when the point `(y, z)` (m, world) lies in the patch.
     pub fn contains(&self, y_m: f64, z_m: f64) -> bool {
-        (y_m - self.center_m[1]).abs() <= 0.5 * self.size_m[0]
-            && (z_m - self.center_m[2]).abs() <= 0.5 * self.size_m[1]
+        self.contains_within(y_m, z_m, 0.0)
+    }
+
+    /// True when the point `(y, z)` (m, world) lies in the patch grown by `margin_m` (m) on
+    /// each side.
+    pub fn contains_within(&self, y_m: f64, z_m: f64, margin_m: f64) -> bool {
+        (y_m - self.center_m[1]).abs() <= 0.5 * self.size_m[0] + margin_m
+            && (z_m - self.center_m[2]).abs() <= 0.5 * self.size_m[1] + margin_m
     }
 }
 
