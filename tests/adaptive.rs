@@ -5,7 +5,8 @@
 //! apparent RCS within 1 dB of the full scan's, in at most half its observation time (issue
 //! 14's goals); an empty scene ends after the survey with no cue; behind a wall of unknown
 //! permittivity the survey estimates it and the scans image through it; the polarimetric
-//! pass tells links from spheres; the outputs and the bad-input errors.
+//! pass tells links from spheres; an SNR goal repeats a patch until met or clutter-limited;
+//! the outputs and the bad-input errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -331,6 +332,58 @@ fn polarimetric_cue_tells_links_from_spheres() {
     }
 }
 
+/// `--goal-snr-db`: a patch below the goal is flown again and its passes' pulses add up in
+/// its combined image. In noise, signal to background grows with the pulses seeing the
+/// patch: the second repeat adds the local scan's 327 pulses to two passes' 654 and at most
+/// all the survey's 803, +1.76 to +0.88 dB (+1.1 measured, 21.0 → 22.2 → 23.3 dB, so a goal
+/// of 23 dB takes two repeats; bounds 20 % wider). Far above that the measure saturates at the patch's
+/// own sidelobes in the CFAR ring (24.6 dB): a pass that gains under 1 dB ends the
+/// repeats as clutter-limited, the goal recorded as not met.
+#[test]
+fn an_snr_goal_repeats_the_patch_until_met_or_clutter_limited() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = sphere_and_link("VV", [0.864, 0.20, 0.30], [0.864, 0.20, 0.40])
+        .replace("snr_db = 50.0", "snr_db = 40.0");
+    assert!(text.contains("snr_db = 40.0"));
+    let scene = write(dir.path(), "weak.toml", &text);
+    let run = |goal: &str, out: &str| {
+        let out = dir.path().join(out);
+        let args = ["--adaptive", "--rig", "ideal", "--goal-snr-db", goal];
+        ok(&twin_run(&scene, &out, &args));
+        read_json(&out.join("decisions.json"))
+    };
+    let repeats = |d: &serde_json::Value| -> Vec<f64> {
+        d["decisions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|x| x["action"] == "repeat")
+            .map(|x| x["outcome"]["detections"][0]["snr_db"].as_f64().unwrap())
+            .collect()
+    };
+    let d = run("23", "met");
+    let r = repeats(&d);
+    assert_eq!(r.len(), 2, "{d}");
+    let gain = r[1] - r[0];
+    assert!(
+        (0.7..=2.1).contains(&gain),
+        "the second repeat gained {gain} dB"
+    );
+    let det = &d["detections"][0];
+    assert!(det["snr_db"].as_f64().unwrap() >= 23.0, "{det}");
+    assert_eq!(det["snr_goal_met"], true, "{det}");
+    let d = run("60", "clutter");
+    assert!(
+        repeats(&d).len() <= sim_cognitive::adaptive::MAX_REPEATS,
+        "{d}"
+    );
+    let why = d["decisions"].as_array().unwrap().iter().any(|x| {
+        x["action"] == "skip" && x["reason"].as_str().unwrap().contains("clutter, not noise")
+    });
+    assert!(why, "{d}");
+    assert_eq!(d["detections"][0]["snr_goal_met"], false);
+}
+
 /// The CLI writes decisions.json, metrics.json and a run folder per scan; an empty scene
 /// ends after the survey.
 #[test]
@@ -383,6 +436,8 @@ fn adaptive_bad_input_exits_2() {
         vec!["--polarimetric"],
         vec!["--wall-sampling", "medium"],
         vec!["--adaptive", "--wall-sampling", "ground"],
+        vec!["--adaptive", "--goal-snr-db", "inf"],
+        vec!["--goal-snr-db", "10"],
     ] {
         let out = dir.path().join("out");
         let o = twin_run(&scene, &out, &args);

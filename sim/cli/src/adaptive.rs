@@ -47,6 +47,8 @@ pub struct AdaptiveArgs {
     pub wall_sampling: WallSamplingArg,
     /// `--polarimetric`.
     pub polarimetric: bool,
+    /// `--goal-snr-db DB`.
+    pub goal_snr_db: Option<f64>,
 }
 
 /// The rigs an adaptive run can fly (a replay cannot: the loop decides where to scan).
@@ -145,6 +147,7 @@ pub fn run(
                     .unwrap_or(PolicyOptions::default().live_every),
                 wall_sampling: args.wall_sampling.into(),
                 polarimetric: args.polarimetric,
+                goal_snr_db: args.goal_snr_db,
                 ..PolicyOptions::default()
             },
             seed,

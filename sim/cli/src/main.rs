@@ -116,6 +116,11 @@ enum Command {
         /// for VV) for the HH/VV cue of its detections: elongated metal or compact.
         #[arg(long, requires = "adaptive")]
         polarimetric: bool,
+        /// Signal-to-background goal per detection of an adaptive run (dB): a patch below
+        /// it is flown again (its passes' pulses add up) until it meets it, a pass gains
+        /// under 1 dB (clutter-limited), four repeats or the budget.
+        #[arg(long, value_name = "DB", requires = "adaptive")]
+        goal_snr_db: Option<f64>,
     },
     /// Monte-Carlo study: many runs of a scene with sensor and model settings varied; one
     /// row a run in DIR/results.csv and results.parquet, then summary.json and plots.
@@ -530,7 +535,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             goal_resolution_m,
             wall_sampling,
             polarimetric,
+            goal_snr_db,
         } => {
+            if let Some(v) = goal_snr_db
+                && !v.is_finite()
+            {
+                return Err(BadArgs(format!("--goal-snr-db {v}: must be finite")).into());
+            }
             for (name, v) in [
                 ("--budget-s", budget_s),
                 ("--goal-resolution-m", goal_resolution_m),
@@ -578,6 +589,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     goal_resolution_m,
                     wall_sampling,
                     polarimetric,
+                    goal_snr_db,
                 };
                 let summary = match adaptive::run(&scene, &opts, args) {
                     Ok(s) => s,

@@ -85,6 +85,8 @@ pub enum Action {
     LocalScan,
     /// A local scan flown again in the other co-polar channel.
     PolarimetricPass,
+    /// A local scan flown again for the SNR goal.
+    Repeat,
     /// A scan not flown (refused by the planner or past the budget).
     Skip,
     /// The run ends.
@@ -157,8 +159,11 @@ pub struct Detection {
     pub scan: String,
     /// Where (m, world frame): the local image's CFAR peak.
     pub p_W_m: [f64; 3],
-    /// Signal to background in that image (dB).
+    /// Signal to background in that image (dB); with an SNR goal, in the patch's combined
+    /// image after its repeats.
     pub snr_db: f64,
+    /// Whether the SNR meets the goal, when there is one.
+    pub snr_goal_met: Option<bool>,
     /// Cross-range resolution of that image's plan [y, z] (m).
     pub resolution_m: [f64; 2],
     /// Whether the resolution meets the goal.
@@ -239,6 +244,9 @@ pub struct Decisions {
     /// The skill and rule layers on the running images.
     pub timeline: Vec<TimelineEntry>,
 }
+
+/// Most repeats of a local scan for the SNR goal.
+pub const MAX_REPEATS: usize = 4;
 
 /// One flown scan.
 #[derive(Debug, Clone)]
@@ -446,14 +454,28 @@ pub fn run_adaptive(
             outcome: Some(outcome),
         });
         at = (flown.products.plan.clone(), flown.products.robot.clone());
-        let combined = lp.combine(&survey, &flown)?;
-        locals.push(Scan {
+        let combined = lp.combine(&survey, &flown, &[])?;
+        let mut local = Scan {
             cues: found,
             patch: Some(scan),
             combined: Some(combined),
             ..flown
-        });
-        if let (true, None, Some(first)) = (opts.policy.polarimetric, &lp.fault, locals.last())
+        };
+        let repeats = match opts.policy.goal_snr_db {
+            Some(goal) if lp.fault.is_none() => lp.meet_snr_goal(
+                &survey,
+                &mut local,
+                &mut detections[first_new..],
+                &mut at,
+                goal,
+            )?,
+            _ => Vec::new(),
+        };
+        let first_pass = locals.len();
+        locals.push(local);
+        locals.extend(repeats);
+        if let (true, None, Some(first)) =
+            (opts.policy.polarimetric, &lp.fault, locals.get(first_pass))
             && let Some(pass) =
                 lp.polarimetric_pass(first, &mut detections[first_new..], &mut at)?
         {
@@ -721,13 +743,26 @@ impl Loop<'_, '_> {
         }))
     }
 
-    /// `local`'s patch imaged from the survey's pulses and its own ([`Scan::combined`]).
-    fn combine(&self, survey: &Scan, local: &Scan) -> Result<RunProducts, AdaptiveError> {
+    /// `local`'s patch imaged from the survey's pulses, its own and `extra` (its repeats)
+    /// ([`Scan::combined`]).
+    fn combine(
+        &self,
+        survey: &Scan,
+        local: &Scan,
+        extra: &[sim_core::PulseRecord],
+    ) -> Result<RunProducts, AdaptiveError> {
         let (s, l) = (&survey.products, &local.products);
         let acq = sim_core::Acquisition {
             rig: l.acq.rig.clone(),
             waveform: l.acq.waveform,
-            pulses: s.acq.pulses.iter().chain(&l.acq.pulses).cloned().collect(),
+            pulses: s
+                .acq
+                .pulses
+                .iter()
+                .chain(&l.acq.pulses)
+                .chain(extra)
+                .cloned()
+                .collect(),
             truth: None,
             telemetry: None,
             ending: l.acq.ending.clone(),
@@ -745,6 +780,101 @@ impl Loop<'_, '_> {
             label: format!("{}-combined", local.label),
             source,
         })
+    }
+
+    /// Fly `local`'s plan again until every detection `dets` of its patch reaches `goal`
+    /// dB of signal to background in the patch's combined image (each pass adds its
+    /// pulses: in noise, doubling them gains 3 dB), at most [`MAX_REPEATS`] times; a pass
+    /// that gains less than 1 dB ends it (clutter, not noise, limits the patch), as does the
+    /// budget. Returns the passes flown (labels "scan-NN-r2", ...).
+    fn meet_snr_goal(
+        &mut self,
+        survey: &Scan,
+        local: &mut Scan,
+        dets: &mut [Detection],
+        at: &mut (Plan, Option<RobotPlan>),
+        goal: f64,
+    ) -> Result<Vec<Scan>, AdaptiveError> {
+        let mut passes: Vec<Scan> = Vec::new();
+        let mut extra: Vec<sim_core::PulseRecord> = Vec::new();
+        let mut worst = self.measure_snr(local, dets);
+        while !dets.is_empty() && worst < goal {
+            if passes.len() >= MAX_REPEATS {
+                self.skip(format!("{}: {MAX_REPEATS} repeats and the SNR is {worst:.1} dB, below the {goal:.1} dB goal", local.label));
+                break;
+            }
+            let (plan, robot) = (local.products.plan.clone(), local.products.robot.clone());
+            let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
+                .map_err(|reason| AdaptiveError::Move { reason })?;
+            if let Some(left) = self
+                .opts
+                .policy
+                .budget_s
+                .map(|b| b - self.clock_s - transit)
+                && left < plan.observation_time_s
+            {
+                self.skip(format!(
+                    "the budget leaves {left:.1} s for another pass of {}; it needs {:.1} s",
+                    local.label, plan.observation_time_s
+                ));
+                break;
+            }
+            self.clock_s += transit;
+            let label = format!("{}-r{}", local.label, passes.len() + 2);
+            let pass = self.fly(&label, local.scene.clone(), plan, robot, self.clock_s, None)?;
+            extra.extend(pass.products.acq.pulses.iter().cloned());
+            local.combined = Some(self.combine(survey, local, &extra)?);
+            let now = self.measure_snr(local, dets);
+            let cost = self.cost(&pass.products, transit);
+            let t = self.clock_s - transit;
+            self.clock_s += cost.observation_s;
+            self.decide(Decision {
+                t_s: t,
+                scan: Some(label),
+                cues: Vec::new(),
+                wall: self.policy.wall.clone(),
+                action: Action::Repeat,
+                reason: format!("{}'s weakest detection is {worst:.1} dB above its background, the goal {goal:.1} dB: fly the patch again; now {now:.1} dB", local.label),
+                plan: Some(PlanSummary::of(&pass.scene, &pass.products.plan)),
+                cost: Some(cost),
+                outcome: Some(Outcome { cues_found: 0, wall_found: None, confirmed: Vec::new(), rejected: Vec::new(), detections: dets.to_vec() }),
+            });
+            *at = (pass.products.plan.clone(), pass.products.robot.clone());
+            passes.push(Scan {
+                patch: local.patch.clone(),
+                ..pass
+            });
+            if self.fault.is_some() {
+                break;
+            }
+            if now - worst < 1.0 {
+                self.skip(format!("{}: the pass raised the SNR by {:.1} dB only: clutter, not noise, limits the patch", local.label, now - worst));
+                break;
+            }
+            worst = now;
+        }
+        for d in dets.iter_mut() {
+            d.snr_goal_met = Some(d.snr_db >= goal);
+        }
+        Ok(passes)
+    }
+
+    /// Each detection's signal to background (dB) in `local`'s combined image: the CFAR
+    /// cue nearest it within a resolution cell (−∞ when there is none); the weakest.
+    fn measure_snr(&self, local: &Scan, dets: &mut [Detection]) -> f64 {
+        let products = local.combined.as_ref().unwrap_or(&local.products);
+        let cfar = cfar_options(self.opts.policy.pfa, &local.scene, &products.plan);
+        let cues = cfar_peaks(&products.formed.image, &cfar);
+        let mut worst = f64::INFINITY;
+        for d in dets.iter_mut() {
+            d.snr_db = cues
+                .iter()
+                .filter(|c| dist_yz(&c.p_W_m, &d.p_W_m) <= cfar.resolution_m)
+                .map(|c| c.evidence.snr_db)
+                .fold(f64::NEG_INFINITY, f64::max);
+            worst = worst.min(d.snr_db);
+        }
+        worst
     }
 
     /// A `Skip` decision now, for `reason`.
@@ -910,6 +1040,7 @@ fn confirm(
             resolution_m: res,
             goal_met: goal.is_none_or(|g| res[0].max(res[1]) <= g * (1.0 + 1e-9)),
             polarimetry: None,
+            snr_goal_met: None,
         })
         .collect();
     Outcome {

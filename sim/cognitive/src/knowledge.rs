@@ -78,6 +78,9 @@ pub struct PolicyOptions {
     pub live_every: usize,
     /// How local scans behind a wall cue are sampled.
     pub wall_sampling: WallSampling,
+    /// Signal-to-background goal per detection (dB) in its patch's combined image; `None`:
+    /// none. A patch below it is flown again ([`crate::adaptive::MAX_REPEATS`] at most).
+    pub goal_snr_db: Option<f64>,
     /// Fly each local scan again in the other co-polar channel (HH for VV, VV for HH) for
     /// the polarimetric cue of its detections ([`crate::rule::polarimetric`]).
     pub polarimetric: bool,
@@ -95,6 +98,7 @@ impl Default for PolicyOptions {
             live_every: 200,
             wall_sampling: WallSampling::Air,
             polarimetric: false,
+            goal_snr_db: None,
         }
     }
 }
