@@ -317,71 +317,7 @@ pub fn run_adaptive(
         decisions: Vec::new(),
         fault: None,
     };
-    let survey_scene = lp.policy.survey_scene();
-    let (plan, robot) =
-        plan_scene_with(&survey_scene, &PlanChecks::default()).map_err(AdaptiveError::Survey)?;
-    let stop = opts.policy.budget_s;
-    let mut survey = lp.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
-    let wall = survey_wall(&survey).map_err(|source| AdaptiveError::Run {
-        label: survey.label.clone(),
-        source,
-    })?;
-    let survey_t = survey.products.plan.observation_time_s;
-    let mut survey_free_space = None;
-    if let Some(w) = &wall {
-        lp.policy.set_wall(Some(w.clone()));
-        survey_free_space = Some(Scan {
-            label: format!("{}-free-space", survey.label),
-            ..survey.clone()
-        });
-        survey = lp.reimage(survey)?;
-    }
-    let cfar = cfar_options(opts.policy.pfa, &survey.scene, &survey.products.plan);
-    let survey_cues = cfar_peaks(&survey.products.formed.image, &cfar);
-    let cost = lp.cost(&survey.products, 0.0);
-    lp.clock_s += cost.observation_s;
-    let over_budget = !survey.products.acq.ending.is_complete();
-    lp.decide(Decision {
-        t_s: 0.0,
-        scan: Some(survey.label.clone()),
-        cues: Vec::new(),
-        wall: None,
-        action: Action::Survey,
-        reason: "survey the whole target area at the coarse sampling".into(),
-        plan: Some(PlanSummary::of(&survey.scene, &survey.products.plan)),
-        cost: Some(cost),
-        outcome: Some(Outcome {
-            cues_found: survey_cues.len(),
-            wall_found: wall.clone(),
-            confirmed: Vec::new(),
-            rejected: Vec::new(),
-            detections: Vec::new(),
-        }),
-    });
-    if let Some(w) = &wall {
-        lp.decide(Decision {
-            t_s: lp.clock_s.min(survey_t),
-            scan: Some(survey.label.clone()),
-            cues: Vec::new(),
-            wall: Some(w.clone()),
-            action: Action::Reimage,
-            reason: format!(
-                "a wall {:.1} mm thick of permittivity {:.2} at x = {:.3} m: re-image the survey through it, image the local scans through it",
-                1e3 * w.thickness_m,
-                w.permittivity,
-                w.x_front_m
-            ),
-            plan: None,
-            cost: None,
-            outcome: None,
-        });
-    }
-    let survey = Scan {
-        cues: survey_cues,
-        ..survey
-    };
-    let mut locals: Vec<Scan> = Vec::new();
-    let mut detections = Vec::new();
+    let (survey, survey_free_space, over_budget) = lp.survey()?;
     let start = survey
         .products
         .acq
@@ -392,108 +328,20 @@ pub fn run_adaptive(
         true => Vec::new(),
         false => lp.policy.local_scans(&survey.cues, &start),
     };
-    // Where the last scan left the arm: the end of its plan.
-    let mut at = (survey.products.plan.clone(), survey.products.robot.clone());
-    // Local scans flown so far (their polarimetric passes not counted): the labels.
-    let mut local_count = 0;
+    let mut st = LocalState {
+        // Where the last scan left the arm: the end of its plan.
+        at: (survey.products.plan.clone(), survey.products.robot.clone()),
+        locals: Vec::new(),
+        detections: Vec::new(),
+        count: 0,
+    };
     for scan in scans {
         if lp.fault.is_some() {
             break;
         }
-        let cues: Vec<Cue> = scan.cues.iter().map(|&i| survey.cues[i].clone()).collect();
-        let Some((local_scene, plan, robot, note)) = lp.plan_local(&scan, &cues) else {
-            continue;
-        };
-        let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
-            .map_err(|reason| AdaptiveError::Move { reason })?;
-        let budget_left = opts.policy.budget_s.map(|b| b - lp.clock_s - transit);
-        if let Some(left) = budget_left.filter(|l| *l < plan.observation_time_s) {
-            lp.decide(Decision {
-                t_s: lp.clock_s,
-                scan: None,
-                cues,
-                wall: lp.policy.wall.clone(),
-                action: Action::Skip,
-                reason: format!(
-                    "the budget leaves {left:.1} s after the {transit:.1} s move; the scan needs {:.1} s",
-                    plan.observation_time_s
-                ),
-                plan: Some(PlanSummary::of(&local_scene, &plan)),
-                cost: None,
-                outcome: None,
-            });
-            continue;
-        }
-        lp.clock_s += transit;
-        let label = format!("scan-{:02}", local_count + 1);
-        local_count += 1;
-        let flown = lp.fly(&label, local_scene, plan, robot, lp.clock_s, None)?;
-        let cfar = cfar_options(opts.policy.pfa, &flown.scene, &flown.products.plan);
-        let found = cfar_peaks(&flown.products.formed.image, &cfar);
-        let outcome = confirm(&scan, &survey.cues, &found, &label, &flown.products, &lp);
-        let first_new = detections.len();
-        detections.extend(outcome.detections.iter().cloned());
-        let cost = lp.cost(&flown.products, transit);
-        let t = lp.clock_s - transit;
-        lp.clock_s += cost.observation_s;
-        lp.decide(Decision {
-            t_s: t,
-            scan: Some(label.clone()),
-            cues,
-            wall: lp.policy.wall.clone(),
-            action: Action::LocalScan,
-            reason: format!(
-                "look closer at {} survey cue(s) in a {:.3} x {:.3} m patch ({}){note}",
-                scan.cues.len(),
-                scan.size_m[0],
-                scan.size_m[1],
-                scan.mode
-            ),
-            plan: Some(PlanSummary::of(&flown.scene, &flown.products.plan)),
-            cost: Some(cost),
-            outcome: Some(outcome),
-        });
-        at = (flown.products.plan.clone(), flown.products.robot.clone());
-        let combined = lp.combine(&survey, &flown, &[])?;
-        let mut local = Scan {
-            cues: found,
-            patch: Some(scan),
-            combined: Some(combined),
-            ..flown
-        };
-        let repeats = match opts.policy.goal_snr_db {
-            Some(goal) if lp.fault.is_none() => lp.meet_snr_goal(
-                &survey,
-                &mut local,
-                &mut detections[first_new..],
-                &mut at,
-                goal,
-            )?,
-            _ => Vec::new(),
-        };
-        let first_pass = locals.len();
-        locals.push(local);
-        locals.extend(repeats);
-        if let (true, None, Some(first)) =
-            (opts.policy.polarimetric, &lp.fault, locals.get(first_pass))
-            && let Some(pass) =
-                lp.polarimetric_pass(first, &mut detections[first_new..], &mut at)?
-        {
-            locals.push(pass);
-        }
+        lp.look_closer(&survey, scan, &mut st)?;
     }
-    let reason = match (survey.cues.is_empty(), over_budget) {
-        _ if lp.fault.is_some() => format!(
-            "{}: the arm was stopped",
-            lp.fault.as_deref().unwrap_or_default()
-        ),
-        (_, true) => "the budget ended during the survey".to_string(),
-        (true, false) => format!(
-            "no cue above the CFAR threshold (Pfa {:e} per independent cell) in the survey",
-            opts.policy.pfa
-        ),
-        (false, false) => "every survey cue looked at (or skipped)".into(),
-    };
+    let reason = lp.stop_reason(survey.cues.is_empty(), over_budget);
     lp.decide(Decision {
         t_s: lp.clock_s,
         scan: None,
@@ -512,19 +360,203 @@ pub fn run_adaptive(
         seed: opts.seed,
         pfa: opts.policy.pfa,
         decisions: lp.decisions,
-        detections,
+        detections: st.detections,
         timeline: lp.timeline,
     };
     Ok(AdaptiveRun {
         survey,
         survey_free_space,
-        locals,
+        locals: st.locals,
         decisions,
         fault: lp.fault,
     })
 }
 
+/// The local scans' state across patches.
+struct LocalState {
+    /// Where the last scan left the arm: its plan (and the robot's check of it).
+    at: (Plan, Option<RobotPlan>),
+    /// Every scan flown after the survey, in order.
+    locals: Vec<Scan>,
+    /// The detections so far.
+    detections: Vec<Detection>,
+    /// Local scans flown (their repeats and polarimetric passes not counted): the labels.
+    count: usize,
+}
+
 impl Loop<'_, '_> {
+    /// Fly the survey, look for a wall in it (and re-image it through one), take its CFAR
+    /// cues: the survey with its cues, the free-space survey when re-imaged, and whether
+    /// the budget stopped it.
+    fn survey(&mut self) -> Result<(Scan, Option<Scan>, bool), AdaptiveError> {
+        let survey_scene = self.policy.survey_scene();
+        let (plan, robot) = plan_scene_with(&survey_scene, &PlanChecks::default())
+            .map_err(AdaptiveError::Survey)?;
+        let stop = self.opts.policy.budget_s;
+        let mut survey = self.fly("survey", survey_scene, plan, robot, 0.0, stop)?;
+        let wall = survey_wall(&survey).map_err(|source| AdaptiveError::Run {
+            label: survey.label.clone(),
+            source,
+        })?;
+        let survey_t = survey.products.plan.observation_time_s;
+        let mut free_space = None;
+        if let Some(w) = &wall {
+            self.policy.set_wall(Some(w.clone()));
+            free_space = Some(Scan {
+                label: format!("{}-free-space", survey.label),
+                ..survey.clone()
+            });
+            survey = self.reimage(survey)?;
+        }
+        let cfar = cfar_options(self.opts.policy.pfa, &survey.scene, &survey.products.plan);
+        let cues = cfar_peaks(&survey.products.formed.image, &cfar);
+        let cost = self.cost(&survey.products, 0.0);
+        self.clock_s += cost.observation_s;
+        let over_budget = !survey.products.acq.ending.is_complete();
+        self.decide(Decision {
+            t_s: 0.0,
+            scan: Some(survey.label.clone()),
+            cues: Vec::new(),
+            wall: None,
+            action: Action::Survey,
+            reason: "survey the whole target area at the coarse sampling".into(),
+            plan: Some(PlanSummary::of(&survey.scene, &survey.products.plan)),
+            cost: Some(cost),
+            outcome: Some(Outcome {
+                cues_found: cues.len(),
+                wall_found: wall.clone(),
+                confirmed: Vec::new(),
+                rejected: Vec::new(),
+                detections: Vec::new(),
+            }),
+        });
+        if let Some(w) = &wall {
+            self.decide(Decision {
+                t_s: self.clock_s.min(survey_t),
+                scan: Some(survey.label.clone()),
+                cues: Vec::new(),
+                wall: Some(w.clone()),
+                action: Action::Reimage,
+                reason: format!(
+                    "a wall {:.1} mm thick of permittivity {:.2} at x = {:.3} m: re-image the survey through it, image the local scans through it",
+                    1e3 * w.thickness_m,
+                    w.permittivity,
+                    w.x_front_m
+                ),
+                plan: None,
+                cost: None,
+                outcome: None,
+            });
+        }
+        Ok((Scan { cues, ..survey }, free_space, over_budget))
+    }
+
+    /// Plan, check and fly the local scan of `scan`'s patch (or skip it), confirm the
+    /// survey's cues, image the patch combined, then its SNR repeats and polarimetric pass.
+    fn look_closer(
+        &mut self,
+        survey: &Scan,
+        scan: LocalScan,
+        st: &mut LocalState,
+    ) -> Result<(), AdaptiveError> {
+        let cues: Vec<Cue> = scan.cues.iter().map(|&i| survey.cues[i].clone()).collect();
+        let Some((local_scene, plan, robot, note)) = self.plan_local(&scan, &cues) else {
+            return Ok(());
+        };
+        let transit = move_between_s((&st.at.0, st.at.1.as_ref()), (&plan, robot.as_ref()))
+            .map_err(|reason| AdaptiveError::Move { reason })?;
+        let budget_left = self
+            .opts
+            .policy
+            .budget_s
+            .map(|b| b - self.clock_s - transit);
+        if let Some(left) = budget_left.filter(|l| *l < plan.observation_time_s) {
+            self.decide(Decision {
+                t_s: self.clock_s,
+                scan: None,
+                cues,
+                wall: self.policy.wall.clone(),
+                action: Action::Skip,
+                reason: format!(
+                    "the budget leaves {left:.1} s after the {transit:.1} s move; the scan needs {:.1} s",
+                    plan.observation_time_s
+                ),
+                plan: Some(PlanSummary::of(&local_scene, &plan)),
+                cost: None,
+                outcome: None,
+            });
+            return Ok(());
+        }
+        self.clock_s += transit;
+        st.count += 1;
+        let label = format!("scan-{:02}", st.count);
+        let flown = self.fly(&label, local_scene, plan, robot, self.clock_s, None)?;
+        let cfar = cfar_options(self.opts.policy.pfa, &flown.scene, &flown.products.plan);
+        let found = cfar_peaks(&flown.products.formed.image, &cfar);
+        let outcome = confirm(&scan, &survey.cues, &found, &label, &flown.products, self);
+        let first_new = st.detections.len();
+        st.detections.extend(outcome.detections.iter().cloned());
+        let cost = self.cost(&flown.products, transit);
+        let t = self.clock_s - transit;
+        self.clock_s += cost.observation_s;
+        self.decide(Decision {
+            t_s: t,
+            scan: Some(label.clone()),
+            cues,
+            wall: self.policy.wall.clone(),
+            action: Action::LocalScan,
+            reason: format!(
+                "look closer at {} survey cue(s) in a {:.3} x {:.3} m patch ({}){note}",
+                scan.cues.len(),
+                scan.size_m[0],
+                scan.size_m[1],
+                scan.mode
+            ),
+            plan: Some(PlanSummary::of(&flown.scene, &flown.products.plan)),
+            cost: Some(cost),
+            outcome: Some(outcome),
+        });
+        st.at = (flown.products.plan.clone(), flown.products.robot.clone());
+        let combined = self.combine(survey, &flown, &[])?;
+        let mut local = Scan {
+            cues: found,
+            patch: Some(scan),
+            combined: Some(combined),
+            ..flown
+        };
+        let dets = &mut st.detections[first_new..];
+        let repeats = match self.opts.policy.goal_snr_db {
+            Some(goal) if self.fault.is_none() => {
+                self.meet_snr_goal(survey, &mut local, dets, &mut st.at, goal)?
+            }
+            _ => Vec::new(),
+        };
+        let pass = match (self.opts.policy.polarimetric, &self.fault) {
+            (true, None) => self.polarimetric_pass(&local, dets, &mut st.at)?,
+            _ => None,
+        };
+        st.locals.push(local);
+        st.locals.extend(repeats);
+        st.locals.extend(pass);
+        Ok(())
+    }
+
+    /// Why the run ends.
+    fn stop_reason(&self, no_cues: bool, over_budget: bool) -> String {
+        match (no_cues, over_budget) {
+            _ if self.fault.is_some() => format!(
+                "{}: the arm was stopped",
+                self.fault.as_deref().unwrap_or_default()
+            ),
+            (_, true) => "the budget ended during the survey".to_string(),
+            (true, false) => format!(
+                "no cue above the CFAR threshold (Pfa {:e} per independent cell) in the survey",
+                self.opts.policy.pfa
+            ),
+            (false, false) => "every survey cue looked at (or skipped)".into(),
+        }
+    }
+
     fn decide(&mut self, d: Decision) {
         self.observer.decision(&d);
         self.decisions.push(d);
