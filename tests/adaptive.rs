@@ -6,7 +6,8 @@
 //! 14's goals); an empty scene ends after the survey with no cue; behind a wall of unknown
 //! permittivity the survey estimates it and the scans image through it; the polarimetric
 //! pass tells links from spheres; an SNR goal repeats a patch until met or clutter-limited;
-//! the outputs and the bad-input errors.
+//! a budget skips scans past it and stops a survey at it; the outputs and the bad-input
+//! errors.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -382,6 +383,70 @@ fn an_snr_goal_repeats_the_patch_until_met_or_clutter_limited() {
     });
     assert!(why, "{d}");
     assert_eq!(d["detections"][0]["snr_goal_met"], false);
+}
+
+/// `--budget-s`: a local scan that would end past the budget is skipped (its decision says
+/// what the budget leaves and what the scan needs) and the run ends within it; a budget
+/// shorter than the survey stops the survey at the budget (the pulses before it imaged)
+/// and ends the run. The field scene on the ideal rig: survey 66.9 s, then local scans of
+/// about 27 s after moves of 1-1.5 s.
+#[test]
+fn the_budget_skips_scans_past_it_and_stops_a_survey_at_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo().join("scenes/field.toml");
+    let run = |budget: &str, out: &str| {
+        let out = dir.path().join(out);
+        ok(&twin_run(
+            &scene,
+            &out,
+            &["--adaptive", "--rig", "ideal", "--budget-s", budget],
+        ));
+        read_json(&out.join("decisions.json"))
+    };
+    let actions = |d: &serde_json::Value| -> Vec<String> {
+        d["decisions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["action"].as_str().unwrap().to_string())
+            .collect()
+    };
+    // Room for the survey and one local scan.
+    let d = run("100", "one");
+    assert_eq!(
+        actions(&d),
+        ["survey", "local-scan", "skip", "skip", "stop"],
+        "{d}"
+    );
+    let t = d["observation_time_s"].as_f64().unwrap();
+    assert!(t <= 100.0 && t > 66.9 + 26.0, "{t}");
+    for x in d["decisions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x["action"] == "skip")
+    {
+        assert!(
+            x["reason"].as_str().unwrap().contains("the budget leaves"),
+            "{x}"
+        );
+    }
+    // Less than the survey: stopped at the budget, the pulses before it kept.
+    let d = run("30", "short");
+    assert_eq!(actions(&d), ["survey", "stop"], "{d}");
+    let survey = &d["decisions"][0]["cost"];
+    assert_ne!(survey["ended"], "complete", "{d}");
+    let t = d["observation_time_s"].as_f64().unwrap();
+    // The last pulse before 30 s: within a pulse period (1/12 s) of it.
+    assert!(t <= 30.0 && t > 30.0 - 1.0 / 12.0 - 1e-9, "{t}");
+    assert!(survey["pulses"].as_u64().unwrap() > 0);
+    assert!(
+        d["decisions"][1]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("the budget ended during the survey")
+    );
+    assert!(dir.path().join("short/survey/image.npy").exists());
 }
 
 /// The CLI writes decisions.json, metrics.json and a run folder per scan; an empty scene

@@ -158,9 +158,11 @@ fn the_suitcase_through_the_virtual_r17_images_as_the_twin_does() {
 /// The cognitive loop through the same seam: `twin run --adaptive --rig r17:` against a
 /// virtual R17 serving every scan's session (a sphere and a vertical link on the field
 /// scene's arm) takes the decisions the in-process twin takes and images each object as it
-/// does: the sphere's peak within 2 mm and both apparent RCS within 0.5 dB (issue 12's
-/// bounds for the suitcase; 1.7 mm and 0.36, 0.16 dB measured). The link's peak may sit
-/// anywhere along it and is not compared.
+/// does, within issue 14's goals: the sphere's peak within 5 mm, both apparent RCS within
+/// 1 dB. The adapter time-stamps on arrival, at a time scale of 10 here, so 1 ms of
+/// scheduling delay on a loaded machine is 10 ms of scan time, 2.4 mm at the local scans'
+/// 0.24 m/s (measured 1.7 mm alone, 2.6 mm under the whole test suite; RCS 0.36, 0.16 dB).
+/// The link's peak may sit anywhere along it and is not compared.
 #[test]
 fn the_adaptive_loop_flies_through_the_virtual_r17() {
     let dir = tempfile::tempdir().unwrap();
@@ -211,7 +213,7 @@ fn the_adaptive_loop_flies_through_the_virtual_r17() {
         let g = 10.0
             * (a["apparent_rcs_m2"].as_f64().unwrap() / b["apparent_rcs_m2"].as_f64().unwrap())
                 .log10();
-        assert!(g.abs() <= 0.5, "{}: {g} dB", a["name"]);
+        assert!(g.abs() <= 1.0, "{}: {g} dB", a["name"]);
         if a["name"] == "sphere" {
             let p = |o: &Value| -> Vec<f64> {
                 o["peak_m"]
@@ -224,7 +226,7 @@ fn the_adaptive_loop_flies_through_the_virtual_r17() {
             let (pa, pb) = (p(a), p(b));
             let d = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2))
                 .sqrt();
-            assert!(d <= 2e-3, "sphere peaks {d} m apart");
+            assert!(d <= 5e-3, "sphere peaks {d} m apart");
         }
     }
 }
