@@ -208,6 +208,14 @@ fn the_adaptive_loop_flies_through_the_virtual_r17() {
     let objects = |m: &Value| m["objects"].as_array().unwrap().clone();
     let (or, ot) = (objects(&mr), objects(&mt));
     assert_eq!(or.len(), 2, "{mr}");
+    let sphere = |m: &Value| {
+        peaks(m)
+            .into_iter()
+            .filter(|p| p.0 == "sphere")
+            .collect::<Vec<_>>()
+    };
+    let (pr, pt) = (sphere(&mr), sphere(&mt));
+    assert_eq!((pr.len(), pt.len()), (1, 1));
     for (a, b) in or.iter().zip(&ot) {
         assert_eq!(a["name"], b["name"]);
         let g = 10.0
@@ -215,15 +223,7 @@ fn the_adaptive_loop_flies_through_the_virtual_r17() {
                 .log10();
         assert!(g.abs() <= 1.0, "{}: {g} dB", a["name"]);
         if a["name"] == "sphere" {
-            let p = |o: &Value| -> Vec<f64> {
-                o["peak_m"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|v| v.as_f64().unwrap())
-                    .collect()
-            };
-            let (pa, pb) = (p(a), p(b));
+            let (pa, pb) = (&pr[0].1, &pt[0].1);
             let d = ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2) + (pa[2] - pb[2]).powi(2))
                 .sqrt();
             assert!(d <= 5e-3, "sphere peaks {d} m apart");

@@ -463,14 +463,8 @@ impl Loop<'_, '_> {
         let Some((local_scene, plan, robot, note)) = self.plan_local(&scan, &cues) else {
             return Ok(());
         };
-        let transit = move_between_s((&st.at.0, st.at.1.as_ref()), (&plan, robot.as_ref()))
-            .map_err(|reason| AdaptiveError::Move { reason })?;
-        let budget_left = self
-            .opts
-            .policy
-            .budget_s
-            .map(|b| b - self.clock_s - transit);
-        if let Some(left) = budget_left.filter(|l| *l < plan.observation_time_s) {
+        let (transit, short) = self.move_to(&st.at, &plan, robot.as_ref())?;
+        if let Some(left) = short {
             self.decide(Decision {
                 t_s: self.clock_s,
                 scan: None,
@@ -701,15 +695,8 @@ impl Loop<'_, '_> {
                 return Ok(None);
             }
         };
-        let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
-            .map_err(|reason| AdaptiveError::Move { reason })?;
-        if let Some(left) = self
-            .opts
-            .policy
-            .budget_s
-            .map(|b| b - self.clock_s - transit)
-            && left < plan.observation_time_s
-        {
+        let (transit, short) = self.move_to(at, &plan, robot.as_ref())?;
+        if let Some(left) = short {
             self.skip(format!(
                 "the budget leaves {left:.1} s for the {other:?} pass; it needs {:.1} s",
                 plan.observation_time_s
@@ -836,15 +823,8 @@ impl Loop<'_, '_> {
                 break;
             }
             let (plan, robot) = (local.products.plan.clone(), local.products.robot.clone());
-            let transit = move_between_s((&at.0, at.1.as_ref()), (&plan, robot.as_ref()))
-                .map_err(|reason| AdaptiveError::Move { reason })?;
-            if let Some(left) = self
-                .opts
-                .policy
-                .budget_s
-                .map(|b| b - self.clock_s - transit)
-                && left < plan.observation_time_s
-            {
+            let (transit, short) = self.move_to(at, &plan, robot.as_ref())?;
+            if let Some(left) = short {
                 self.skip(format!(
                     "the budget leaves {left:.1} s for another pass of {}; it needs {:.1} s",
                     local.label, plan.observation_time_s
@@ -907,6 +887,24 @@ impl Loop<'_, '_> {
             worst = worst.min(d.snr_db);
         }
         worst
+    }
+
+    /// The move from where the arm is (the end of `at`'s plan) to the start of `plan`
+    /// (s), and what the budget leaves after it when that is less than `plan` needs (s).
+    fn move_to(
+        &self,
+        at: &(Plan, Option<RobotPlan>),
+        plan: &Plan,
+        robot: Option<&RobotPlan>,
+    ) -> Result<(f64, Option<f64>), AdaptiveError> {
+        let transit = move_between_s((&at.0, at.1.as_ref()), (plan, robot))
+            .map_err(|reason| AdaptiveError::Move { reason })?;
+        let left = self
+            .opts
+            .policy
+            .budget_s
+            .map(|b| b - self.clock_s - transit);
+        Ok((transit, left.filter(|l| *l < plan.observation_time_s)))
     }
 
     /// A `Skip` decision now, for `reason`.
@@ -996,20 +994,9 @@ fn survey_wall(scan: &Scan) -> Result<Option<WallCue>, RunError> {
     if acq.pulses.len() < 2 {
         return Ok(None);
     }
-    let k = acq.pulses.len() as f64;
     let mean = sim_core::mean_echo(acq.pulses.iter().map(|r| r.echo.as_slice()));
-    let data = WallData {
-        waveform: acq.waveform,
-        mean_echo: &mean,
-        x_aperture_m: acq.pulses.iter().map(|r| r.p_WMid().x).sum::<f64>() / k,
-        baseline_m: acq
-            .pulses
-            .iter()
-            .map(|r| (r.p_WTx - r.p_WRx).norm())
-            .sum::<f64>()
-            / k,
-        gate_end_x_m: image_depth_m(&scan.scene) - 2.0 * plan.range_resolution_m,
-    };
+    let gate_end_x_m = image_depth_m(&scan.scene) - 2.0 * plan.range_resolution_m;
+    let data = WallData::of_acquisition(acq, &mean, gate_end_x_m);
     wall_cue(
         &data,
         &mut |x| sim_core::mirror_echo(&scan.scene, plan, acq, x),

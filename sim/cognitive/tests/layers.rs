@@ -4,6 +4,8 @@
 //! RCS is its RCS).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use planner::Vec3;
 use radar_model::{Grid, GridAxis, Image, WorldAxis};
 use rand_chacha::ChaCha20Rng;
@@ -178,21 +180,7 @@ fn a_point_targets_apparent_rcs_is_its_rcs() {
     let path = dir.join("point.toml");
     std::fs::write(&path, scene_text).unwrap();
     let scene = sim_core::Scene::load(&path).unwrap();
-    let (plan, robot) = sim_core::plan_scene_with_robot(&scene).unwrap();
-    let mut rig = sim_core::IdealRig::for_scene(&scene, &plan, 3).unwrap();
-    let p = sim_core::execute_planned(
-        &scene,
-        plan,
-        robot,
-        &mut rig,
-        sim_core::ExecuteOptions {
-            seed: 3,
-            progress: &sim_core::NoProgress,
-            live: None,
-            stop_after_s: None,
-        },
-    )
-    .unwrap();
+    let p = common::fly_ideal(&scene);
     let m = &p.metrics.objects[0];
     let rcs = sim_core::apparent_rcs_m2(
         &scene,

@@ -4,6 +4,8 @@
 //! dielectric face (a half-space, no back face), gives no cue.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use sim_cognitive::rule::wall::{WallCue, WallData, WallOptions, wall_cue};
 
 /// What stands in front of the sphere.
@@ -79,36 +81,10 @@ reflectivity_db = -25.0
 fn cue_of(front: &Front) -> Option<WallCue> {
     let text = scene_text(front);
     let scene = sim_core::Scene::parse(std::path::Path::new("slab.toml"), &text).unwrap();
-    let (plan, robot) = sim_core::plan_scene_with_robot(&scene).unwrap();
-    let mut rig = sim_core::IdealRig::for_scene(&scene, &plan, 3).unwrap();
-    let p = sim_core::execute_planned(
-        &scene,
-        plan,
-        robot,
-        &mut rig,
-        sim_core::ExecuteOptions {
-            seed: 3,
-            progress: &sim_core::NoProgress,
-            live: None,
-            stop_after_s: None,
-        },
-    )
-    .unwrap();
+    let p = common::fly_ideal(&scene);
     let acq = &p.acq;
     let mean = sim_core::mean_echo(acq.pulses.iter().map(|r| r.echo.as_slice()));
-    let k = acq.pulses.len() as f64;
-    let data = WallData {
-        waveform: acq.waveform,
-        mean_echo: &mean,
-        x_aperture_m: acq.pulses.iter().map(|r| r.p_WMid().x).sum::<f64>() / k,
-        baseline_m: acq
-            .pulses
-            .iter()
-            .map(|r| (r.p_WTx - r.p_WRx).norm())
-            .sum::<f64>()
-            / k,
-        gate_end_x_m: 1.2 - 2.0 * 0.075,
-    };
+    let data = WallData::of_acquisition(acq, &mean, 1.2 - 2.0 * 0.075);
     wall_cue(
         &data,
         &mut |x| sim_core::mirror_echo(&scene, &p.plan, acq, x),

@@ -97,6 +97,28 @@ pub struct WallData<'a> {
     pub gate_end_x_m: f64,
 }
 
+impl<'a> WallData<'a> {
+    /// The detector's data from `acq`'s pulses: their sweep, their mean echo `mean_echo`
+    /// ([`sim_core::mean_echo`] of them), the mean x of their phase-centre mid-points and the
+    /// mean Tx-Rx distance; the gate ending at `gate_end_x_m` (m, world x).
+    pub fn of_acquisition(
+        acq: &sim_core::Acquisition,
+        mean_echo: &'a [Complex64],
+        gate_end_x_m: f64,
+    ) -> Self {
+        let k = acq.pulses.len().max(1) as f64;
+        let mean =
+            |f: &dyn Fn(&sim_core::PulseRecord) -> f64| acq.pulses.iter().map(f).sum::<f64>() / k;
+        Self {
+            waveform: acq.waveform,
+            mean_echo,
+            x_aperture_m: mean(&|r| r.p_WMid().x),
+            baseline_m: mean(&|r| (r.p_WTx - r.p_WRx).norm()),
+            gate_end_x_m,
+        }
+    }
+}
+
 /// Why a wall cue fired: the fit and its quality.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WallEvidence {
@@ -509,10 +531,7 @@ fn fit<E>(
             None => {
                 let spectrum = pr.gated_spectrum(&data.mean_echo[..n]);
                 // Nothing near a reflection of `min_reflectance_db` in the gate: no wall.
-                let (d, c) = (
-                    peak_of(&pr.profile(&data.mean_echo[..n])),
-                    peak_of(&pr.profile(&cal)),
-                );
+                let (d, c) = (peak_of(gated), peak_of(&pr.profile(&cal)));
                 if d.is_nan()
                     || c.is_nan()
                     || d <= 0.0
