@@ -12,7 +12,11 @@
 //! fingerprint stayed as it was. The modes (issue 13) added `angular_aperture_rad`,
 //! `pivot_range_m` and `pointing` to every `plan.json` (only those files changed) and moved
 //! `scenes/through_wall.toml` to sliding mode (its run re-taken); then `pointing.level` (the arc
-//! modes) and `imaged_area_m` joined every `plan.json`, and no other file changed. A change that *means* to change outputs
+//! modes) and `imaged_area_m` joined every `plan.json`, and no other file changed. The exact
+//! cylinder series for links and box faces shadowed like every contribution (issue 16)
+//! changed the suitcase cases only (the one scene with links); the AVX-512 set, which could
+//! not be re-taken on the AVX2-only machine of that change, was dropped, to be taken again on
+//! an AVX-512 machine (it then says there are no fingerprints for its instruction set). A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
 //! `TWIN_BLESS=1 cargo test --release --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ

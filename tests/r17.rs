@@ -170,7 +170,7 @@ fn the_adaptive_loop_flies_through_the_virtual_r17() {
     let scene = write(
         dir.path(),
         "pair.toml",
-        &sphere_and_link("VV", [0.864, 0.20, 0.30], [0.864, 0.20, 0.40]),
+        &sphere_and_link("VV", [0.864, 0.20, 0.30], [0.864, 0.20, 0.40], 0.006),
     );
     let c = cfg.to_str().unwrap();
     let args = [

@@ -78,16 +78,27 @@
 //!   - `ka < 2` (radius below λ/π): one point-like contribution at the centre with the
 //!     exact bistatic Mie amplitudes, `S_⊥ P_⊥ + S_∥ P_∥`
 //!     ([`crate::mie::pec_sphere_bistatic_normalised`]), the far-field law.
-//! * **Link** (metal rod, radius a, length L): physical optics along the specular line.
-//!   The axis is cut into elements `ds ≤ λ_min / 8`; element k sits at the surface point
-//!   facing the bisector of the Tx and Rx directions, with `sqrt(σ_k) = sqrt(k a cos θ_k) ds`
-//!   (θ_k: angle between the bisector and the rod's broadside plane). Summed coherently, the
-//!   elements give the far-field law `σ(θ) = k a L² cos θ · sinc²(k L sin θ)`, i.e. the
-//!   broadside RCS 2π a L²/λ, falling off away from broadside, and near field comes out
-//!   right. Polarisation: `P = (e_r·u)(e_t·u) + ρ (e_r·v)(e_t·v)` with u the axis,
-//!   v ⊥ u across the line of sight, and `ρ = (ka)² / (1 + (ka)²)` at the centre frequency
-//!   (thin rods return little across their axis; thick ones as much as along it). End caps
-//!   and end diffraction are not modelled.
+//! * **Link** (metal rod, radius a, length L): physical optics along the specular line,
+//!   scaled by the exact series of an infinite conducting cylinder. The axis is cut into
+//!   elements `ds ≤ λ_min / 8`; element k sits at the surface point facing the bisector of
+//!   the Tx and Rx directions, with `sqrt(σ_k) = sqrt(k a cos θ_k) ds` (θ_k: angle between
+//!   the bisector and the rod's broadside plane). Summed coherently, the elements give the
+//!   physical-optics law `σ(θ) = k a L² cos θ · sinc²(k L sin θ)`, i.e. the broadside RCS
+//!   2π a L²/λ, falling off away from broadside, and near field comes out right. Each
+//!   element's echo is then multiplied, per frequency, by the 2x2 scattering matrix of the
+//!   cylinder in its (u, v) basis, u the axis, v ⊥ u across the line of sight:
+//!
+//!   ```text
+//!   P Γ(f) = (e_r·u)(e_t·u) F_TM(ka) + (e_r·v)(e_t·v) F_TE(ka)
+//!   ```
+//!
+//!   with `F` the exact 2-D series over its optical limit ([`crate::cylinder`]; `|F|² =
+//!   σ_2D / (π a)`, both → -1 for a thick rod), so at broadside the element sum is the exact
+//!   2-D echo width times the finite-length factor `2 L² / λ` (Knott, Shaeffer & Tuley, *Radar Cross Section*, 1993, ch. 5),
+//!   and HH, VV, HV and VH all come from the one matrix (a rod at 45° depolarises by
+//!   `(F_TM − F_TE)/2`). The bistatic angle is taken at the bisector (the monostatic-bistatic
+//!   equivalence, exact to O(γ²): γ ≈ 0.16 rad in the suitcase). End caps and end
+//!   diffraction are not modelled.
 //! * **Box faces**: each face that both antennas see reflects as a mirror (image source);
 //!   its specular point must lie on the face, tapered over one Fresnel zone
 //!   `F = sqrt(λ_c R_t R_r / (R_t + R_r))` at the edges by `(1 + erf(e/F))/2`
@@ -114,6 +125,7 @@
 //! Noise: circular complex Gaussian per sample with `E|n|² = σ_n²` ([`NoiseSpec`]).
 
 use crate::antenna::{Antenna, HornPattern};
+use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, SlabPath, slab_copolar};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
@@ -166,6 +178,11 @@ enum Reflection {
         p_perp: f64,
         p_par: f64,
     },
+    /// Link (PEC cylinder of radius `a`, m) element: `w_tm F_TM + w_te F_TE`, the exact
+    /// series factors of [`crate::cylinder::pec_cylinder_factors`] weighted by the
+    /// polarisation along (`w_tm = (e_r·u)(e_t·u)`) and across (`w_te = (e_r·v)(e_t·v)`) the
+    /// axis: one row of the element's 2x2 scattering matrix in the antennas' basis.
+    Cylinder { a: f64, w_tm: f64, w_te: f64 },
     /// Small sphere at its centre: the exact bistatic Mie amplitudes `S_⊥ P_⊥ + S_∥ P_∥`
     /// at bistatic angle `gamma` (rad) for ka < [`SPHERE_RAY_MIN_KA`], else 0.
     SphereMie {
@@ -195,6 +212,88 @@ fn knot_spacing(w: &Waveform) -> usize {
     }
 }
 
+/// Largest turn (rad) of a cylinder factor's creeping-wave phase between two knots: with
+/// cubic interpolation, an error of about `0.3⁴ / 128 = 6e-5` of the creeping wave's size.
+const CYLINDER_KNOT_PHASE_RAD: f64 = 0.3;
+
+/// Largest knot spacing of the cylinder factors relative to the frequency: thin rods' factors
+/// vary on the scale of f itself (`ln(ka)/sqrt(ka)`), so cubic interpolation errs by about
+/// `0.1⁴ / 128` relative.
+const CYLINDER_KNOT_RELATIVE: f64 = 0.1;
+
+/// The knot samples for `n` samples `k` apart: 0, k, 2k, ... and the last sample.
+fn knots(n: usize, k: usize) -> Vec<usize> {
+    (0..n)
+        .step_by(k.max(1))
+        .chain((n > 0 && !(n - 1).is_multiple_of(k.max(1))).then_some(n - 1))
+        .collect()
+}
+
+/// Cubic Lagrange interpolation of the values `vals` at the sample indices `knots` onto
+/// every sample of `out` (the 4 knots around each sample, shifted inwards at the ends);
+/// with fewer than 4 knots, the nearest knot's value.
+fn interpolate_knots(knots: &[usize], vals: &[Complex64], out: &mut [Complex64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        let seg = knots.partition_point(|&k| k <= i).saturating_sub(1);
+        if knots.len() < 4 {
+            *o = vals[seg.min(vals.len() - 1)];
+            continue;
+        }
+        let j0 = seg.saturating_sub(1).min(knots.len() - 4);
+        let xs = &knots[j0..j0 + 4];
+        let x = i as f64;
+        let mut acc = Complex64::new(0.0, 0.0);
+        for a in 0..4 {
+            let mut l = 1.0;
+            for b in 0..4 {
+                if a != b {
+                    l *= (x - xs[b] as f64) / (xs[a] as f64 - xs[b] as f64);
+                }
+            }
+            acc += vals[j0 + a] * l;
+        }
+        *o = acc;
+    }
+}
+
+/// `[F_TM, F_TE]` of a PEC cylinder of radius `a` (m) at every sample of `w`
+/// ([`crate::cylinder::pec_cylinder_factors`]), exact at knots and interpolated between.
+/// The factors are smooth in frequency (the surface path carries the propagation phase) on
+/// two scales: the creeping wave inside the series turns their phase by about
+/// `(π + 2) Δ(ka)` (its extra path round the back), and thin rods vary like `ln(ka)/sqrt(ka)`.
+/// Knots are at most [`KNOT_STEP_HZ`], [`CYLINDER_KNOT_PHASE_RAD`] of the creeping phase and
+/// [`CYLINDER_KNOT_RELATIVE`] of the frequency apart.
+fn cylinder_tables(a: f64, w: &Waveform) -> [Vec<Complex64>; 2] {
+    let n = w.samples;
+    let exact = |i: usize| pec_cylinder_factors(cylinder_ka(a, w.frequency_hz(i)));
+    let step_hz = KNOT_STEP_HZ
+        .min(CYLINDER_KNOT_PHASE_RAD * SPEED_OF_LIGHT_MPS / (TAU * (PI + 2.0) * a.abs()));
+    let df = w.frequency_step_hz();
+    let mut at = vec![0];
+    while let Some(&i) = at.last() {
+        if i + 1 >= n {
+            break;
+        }
+        let h = step_hz.min(CYLINDER_KNOT_RELATIVE * w.frequency_hz(i)) / df;
+        let h = if h.is_finite() && h >= 1.0 {
+            h as usize
+        } else {
+            1
+        };
+        at.push((i + h).min(n - 1));
+    }
+    if at.len() < 4 || at.len() * 2 > n {
+        let (tm, te): (Vec<_>, Vec<_>) = (0..n).map(exact).unzip();
+        return [tm, te];
+    }
+    let (tm_k, te_k): (Vec<_>, Vec<_>) = at.iter().map(|&i| exact(i)).unzip();
+    let zero = Complex64::new(0.0, 0.0);
+    let (mut tm, mut te) = (vec![zero; n], vec![zero; n]);
+    interpolate_knots(&at, &tm_k, &mut tm);
+    interpolate_knots(&at, &te_k, &mut te);
+    [tm, te]
+}
+
 /// Re-anchor complex recurrences every this many samples (rounding drift ~1e-15 per step).
 const ANCHOR: usize = 32;
 
@@ -219,6 +318,12 @@ impl Reflection {
                     e *= step;
                 }
             }
+            Reflection::Cylinder { a, w_tm, w_te } => {
+                let [tm, te] = cylinder_tables(a, w);
+                for ((o, tm), te) in out.iter_mut().zip(&tm).zip(&te) {
+                    *o = tm * w_tm + te * w_te;
+                }
+            }
             // Knots only where the band lies on one side of the switch between the ray
             // and Mie models (a jump in frequency that no interpolation may cross).
             Reflection::SphereCreeping { a, .. } | Reflection::SphereMie { a, .. }
@@ -227,31 +332,10 @@ impl Reflection {
                     && (sphere_ka(a, w.start_frequency_hz) >= SPHERE_RAY_MIN_KA)
                         == (sphere_ka(a, w.frequency_hz(out.len() - 1)) >= SPHERE_RAY_MIN_KA) =>
             {
-                let n = out.len();
-                let knots: Vec<usize> = (0..n)
-                    .step_by(k)
-                    .chain((!(n - 1).is_multiple_of(k)).then_some(n - 1))
-                    .collect();
+                let knots = knots(out.len(), k);
                 let vals: Vec<Complex64> =
                     knots.iter().map(|&i| self.at(w.frequency_hz(i))).collect();
-                for (i, o) in out.iter_mut().enumerate() {
-                    // The 4 knots around sample i (shifted inwards at the ends).
-                    let seg = knots.partition_point(|&k| k <= i).saturating_sub(1);
-                    let j0 = seg.saturating_sub(1).min(knots.len() - 4);
-                    let xs = &knots[j0..j0 + 4];
-                    let x = i as f64;
-                    let mut acc = Complex64::new(0.0, 0.0);
-                    for a in 0..4 {
-                        let mut l = 1.0;
-                        for b in 0..4 {
-                            if a != b {
-                                l *= (x - xs[b] as f64) / (xs[a] as f64 - xs[b] as f64);
-                            }
-                        }
-                        acc += vals[j0 + a] * l;
-                    }
-                    *o = acc;
-                }
+                interpolate_knots(&knots, &vals, out);
             }
             _ => {
                 for (i, o) in out.iter_mut().enumerate() {
@@ -270,6 +354,10 @@ impl Reflection {
                 gamma * (one - e) / (one - gamma * gamma * e)
             }
             Reflection::WallFace { material, d, theta } => slab_copolar(&material, d, f, theta),
+            Reflection::Cylinder { a, w_tm, w_te } => {
+                let (tm, te) = pec_cylinder_factors(cylinder_ka(a, f));
+                tm * w_tm + te * w_te
+            }
             Reflection::SphereSpecular { a } => {
                 let ka = sphere_ka(a, f);
                 if ka >= SPHERE_RAY_MIN_KA {
@@ -551,6 +639,41 @@ impl Transit {
     }
 }
 
+/// The fraction of a face's first Fresnel zone (radius `fresnel`, m, about the specular
+/// point `p`) that both antennas `t`, `r` see past the scene's opaque objects: 5 probes, `p`
+/// and `p ± (F/2)` along the face's two in-plane axes (kept on the face, centre `fc`, size
+/// `size`, normal along world `axis`), each counting 1/5 when neither leg is shadowed
+/// ([`Occluders::line_of_sight`]). 1 when nothing in the scene shadows.
+#[allow(clippy::too_many_arguments)]
+fn fresnel_zone_seen(
+    occ: &Occluders,
+    t: &Vec3,
+    r: &Vec3,
+    p: &Vec3,
+    fc: &Vec3,
+    axis: usize,
+    size: &Vec3,
+    fresnel: f64,
+) -> f64 {
+    if occ.is_empty() {
+        return 1.0;
+    }
+    let mut probes = vec![*p];
+    for k in (0..3).filter(|&k| k != axis) {
+        for sign in [-1.0, 1.0] {
+            let mut q = *p;
+            let half = 0.5 * size[k];
+            q[k] = (q[k] + sign * 0.5 * fresnel).clamp(fc[k] - half, fc[k] + half);
+            probes.push(q);
+        }
+    }
+    let seen = probes
+        .iter()
+        .filter(|q| occ.line_of_sight(t, q) && occ.line_of_sight(q, r))
+        .count();
+    seen as f64 / probes.len() as f64
+}
+
 /// Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7).
 fn erf(x: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
@@ -608,6 +731,7 @@ impl EchoModel {
         let mut factor = vec![Complex64::new(0.0, 0.0); w.samples];
         // (f_n / f_c)^e per distinct exponent e, computed once per pulse.
         let mut spreads: Vec<(f64, Vec<f64>)> = Vec::new();
+        let mut cylinders: Vec<(f64, [Vec<Complex64>; 2])> = Vec::new();
         for c in &contributions {
             if !spreads.iter().any(|(e, _)| *e == c.freq_exponent) {
                 let e = c.freq_exponent;
@@ -623,7 +747,22 @@ impl EchoModel {
                 .find(|(e, _)| *e == c.freq_exponent)
                 .map_or(&[][..], |(_, t)| &t[..]);
             // Everything but the propagation phase and the spreading, per sample.
-            c.reflection.fill(w, &mut factor);
+            match c.reflection {
+                // One table pair per link radius and pulse, shared by its elements.
+                Reflection::Cylinder { a, w_tm, w_te } => {
+                    let [tm, te] = match cylinders.iter().position(|(r, _)| *r == a) {
+                        Some(i) => &cylinders[i].1,
+                        None => {
+                            cylinders.push((a, cylinder_tables(a, w)));
+                            &cylinders[cylinders.len() - 1].1
+                        }
+                    };
+                    for ((o, tm), te) in factor.iter_mut().zip(tm).zip(te) {
+                        *o = tm * w_tm + te * w_te;
+                    }
+                }
+                r => r.fill(w, &mut factor),
+            }
             for t in &c.transits {
                 t.multiply_into(w, &mut factor);
             }
@@ -677,20 +816,20 @@ impl EchoModel {
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
         let occ = Occluders::new(&self.scene);
         let mut out = self.object_contributions(&occ, tx, rx);
-        self.wall_faces(tx, rx, &mut out);
+        self.wall_faces(&occ, tx, rx, &mut out);
         self.through_walls(tx, rx, &mut out);
         out
     }
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
-    fn wall_faces(&self, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
+    fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
         let lambda_c = self.waveform.center_wavelength_m();
         let co = rx.e_W().dot(&tx.e_W());
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let fc = Vec3::new(w.x_front_m, w.center_yz_m[0], w.center_yz_m[1]);
             let size = Vec3::new(0.0, w.size_yz_m[0], w.size_yz_m[1]);
             let nrm = -Vec3::x();
-            if let Some((path, amp, _)) = self.face(tx, rx, &fc, &nrm, 0, &size, lambda_c) {
+            if let Some((path, amp, _)) = self.face(occ, tx, rx, &fc, &nrm, 0, &size, lambda_c) {
                 // Incidence angle at the specular point: half the angle between the legs'
                 // image directions; for the common offset it is small.
                 let T_img = tx.p_WA - nrm * (2.0 * (tx.p_WA - fc).dot(&nrm));
@@ -781,8 +920,6 @@ impl EchoModel {
                     let n_el = ((len / (lambda_min / 8.0)).ceil() as usize).max(1);
                     let ds = len / n_el as f64;
                     let k_c = TAU / lambda_c;
-                    let ka = k_c * radius_m;
-                    let rho = ka * ka / (1.0 + ka * ka);
                     for i in 0..n_el {
                         let c = from_W + u * ((i as f64 + 0.5) * ds);
                         let bis = (T - c).normalize() + (R - c).normalize();
@@ -794,14 +931,17 @@ impl EchoModel {
                         let cos_theta = nrm.dot(&bis.normalize()).abs();
                         let p = c + nrm * *radius_m;
                         let v = u.cross(&nrm);
-                        let pol = er.dot(&u) * et.dot(&u) + rho * er.dot(&v) * et.dot(&v);
                         let sqrt_rcs = (k_c * radius_m * cos_theta).sqrt() * ds;
                         if let Some(a) = self.point_like(occ, tx, rx, &p, sqrt_rcs) {
                             out.push(Contribution {
                                 path_m: path(&p),
-                                amp_c: a * pol,
+                                amp_c: a,
                                 freq_exponent: -0.5,
-                                reflection: Reflection::Constant(-1.0),
+                                reflection: Reflection::Cylinder {
+                                    a: *radius_m,
+                                    w_tm: er.dot(&u) * et.dot(&u),
+                                    w_te: er.dot(&v) * et.dot(&v),
+                                },
                                 point: Some(p),
                                 transits: Vec::new(),
                             });
@@ -838,7 +978,7 @@ impl EchoModel {
                             let mut fc = *center_W;
                             fc[axis] += sign * 0.5 * size_m[axis];
                             if let Some((p_len, amp, p_spec)) =
-                                self.face(tx, rx, &fc, &nrm, axis, size_m, lambda_c)
+                                self.face(occ, tx, rx, &fc, &nrm, axis, size_m, lambda_c)
                             {
                                 out.push(Contribution {
                                     path_m: p_len,
@@ -954,8 +1094,10 @@ impl EchoModel {
     /// world `axis`): (path length, amplitude at f_c without Γ and polarisation, specular
     /// point).
     #[allow(clippy::too_many_arguments)]
+    #[allow(clippy::too_many_arguments)]
     fn face(
         &self,
+        occ: &Occluders,
         tx: &Antenna,
         rx: &Antenna,
         fc: &Vec3,
@@ -982,6 +1124,7 @@ impl EchoModel {
             let inside = 0.5 * size[k] - (p[k] - fc[k]).abs();
             taper *= 0.5 * (1.0 + erf(inside / fresnel));
         }
+        taper *= fresnel_zone_seen(occ, &T, &R, &p, fc, axis, size, fresnel);
         if taper < 1e-4 {
             return None;
         }
@@ -1075,6 +1218,81 @@ pub fn sphere_backscatter_model(
         .collect()
 }
 
+/// The model's far-field broadside backscatter of a metal link (rod of radius `radius_m`,
+/// length `length_m`, m) at each frequency of `waveform`, as complex `sqrt(σ)` (m) with E
+/// along the rod (`[0]`, TM) and across it (`[1]`, TE): the echo of the rod alone, computed
+/// by the code that scenes use, over that of a 1 m² point at the rod's front surface (so the
+/// phase is the scattering's own). Far field: the rod is `200 L² / λ_min` away, where the
+/// quadratic phase over it is below 0.004 rad. In the far field `|s|² = σ_2D 2 L² / λ`.
+pub fn link_backscatter_model(
+    radius_m: f64,
+    length_m: f64,
+    waveform: &Waveform,
+) -> Result<[Vec<Complex64>; 2], RadarError> {
+    for (name, value) in [("radius_m", radius_m), ("length_m", length_m)] {
+        if !(value.is_finite() && value > 0.0) {
+            return Err(RadarError::OutOfRange {
+                name,
+                value,
+                reason: "must be finite and > 0",
+            });
+        }
+    }
+    let lambda_min =
+        SPEED_OF_LIGHT_MPS / (waveform.start_frequency_hz + waveform.bandwidth_hz.max(0.0));
+    let range = (200.0 * length_m * length_m / lambda_min).max(1e3 * radius_m);
+    let c = Vec3::new(range, 0.0, 0.0);
+    let pattern = HornPattern {
+        beamwidth_h_rad: 20f64.to_radians(),
+        beamwidth_v_rad: 20f64.to_radians(),
+    };
+    let model = |o: Scatterer| EchoModel {
+        waveform: *waveform,
+        tx_pattern: pattern,
+        rx_pattern: pattern,
+        scene: RadarScene {
+            objects: vec![o],
+            ..Default::default()
+        },
+        noise: None,
+    };
+    let rod = model(Scatterer::Link {
+        name: "link".into(),
+        from_W: c - Vec3::z() * (0.5 * length_m),
+        to_W: c + Vec3::z() * (0.5 * length_m),
+        radius_m,
+    });
+    let point = model(Scatterer::Point {
+        name: "reference".into(),
+        p_W: c - Vec3::x() * radius_m,
+        rcs_m2: 1.0,
+    });
+    let along_across = [Vec3::z(), Vec3::y()].map(|e| {
+        let antenna = Antenna {
+            p_WA: Vec3::zeros(),
+            R_WA: nalgebra::UnitQuaternion::identity(),
+            e_A: e,
+        };
+        let reference = point.noiseless_echo(&antenna, &antenna);
+        rod.noiseless_echo(&antenna, &antenna)
+            .iter()
+            .zip(&reference)
+            .map(|(s, p)| s / p)
+            .collect::<Vec<_>>()
+    });
+    if along_across
+        .iter()
+        .flatten()
+        .any(|r| !(r.re.is_finite() && r.im.is_finite()))
+    {
+        return Err(RadarError::NonFinite {
+            what: "link backscatter",
+            pulse: 0,
+        });
+    }
+    Ok(along_across)
+}
+
 /// The model's far-field monostatic RCS σ (m²) of a metal sphere of radius `radius_m` (m)
 /// at each frequency of `waveform`: `|s|²` of [`sphere_backscatter_model`], the same code
 /// path as scenes.
@@ -1131,6 +1349,16 @@ mod tests {
                 gamma: 0.16,
                 p_perp: 0.9,
                 p_par: 0.1,
+            },
+            Reflection::Cylinder {
+                a: 0.006,
+                w_tm: 0.8,
+                w_te: -0.3,
+            },
+            Reflection::Cylinder {
+                a: 0.04,
+                w_tm: 0.1,
+                w_te: 0.9,
             },
         ];
         let transits = [
@@ -1339,8 +1567,9 @@ mod tests {
 
     #[test]
     fn link_broadside_rcs_matches_physical_optics() {
-        // A 10 cm rod of radius 5 mm, 3 m away at broadside: far-field σ = 2π a L² / λ
-        // (Knott, Radar Cross Section, eq. for a finite cylinder). The element sum must
+        // A 10 cm rod of radius 5 mm, 3 m away at broadside, E along it: far-field
+        // σ = σ_2D 2 L² / λ (Knott, Shaeffer & Tuley, Radar Cross Section, 1993, ch. 5; its
+        // physical-optics form 2π a L² / λ for σ_2D = π a). The element sum must
         // reproduce it within 0.3 dB (residual: near-field curvature L²/(λR) ≈ 0.09).
         let w = Waveform::new(8e9, 4e9, 256).unwrap();
         let (a, l, range) = (0.005, 0.1, 3.0);
@@ -1375,7 +1604,11 @@ mod tests {
         let e_point = m(point).echo(&tx, &tx, &mut rng).unwrap()[n].norm();
         let lambda = SPEED_OF_LIGHT_MPS / w.frequency_hz(n);
         let sigma = f64::from(e_link / e_point).powi(2);
-        let expected = TAU * a * l * l / lambda;
+        // σ = σ_2D · 2 L² / λ with the exact echo width σ_2D = (4/k)|S_TM|² (E along the
+        // rod): 0.98 dB above physical optics' π a at ka = 0.84.
+        let k = TAU / lambda;
+        let (s_tm, _) = crate::cylinder::pec_cylinder_backscatter_2d(k * a);
+        let expected = 4.0 / k * s_tm.norm_sqr() * 2.0 * l * l / lambda;
         let err_db = 10.0 * (sigma / expected).log10();
         assert!(err_db.abs() < 0.3, "{sigma} vs {expected} ({err_db} dB)");
     }

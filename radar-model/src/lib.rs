@@ -17,6 +17,7 @@
 
 mod antenna;
 mod backprojection;
+pub mod cylinder;
 mod echo;
 mod error;
 mod grid;
@@ -37,8 +38,8 @@ pub use backprojection::{
     poly_sin_cos,
 };
 pub use echo::{
-    EchoModel, NoiseSpec, SPHERE_RAY_MIN_KA, sphere_backscatter_model, sphere_creeping_factor,
-    sphere_model_normalised, sphere_rcs_m2, sphere_specular_factor,
+    EchoModel, NoiseSpec, SPHERE_RAY_MIN_KA, link_backscatter_model, sphere_backscatter_model,
+    sphere_creeping_factor, sphere_model_normalised, sphere_rcs_m2, sphere_specular_factor,
 };
 pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};

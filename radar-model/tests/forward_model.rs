@@ -1,7 +1,7 @@
 //! Pins the forward model against theory: a point scatterer's delay 2R/c, 1/R² amplitude
 //! and -4πR/λ phase; a metal sphere's backscatter (amplitude, phase and creeping-wave delay)
 //! against the exact Mie series over 3-10 GHz, monostatic and near backscatter (bistatic
-//! angles up to 0.5 rad, both polarisations); a finite cylinder's broadside RCS 2π a L²/λ
+//! angles up to 0.5 rad, both polarisations); a finite cylinder's broadside RCS σ_2D 2L²/λ
 //! and its physical-optics fall-off away from broadside.
 #![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
 
@@ -384,12 +384,20 @@ fn link(center: Vec3, u: Vec3, l: f64, a: f64) -> Scatterer {
     }
 }
 
+/// `|F_TM(ka)|²`: the exact 2-D echo width of a PEC cylinder (E along it) over π a.
+fn exact_over_optical(ka: f64) -> f64 {
+    radar_model::cylinder::pec_cylinder_factors(ka).0.norm_sqr()
+}
+
 #[test]
 fn cylinder_broadside_and_fall_off_follow_physical_optics() {
     // Far-field finite cylinder, E along the axis (Knott, Shaeffer & Tuley 2004, §5;
     // Ruck et al. 1970 §4.3): σ(θ) = k a L² cos θ · sinc²(k L sin θ), sinc u = sin u / u,
     // θ from broadside; at broadside 2π a L² / λ. Tilting the rod in the plane of E also
-    // projects E on the axis twice: the co-polar return carries cos⁴ θ more.
+    // projects E on the axis twice: the co-polar return carries cos⁴ θ more. These are
+    // physical optics, σ_2D = π a; the model scales them by the exact echo width of the
+    // infinite cylinder over π a, |F_TM(ka)|² (radar_model::cylinder, +0.4 to +0.9 dB here
+    // at ka = 0.63-1.05), so that is in the expectation.
     let w = Waveform::new(8e9, 4e9, 65).unwrap();
     let a = 0.005;
     let ant = antenna(Vec3::zeros(), Vec3::y());
@@ -401,7 +409,7 @@ fn cylinder_broadside_and_fall_off_follow_physical_optics() {
             let f = w.frequency_hz(n);
             let lambda = SPEED_OF_LIGHT_MPS / f;
             let sigma = rcs_vs_point(w, link(c, Vec3::y(), l, a), c - Vec3::x() * a, &ant, n);
-            let want = TAU * a * l * l / lambda;
+            let want = TAU * a * l * l / lambda * exact_over_optical(TAU / lambda * a);
             let err = 10.0 * (sigma / want).log10();
             assert!(
                 err.abs() < 0.05,
@@ -422,7 +430,15 @@ fn cylinder_broadside_and_fall_off_follow_physical_optics() {
         let axis = Vec3::new(theta.sin(), theta.cos(), 0.0);
         let sigma = rcs_vs_point(w, link(c, axis, l, a), c - Vec3::x() * a, &ant, n);
         let sinc = u.sin() / u;
-        let want = k * a * l * l * theta.cos() * sinc * sinc * theta.cos().powi(4);
+        let want = k
+            * a
+            * l
+            * l
+            * theta.cos()
+            * sinc
+            * sinc
+            * theta.cos().powi(4)
+            * exact_over_optical(k * a);
         let err = 10.0 * (sigma / want).log10();
         eprintln!(
             "θ = {:5.2}°  kL sinθ = {u:.2}: σ/σ_PO = {err:+.3} dB",

@@ -1,10 +1,13 @@
 //! Pins shadowing in the forward model: an object hidden behind a metal sphere or a metal
 //! rod returns nothing, one beside it returns its full echo, and a scatterer never shadows
-//! itself.
+//! itself; a box face follows the same rule over its Fresnel zone (a plate behind an absorber
+//! adds nothing, one partly behind it is dimmed by the share of its zone hidden).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::UnitQuaternion;
-use radar_model::{Antenna, EchoModel, HornPattern, RadarScene, Scatterer, Vec3, Waveform};
+use radar_model::{
+    Antenna, BoxMaterial, EchoModel, HornPattern, RadarScene, Scatterer, Vec3, Waveform,
+};
 use rand_chacha::ChaCha20Rng;
 use rand_core::SeedableRng;
 
@@ -82,4 +85,53 @@ fn a_rod_shadows_what_is_straight_behind_it() {
             .iter()
             .any(|v| v.abs() > 0.0)
     );
+}
+
+fn plate(name: &str, x: f64, y: f64, side: f64, material: BoxMaterial) -> Scatterer {
+    Scatterer::Box {
+        name: name.into(),
+        center_W: Vec3::new(x, y, 0.0),
+        size_m: Vec3::new(0.002, side, side),
+        material,
+    }
+}
+
+#[test]
+fn a_plate_behind_an_absorber_is_hidden_and_a_partly_hidden_one_is_dimmed() {
+    // A 30 cm metal plate 0.8 m away, facing the radar, and a -20 dB absorber slab at 0.6 m.
+    // Box faces obey the same shadow rule as every contribution: the face's first Fresnel
+    // zone (F = sqrt(λ_c R_t R_r / (R_t + R_r)) = 12.2 cm here) is probed at its specular
+    // point and ±F/2 along both face axes, each probe 1/5 of the face's echo when both legs
+    // are clear.
+    let metal = BoxMaterial::Metal;
+    let absorber = BoxMaterial::Absorber {
+        reflectivity_db: -20.0,
+    };
+    let plate_m = plate("plate", 0.8, 0.0, 0.3, metal);
+    // Fully hidden: the slab (40 cm) covers every ray to the plate's Fresnel zone, so the
+    // plate adds nothing (before, +13 to +19 dB of echo energy).
+    let slab = plate("slab", 0.6, 0.0, 0.4, absorber);
+    assert_eq!(
+        echo(vec![slab.clone()]),
+        echo(vec![slab, plate_m.clone()]),
+        "a hidden plate must add nothing"
+    );
+    // Partly hidden: a slab whose edge casts its shadow F/4 off the specular point (its edge
+    // at y = 2.3 cm) hides the probe at +F/2 (that ray crosses the slab's plane at y = 4.6 cm)
+    // and no other: the plate's echo is 4/5 of its echo alone.
+    let f = (0.0375 * 0.8 * 0.8 / 1.6f64).sqrt();
+    let edge = 0.6 / 0.8 * (f / 4.0);
+    let slab = plate("slab", 0.6, edge + 0.2, 0.4, absorber);
+    let alone = echo(vec![plate_m.clone()]);
+    let slab_only = echo(vec![slab.clone()]);
+    let both = echo(vec![slab, plate_m]);
+    let peak = alone.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..alone.len() {
+        let plate_part = both[i] - slab_only[i];
+        assert!(
+            (plate_part - 0.8 * alone[i]).abs() < 1e-5 * peak,
+            "sample {i}: {plate_part} vs 4/5 of {}",
+            alone[i]
+        );
+    }
 }

@@ -213,14 +213,15 @@ voxel_m = 0.005
     .to_string()
 }
 
-/// The field scene's arm and horns with a 2 cm sphere and a 6 mm link 40 cm apart, no
-/// absorber, polarisation `pol`, the link from `from` to `to` (m).
-pub fn sphere_and_link(pol: &str, from: [f64; 3], to: [f64; 3]) -> String {
+/// The field scene's arm and horns with a 2 cm sphere and a metal link of radius
+/// `link_radius_m` (m) 40 cm apart, no absorber, polarisation `pol`, the link from `from` to
+/// `to` (m).
+pub fn sphere_and_link(pol: &str, from: [f64; 3], to: [f64; 3], link_radius_m: f64) -> String {
     let t = std::fs::read_to_string(repo().join("scenes/field.toml")).unwrap();
     let head = &t[..t.find("[[objects]]").unwrap()];
     let imaging = &t[t.find("[imaging]").unwrap()..];
     format!(
-        "{}[[objects]]\nkind = \"sphere\"\nname = \"sphere\"\ncenter_m = [0.85, -0.20, 0.45]\nradius_m = 0.02\nmaterial = \"metal\"\n\n[[objects]]\nkind = \"link\"\nname = \"link\"\nfrom_m = {from:?}\nto_m = {to:?}\nradius_m = 0.006\nmaterial = \"metal\"\n\n{imaging}",
+        "{}[[objects]]\nkind = \"sphere\"\nname = \"sphere\"\ncenter_m = [0.85, -0.20, 0.45]\nradius_m = 0.02\nmaterial = \"metal\"\n\n[[objects]]\nkind = \"link\"\nname = \"link\"\nfrom_m = {from:?}\nto_m = {to:?}\nradius_m = {link_radius_m}\nmaterial = \"metal\"\n\n{imaging}",
         head.replace(
             "polarisation = \"VV\"",
             &format!("polarisation = \"{pol}\"")

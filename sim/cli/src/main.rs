@@ -253,12 +253,24 @@ enum ExportCommand {
 
 #[derive(Subcommand)]
 enum RadarCommand {
-    /// The model's monostatic RCS of a metal sphere over frequency, computed by the same
-    /// scattering code that scenes use.
+    /// The model's monostatic RCS of a metal sphere, or of a metal link at broadside (E along
+    /// and across it), over frequency, computed by the same scattering code that scenes use.
+    #[command(group(clap::ArgGroup::new("object").required(true)))]
     Rcs {
         /// Sphere radius a (m).
-        #[arg(long, allow_negative_numbers = true)]
-        sphere_radius_m: f64,
+        #[arg(long, allow_negative_numbers = true, group = "object")]
+        sphere_radius_m: Option<f64>,
+        /// Link (metal rod) radius a (m); needs --link-length-m.
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            group = "object",
+            requires = "link_length_m"
+        )]
+        link_radius_m: Option<f64>,
+        /// Link length L (m), with --link-radius-m.
+        #[arg(long, allow_negative_numbers = true, requires = "link_radius_m")]
+        link_length_m: Option<f64>,
         /// First frequency F1 (Hz).
         #[arg(long, allow_negative_numbers = true)]
         f_start_hz: f64,
@@ -268,7 +280,9 @@ enum RadarCommand {
         /// Number of frequencies N (≥ 2), evenly spaced from F1 to F2.
         #[arg(long)]
         points: usize,
-        /// Print JSON `{"frequency_hz": [..], "rcs_m2": [..]}` instead of a table.
+        /// Print JSON instead of a table: `{"frequency_hz": [..], "rcs_m2": [..]}` for a
+        /// sphere; `{"frequency_hz", "rcs_tm_m2", "rcs_te_m2", "phase_te_minus_tm_rad"}` for
+        /// a link.
         #[arg(long)]
         json: bool,
     },
@@ -757,17 +771,33 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             what:
                 RadarCommand::Rcs {
                     sphere_radius_m,
+                    link_radius_m,
+                    link_length_m,
                     f_start_hz,
                     f_stop_hz,
                     points,
                     json,
                 },
         } => {
-            let r = sim_core::sphere_rcs(sphere_radius_m, f_start_hz, f_stop_hz, points)?;
-            if json {
-                outln!("{}", sim_core::pretty(&r));
-            } else {
-                print_sphere_rcs(sphere_radius_m, &r)?;
+            match (sphere_radius_m, link_radius_m.zip(link_length_m)) {
+                (Some(a), _) => {
+                    let r = sim_core::sphere_rcs(a, f_start_hz, f_stop_hz, points)?;
+                    if json {
+                        outln!("{}", sim_core::pretty(&r));
+                    } else {
+                        print_sphere_rcs(a, &r)?;
+                    }
+                }
+                (None, Some((a, l))) => {
+                    let r = sim_core::link_rcs(a, l, f_start_hz, f_stop_hz, points)?;
+                    if json {
+                        outln!("{}", sim_core::pretty(&r));
+                    } else {
+                        print_link_rcs(a, l, &r)?;
+                    }
+                }
+                // clap's group and `requires` make one of the two present.
+                (None, None) => anyhow::bail!("give --sphere-radius-m or --link-radius-m"),
             }
             Ok(())
         }
@@ -941,6 +971,37 @@ fn print_sphere_rcs(radius_m: f64, r: &sim_core::SphereRcs) -> anyhow::Result<()
             ka,
             s,
             10.0 * (s / pa2).log10()
+        );
+    }
+    Ok(())
+}
+
+fn print_link_rcs(radius_m: f64, length_m: f64, r: &sim_core::LinkRcs) -> anyhow::Result<()> {
+    outln!(
+        "broadside monostatic RCS of a metal link, a = {:.2} mm, L = {:.1} mm, twin's scattering model",
+        radius_m * 1e3,
+        length_m * 1e3
+    );
+    outln!(
+        "  {:>10}  {:>8}  {:>12}  {:>12}  {:>10}  {:>12}",
+        "f (GHz)",
+        "ka",
+        "σ_TM (m²)",
+        "σ_TE (m²)",
+        "TE/TM (dB)",
+        "TE−TM (deg)"
+    );
+    for (i, f) in r.frequency_hz.iter().enumerate() {
+        let ka = std::f64::consts::TAU * f * radius_m / radar_model::SPEED_OF_LIGHT_MPS;
+        let (tm, te) = (r.rcs_tm_m2[i], r.rcs_te_m2[i]);
+        outln!(
+            "  {:>10.4}  {:>8.3}  {:>12.4e}  {:>12.4e}  {:>10.3}  {:>12.1}",
+            f / 1e9,
+            ka,
+            tm,
+            te,
+            10.0 * (te / tm).log10(),
+            r.phase_te_minus_tm_rad[i].to_degrees()
         );
     }
     Ok(())

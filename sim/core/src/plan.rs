@@ -85,6 +85,30 @@ fn box_corners(center: &Vec3, size: &Vec3) -> impl Iterator<Item = Vec3> {
     })
 }
 
+/// Probe points of the faces of a box (centre `center`, edge lengths `size`, m) turned toward
+/// `viewpoint` (m): each face's centre and its corners a tenth of the way in.
+fn faces_toward(center: &Vec3, size: &Vec3, viewpoint: &Vec3) -> Vec<Vec3> {
+    let mut probes = Vec::new();
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let mut fc = *center;
+            fc[axis] += sign * 0.5 * size[axis];
+            if sign * (viewpoint[axis] - fc[axis]) <= 0.0 {
+                continue;
+            }
+            probes.push(fc);
+            let (k1, k2) = ((axis + 1) % 3, (axis + 2) % 3);
+            for (s1, s2) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+                let mut q = fc;
+                q[k1] += s1 * 0.4 * size[k1];
+                q[k2] += s2 * 0.4 * size[k2];
+                probes.push(q);
+            }
+        }
+    }
+    probes
+}
+
 /// Plan the scene's acquisition and check it against the scene: every object in front of
 /// the radar and inside the half-power beam of at least one pulse.
 ///
@@ -219,13 +243,20 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
                 ),
             ));
         }
-        // Point-like objects must also be in sight: not hidden inside or behind an opaque
-        // box for every pulse. Their reference point (a sphere's front) is what the radar
-        // sees.
-        let seen = match o.reference_seen_from(&viewpoint_W(plan, &o.anchor())) {
-            Some(radar_model::Reference::Point(p)) => vec![p],
-            Some(radar_model::Reference::Segment(a, b)) => vec![a, b, 0.5 * (a + b)],
-            None => Vec::new(),
+        // Every object must also be in sight of some pulse: not hidden inside or behind
+        // opaque objects. A sphere's or link's reference (its front) is what the radar sees;
+        // of a box, the faces turned toward the radar (as the echo model sees them).
+        let viewpoint = viewpoint_W(plan, &o.anchor());
+        let seen = match (o.reference_seen_from(&viewpoint), o) {
+            (Some(radar_model::Reference::Point(p)), _) => vec![p],
+            (Some(radar_model::Reference::Segment(a, b)), _) => vec![a, b, 0.5 * (a + b)],
+            (
+                None,
+                Scatterer::Box {
+                    center_W, size_m, ..
+                },
+            ) => faces_toward(center_W, size_m, &viewpoint),
+            (None, _) => Vec::new(),
         };
         if !seen.is_empty()
             && !plan.pulse_list.iter().any(|p| {
@@ -236,7 +267,7 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
             return Err(scene.error(
                 &place,
                 format!(
-                    "`{}` is hidden from every pulse by an opaque box (absorber or metal) in front of it",
+                    "`{}` is hidden from every pulse by opaque objects (absorber or metal) in front of it",
                     o.name()
                 ),
             ));

@@ -1,12 +1,13 @@
 //! `twin radar ...`: figures of the radar model on its own, for checking it against other
 //! codes.
 //!
-//! `twin radar rcs` prints the model's monostatic RCS of a metal sphere, computed by the
-//! scattering code that scenes use ([`radar_model::sphere_rcs_m2`]: an echo model with the
-//! sphere alone far away, over a 1 m² point), at `N` frequencies evenly spaced from F1 to
-//! F2, both ends included.
+//! `twin radar rcs` prints the model's monostatic RCS of a metal sphere or of a metal link
+//! (a rod at broadside, E along and across it), computed by the scattering code that scenes
+//! use ([`radar_model::sphere_rcs_m2`], [`radar_model::link_backscatter_model`]: an echo
+//! model with the object alone far away, over a 1 m² point), at `N` frequencies evenly
+//! spaced from F1 to F2, both ends included.
 
-use radar_model::{RadarError, Waveform, sphere_rcs_m2};
+use radar_model::{RadarError, Waveform, link_backscatter_model, sphere_rcs_m2};
 use serde::Serialize;
 
 /// Most frequency points `twin radar rcs` computes in one call.
@@ -46,6 +47,20 @@ pub struct SphereRcs {
     pub rcs_m2: Vec<f64>,
 }
 
+/// The model's broadside backscatter of a metal link over frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LinkRcs {
+    /// Frequencies (Hz), evenly spaced, both ends included.
+    pub frequency_hz: Vec<f64>,
+    /// Monostatic RCS with E along the rod (TM) at each frequency (m²).
+    pub rcs_tm_m2: Vec<f64>,
+    /// Monostatic RCS with E across the rod (TE) at each frequency (m²).
+    pub rcs_te_m2: Vec<f64>,
+    /// Phase of the TE echo over the TM echo, `arg(s_TE / s_TM)` in (-π, π] (rad): the
+    /// co-polar phase difference HH − VV of a vertical rod.
+    pub phase_te_minus_tm_rad: Vec<f64>,
+}
+
 /// The model's monostatic RCS of a metal sphere of radius `radius_m` (m) at `points`
 /// frequencies from `f_start_hz` to `f_stop_hz` (Hz). Checks 0 < a, 0 < F1 < F2 (all
 /// finite) and 2 ≤ N ≤ [`RCS_MAX_POINTS`].
@@ -55,18 +70,60 @@ pub fn sphere_rcs(
     f_stop_hz: f64,
     points: usize,
 ) -> Result<SphereRcs, RcsError> {
-    let bad = |flag, value: String, reason| RcsError::BadArgument {
+    check_length("--sphere-radius-m", radius_m)?;
+    let waveform = band(f_start_hz, f_stop_hz, points)?;
+    let rcs_m2 = sphere_rcs_m2(radius_m, &waveform)?;
+    Ok(SphereRcs {
+        frequency_hz: waveform.frequencies_hz(),
+        rcs_m2,
+    })
+}
+
+/// The model's far-field broadside backscatter of a metal link of radius `radius_m` and
+/// length `length_m` (m) at `points` frequencies from `f_start_hz` to `f_stop_hz` (Hz), E
+/// along and across the rod. Checks as [`sphere_rcs`] does, and 0 < L.
+pub fn link_rcs(
+    radius_m: f64,
+    length_m: f64,
+    f_start_hz: f64,
+    f_stop_hz: f64,
+    points: usize,
+) -> Result<LinkRcs, RcsError> {
+    check_length("--link-radius-m", radius_m)?;
+    check_length("--link-length-m", length_m)?;
+    let waveform = band(f_start_hz, f_stop_hz, points)?;
+    let [tm, te] = link_backscatter_model(radius_m, length_m, &waveform)?;
+    Ok(LinkRcs {
+        frequency_hz: waveform.frequencies_hz(),
+        rcs_tm_m2: tm.iter().map(|s| s.norm_sqr()).collect(),
+        rcs_te_m2: te.iter().map(|s| s.norm_sqr()).collect(),
+        phase_te_minus_tm_rad: te.iter().zip(&tm).map(|(e, m)| (e / m).arg()).collect(),
+    })
+}
+
+fn bad(flag: &'static str, value: String, reason: &'static str) -> RcsError {
+    RcsError::BadArgument {
         flag,
         value,
         reason,
-    };
-    if !(radius_m.is_finite() && radius_m > 0.0) {
-        return Err(bad(
-            "--sphere-radius-m",
-            radius_m.to_string(),
-            "the radius must be a finite length > 0 (m)",
-        ));
     }
+}
+
+/// A length flag's value: finite and > 0.
+fn check_length(flag: &'static str, value_m: f64) -> Result<(), RcsError> {
+    if value_m.is_finite() && value_m > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(
+            flag,
+            value_m.to_string(),
+            "must be a finite length > 0 (m)",
+        ))
+    }
+}
+
+/// The band of `points` frequencies from `f_start_hz` to `f_stop_hz` (Hz), checked.
+fn band(f_start_hz: f64, f_stop_hz: f64, points: usize) -> Result<Waveform, RcsError> {
     if !(f_start_hz.is_finite() && f_start_hz > 0.0) {
         return Err(bad(
             "--f-start-hz",
@@ -88,15 +145,10 @@ pub fn sphere_rcs(
             "need at least 2 and at most 1000000 frequency points",
         ));
     }
-    let waveform = Waveform {
+    Ok(Waveform {
         start_frequency_hz: f_start_hz,
         bandwidth_hz: f_stop_hz - f_start_hz,
         samples: points,
-    };
-    let rcs_m2 = sphere_rcs_m2(radius_m, &waveform)?;
-    Ok(SphereRcs {
-        frequency_hz: waveform.frequencies_hz(),
-        rcs_m2,
     })
 }
 
@@ -118,6 +170,11 @@ mod tests {
             (0.02, 3e9, 10e9, RCS_MAX_POINTS + 1),
         ] {
             let e = sphere_rcs(a, f1, f2, n).unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+        }
+        assert!(link_rcs(0.006, 0.1, 3e9, 10e9, 8).is_ok());
+        for (a, l) in [(0.0, 0.1), (0.006, -0.1), (0.006, f64::NAN)] {
+            let e = link_rcs(a, l, 3e9, 10e9, 8).unwrap_err();
             assert!(e.is_bad_input(), "{e}");
         }
     }

@@ -271,6 +271,26 @@ fn hidden_objects_are_refused() {
 }
 
 #[test]
+fn a_box_hidden_behind_the_absorber_is_refused_like_a_sphere() {
+    // A 10 cm metal plate behind the absorber slab (its back face is at x = 0.94 m): every
+    // face it turns toward the radar is in the slab's shadow, so it is refused by the same
+    // rule as a hidden sphere, at its own key.
+    let plate = "\n[[objects]]\nkind = \"box\"\nname = \"plate\"\ncenter_m = [0.95, 0.0, 0.40]\nsize_m = [0.004, 0.10, 0.10]\nmaterial = \"metal\"\n";
+    let at = GOOD.find("\n[imaging]").unwrap();
+    let text = format!("{}{plate}{}", &GOOD[..at], &GOOD[at..]);
+    let n = text.matches("[[objects]]").count() - 1;
+    expect_err(
+        &text,
+        Some(&format!("objects[{n}].center_m")),
+        Some(line_of(&text, "[0.95, 0.0, 0.40]")),
+        "hidden from every pulse",
+    );
+    // The same plate beside the slab, in sight, is accepted.
+    let text = text.replace("[0.95, 0.0, 0.40]", "[0.95, 0.32, 0.40]");
+    assert!(parse(&text).and_then(|s| sim_core::plan_scene(&s)).is_ok());
+}
+
+#[test]
 fn a_rolled_head_swaps_the_beamwidths_in_the_plan() {
     // H transmit rolls the head 90°: the horizontal beam in the world is the horn's vertical.
     let text = GOOD

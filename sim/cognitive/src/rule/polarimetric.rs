@@ -2,30 +2,33 @@
 //! wires) from compact objects.
 //!
 //! A body symmetric about the line of sight (a sphere, a compact blob) backscatters every
-//! linear polarisation alike: `HH = VV`. A thin conducting rod returns the field along its
-//! axis `u` and less across it, `S = u uᵀ + ρ v vᵀ` (`v ⊥ u` across the line of sight,
-//! `ρ < 1`, smaller the thinner the rod in wavelengths), so for a rod at angle ψ from the
-//! horizontal
+//! linear polarisation alike: `HH = VV`. A conducting rod scatters by the 2x2 matrix
+//! `S = F_TM u uᵀ + F_TE v vᵀ` (u its axis, `v ⊥ u` across the line of sight; the exact
+//! cylinder series of `radar_model::cylinder`), and a thin one returns far less across its
+//! axis than along it (`|F_TE / F_TM|² = −27 dB` at ka = 0.1, −10.6 dB at 0.3, −0.5 dB at
+//! ka = 1, where thick rods scatter nearly alike). With `ρ = F_TE / F_TM`, a rod at angle ψ
+//! from the horizontal gives
 //!
 //! ```text
-//! HH = cos²ψ + ρ sin²ψ,    VV = sin²ψ + ρ cos²ψ
+//! HH ∝ cos²ψ + ρ sin²ψ,    VV ∝ sin²ψ + ρ cos²ψ
 //! ```
 //!
-//! and a horizontal rod has `σ_HH / σ_VV = 1/ρ²`, a vertical one `ρ²`. The cue compares the
+//! so a horizontal rod has `σ_HH / σ_VV = 1/|ρ|²`, a vertical one `|ρ|²`. The cue compares the
 //! apparent RCS (m², [`sim_core::apparent_rcs_m2`]: calibrated, so the two passes' images
 //! compare whatever their sampling) of the peak at the detection in the two co-polar
 //! images: `ratio_db = 10 log10(σ_HH / σ_VV)`; `|ratio_db| ≥ threshold_db` is elongated
 //! (horizontal when HH is the stronger), else compact. A rod near 45° gives `HH ≈ VV` and
-//! reads compact: only the cross-polar channel, `HV = (1 − ρ) sin ψ cos ψ`, would tell it.
+//! reads compact: only the cross-polar channel, `HV ∝ (1 − ρ) sin ψ cos ψ`, would tell it;
+//! and a rod thicker than about λ/6 (ka ≳ 1) reads compact at any angle.
 
 use serde::Serialize;
 
 /// Settings of [`polarimetric_cue`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PolarimetricOptions {
-    /// Smallest |HH/VV| that reads elongated (dB). 3 dB is a rod with ρ = 0.71: twice the
-    /// power in one co-polar channel, three times the ±1 dB the apparent RCS of a compact
-    /// body differs between two images.
+    /// Smallest |HH/VV| that reads elongated (dB). 3 dB is a rod with |ρ| = 0.71 (ka ≈ 0.55):
+    /// twice the power in one co-polar channel, three times the ±1 dB the apparent RCS of a
+    /// compact body differs between two images.
     pub threshold_db: f64,
 }
 
@@ -97,7 +100,7 @@ pub fn polarimetric_cue(
 mod tests {
     use super::*;
 
-    // A rod with ρ = 0.5 (ka = 1 in the twin's link model): 1/ρ² = 6.02 dB horizontal,
+    // A rod with |ρ| = 0.5: 1/|ρ|² = 6.02 dB horizontal,
     // −6.02 dB vertical; equal channels are compact; a missing channel gives no cue.
     #[test]
     fn ratios_of_known_bodies() {
