@@ -85,6 +85,26 @@ fn box_corners(center: &Vec3, size: &Vec3) -> impl Iterator<Item = Vec3> {
     })
 }
 
+/// The feet of the perpendiculars from `p` (m) onto the faces of a box (centre `center`, edge
+/// lengths `size`, m) that it stands in front of and whose extent holds them: the specular
+/// points of a monostatic radar at `p`.
+fn face_feet<'a>(center: &'a Vec3, size: &'a Vec3, p: &'a Vec3) -> impl Iterator<Item = Vec3> + 'a {
+    (0..3).flat_map(move |axis| {
+        [-1.0, 1.0].into_iter().filter_map(move |sign| {
+            let plane = center[axis] + sign * 0.5 * size[axis];
+            if sign * (p[axis] - plane) <= 0.0 {
+                return None;
+            }
+            let mut q = *p;
+            q[axis] = plane;
+            let on_face = (0..3)
+                .filter(|&k| k != axis)
+                .all(|k| (q[k] - center[k]).abs() <= 0.5 * size[k]);
+            on_face.then_some(q)
+        })
+    })
+}
+
 /// Probe points of the faces of a box (centre `center`, edge lengths `size`, m) turned toward
 /// `viewpoint` (m): each face's centre and its corners a tenth of the way in.
 fn faces_toward(center: &Vec3, size: &Vec3, viewpoint: &Vec3) -> Vec<Vec3> {
@@ -194,6 +214,7 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
         objects: all.iter().map(|(_, o)| o.clone()).collect(),
         ..Default::default()
     };
+    let occluders = radar_model::Occluders::new(&radar_scene);
     for (key, o) in &all {
         // The key that places the object, for the error's line.
         let place = match o {
@@ -247,23 +268,33 @@ fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
         // opaque objects. A sphere's or link's reference (its front) is what the radar sees;
         // of a box, the faces turned toward the radar (as the echo model sees them).
         let viewpoint = viewpoint_W(plan, &o.anchor());
-        let seen = match (o.reference_seen_from(&viewpoint), o) {
-            (Some(radar_model::Reference::Point(p)), _) => vec![p],
-            (Some(radar_model::Reference::Segment(a, b)), _) => vec![a, b, 0.5 * (a + b)],
+        let seen_at = |probes: &[Vec3]| {
+            plan.pulse_list.iter().any(|p| {
+                probes
+                    .iter()
+                    .any(|q| in_beam(&p.p_WH, q) && occluders.line_of_sight(&p.p_WH, q))
+            })
+        };
+        let hidden = match (o.reference_seen_from(&viewpoint), o) {
+            (Some(radar_model::Reference::Point(p)), _) => !seen_at(&[p]),
+            (Some(radar_model::Reference::Segment(a, b)), _) => !seen_at(&[a, b, 0.5 * (a + b)]),
+            // A box is seen when a pulse sees the specular point of one of its faces (where
+            // the echo model's face reflection comes from), or one of its faces' probes.
             (
                 None,
                 Scatterer::Box {
                     center_W, size_m, ..
                 },
-            ) => faces_toward(center_W, size_m, &viewpoint),
-            (None, _) => Vec::new(),
+            ) => {
+                let specular_seen = plan.pulse_list.iter().any(|p| {
+                    face_feet(center_W, size_m, &p.p_WH)
+                        .any(|q| in_beam(&p.p_WH, &q) && occluders.line_of_sight(&p.p_WH, &q))
+                });
+                !specular_seen && !seen_at(&faces_toward(center_W, size_m, &viewpoint))
+            }
+            (None, _) => false,
         };
-        if !seen.is_empty()
-            && !plan.pulse_list.iter().any(|p| {
-                seen.iter()
-                    .any(|q| in_beam(&p.p_WH, q) && radar_scene.line_of_sight(&p.p_WH, q))
-            })
-        {
+        if hidden {
             return Err(scene.error(
                 &place,
                 format!(
