@@ -102,9 +102,18 @@
 //! * **Box faces**: each face that both antennas see reflects as a mirror (image source);
 //!   its specular point must lie on the face, tapered over one Fresnel zone
 //!   `F = sqrt(λ_c R_t R_r / (R_t + R_r))` at the edges by `(1 + erf(e/F))/2`
-//!   (e: distance inside the edge). Metal Γ = -1; absorber |Γ|² = `reflectivity_db`;
-//!   plastic: Fresnel `Γ = (1 - n)/(1 + n)`, `n = sqrt(ε_r)`, or for a shell wall of
-//!   thickness d the slab `Γ (1 - e^{-2jβd}) / (1 - Γ² e^{-2jβd})`, `β = 2π f n / c`.
+//!   (e: distance inside the edge), and dimmed by the share of that zone which opaque
+//!   objects hide from either antenna (5 probes, see the shadowing below). Metal Γ = -1;
+//!   absorber |Γ|² = `reflectivity_db`; plastic and dielectric: the Fresnel coefficients
+//!   of [`crate::media`] at the face's incidence angle θ, with loss (`n = sqrt(ε_r (1 − j
+//!   tan δ))`), of the half-space or, for a shell wall of thickness d, of the Airy slab,
+//!   for both polarisations of the plane of incidence, weighted by the antennas' E-fields
+//!   along them: `P Γ = (e_t·s)(e_r·s) R_TE(θ) + (e_t·p_i)(e_r·p_r) R_TM(θ)`, s the normal
+//!   of the plane of incidence, `p_i`, `p_r` the in-plane directions of the incident and
+//!   reflected E (Born & Wolf's convention; at normal incidence `R_TM = −R_TE` and this is
+//!   `e_r·e_t R_TE`). A TM-polarised wave at the Brewster angle is not reflected. Metal
+//!   and absorber faces take the mirror's polarisation, `P = e_r·e_t − 2 (n·e_t)(n·e_r)`
+//!   (the same expression for R_TE = −1, R_TM = 1).
 //! * **Occlusion** (shadowing): a point-like contribution whose straight Tx or Rx ray
 //!   passes through an opaque object — a metal or absorber box, a metal sphere, a metal
 //!   link — is dropped, so what stands behind another object is hidden. The rays are
@@ -113,8 +122,8 @@
 //!   shell's wall facing the radar acts as a (non-reflecting) wall for what lies inside
 //!   (below); its side walls do not delay.
 //! * **Walls** ([`crate::Wall`], slabs normal to world x): the front face reflects as a
-//!   mirror with the Airy slab coefficient of [`crate::media::slab`] (co-polar: the mean of
-//!   TE and TM in the radar's frame). A point-like contribution whose Tx or Rx leg crosses
+//!   box face does, with the lossy Airy slab coefficients of [`crate::media::slab`] for TE
+//!   and TM weighted by the antennas' E-fields along them. A point-like contribution whose Tx or Rx leg crosses
 //!   the wall follows the refracted ray ([`crate::media::SlabPath`], Snell): its path is
 //!   the optical length `L_air + Re(n) L_slab` and each crossing multiplies the echo by
 //!   the slab transmission with its phase thickness removed (interface losses, internal
@@ -126,7 +135,7 @@
 
 use crate::antenna::{Antenna, HornPattern};
 use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
-use crate::media::{Dielectric, SlabPath, slab_copolar};
+use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
@@ -158,14 +167,17 @@ impl NoiseSpec {
 enum Reflection {
     /// Frequency-independent real coefficient.
     Constant(f64),
-    /// Dielectric slab of index n and thickness d (m) at normal incidence.
-    Slab { gamma: f64, n: f64, d: f64 },
-    /// Front face of a wall (slab of `material`, thickness `d` m) at incidence `theta`
-    /// (rad): the co-polar slab reflection, the mean of TE and TM (module docs).
-    WallFace {
+    /// A dielectric face (a wall's, a shell's or a block's) at incidence `theta` (rad): a slab
+    /// of `material` and thickness `d` (m), or the half-space when `d` is `None`, with
+    /// the angle-dependent, lossy Fresnel coefficients of both polarisations weighted by the
+    /// antennas' E-fields along them, `w_te R_TE − w_tm R_TM` (see [`face_weights`]; the
+    /// sign of [`crate::media::slab_copolar`]).
+    Face {
         material: Dielectric,
-        d: f64,
+        d: Option<f64>,
         theta: f64,
+        w_te: f64,
+        w_tm: f64,
     },
     /// Sphere of radius `a` (m), specular ray: [`sphere_specular_factor`] for
     /// ka ≥ [`SPHERE_RAY_MIN_KA`], else 0.
@@ -305,16 +317,28 @@ impl Reflection {
         let k = knot_spacing(w);
         match *self {
             Reflection::Constant(g) => out.fill(Complex64::new(g, 0.0)),
-            Reflection::Slab { gamma, n, d } => {
-                let arg = |f: f64| -2.0 * TAU * f * n * d / SPEED_OF_LIGHT_MPS;
-                let step = Complex64::from_polar(1.0, arg(w.frequency_step_hz()));
+            Reflection::Face { d: None, .. } => out.fill(self.at(w.start_frequency_hz)),
+            Reflection::Face {
+                material,
+                d: Some(d),
+                theta,
+                w_te,
+                w_tm,
+            } => {
+                // R_x = r_x (1 − e) / (1 − r_x² e), e = e^{−2jδ}, δ = k0 n cos θ_t d ∝ f.
+                let fr = fresnel(Complex64::new(1.0, 0.0), material.index(), theta);
+                let delta_per_hz = material.index() * fr.cos_t * (TAU * d / SPEED_OF_LIGHT_MPS);
+                let j = Complex64::new(0.0, 1.0);
+                let e_at = |f: f64| (-2.0 * j * delta_per_hz * f).exp();
+                let step = e_at(w.frequency_step_hz());
                 let one = Complex64::new(1.0, 0.0);
+                let slab = |r: Complex64, e: Complex64| r * (one - e) / (one - r * r * e);
                 let mut e = one;
                 for (i, o) in out.iter_mut().enumerate() {
                     if i % ANCHOR == 0 {
-                        e = Complex64::from_polar(1.0, arg(w.frequency_hz(i)));
+                        e = e_at(w.frequency_hz(i));
                     }
-                    *o = gamma * (one - e) / (one - gamma * gamma * e);
+                    *o = slab(fr.r_te, e) * w_te - slab(fr.r_tm, e) * w_tm;
                     e *= step;
                 }
             }
@@ -348,12 +372,25 @@ impl Reflection {
     fn at(&self, f: f64) -> Complex64 {
         match *self {
             Reflection::Constant(g) => Complex64::new(g, 0.0),
-            Reflection::Slab { gamma, n, d } => {
-                let e = Complex64::from_polar(1.0, -2.0 * TAU * f * n * d / SPEED_OF_LIGHT_MPS);
-                let one = Complex64::new(1.0, 0.0);
-                gamma * (one - e) / (one - gamma * gamma * e)
+            Reflection::Face {
+                material,
+                d,
+                theta,
+                w_te,
+                w_tm,
+            } => {
+                let (r_te, r_tm) = match d {
+                    Some(d) => (
+                        slab(&material, d, f, theta, PlanePolarisation::Te).0,
+                        slab(&material, d, f, theta, PlanePolarisation::Tm).0,
+                    ),
+                    None => {
+                        let fr = fresnel(Complex64::new(1.0, 0.0), material.index(), theta);
+                        (fr.r_te, fr.r_tm)
+                    }
+                };
+                r_te * w_te - r_tm * w_tm
             }
-            Reflection::WallFace { material, d, theta } => slab_copolar(&material, d, f, theta),
             Reflection::Cylinder { a, w_tm, w_te } => {
                 let (tm, te) = pec_cylinder_factors(cylinder_ka(a, f));
                 tm * w_tm + te * w_te
@@ -639,6 +676,33 @@ impl Transit {
     }
 }
 
+/// The incidence angle (rad) at a face of outward normal `nrm` of the ray from `tx` to the
+/// specular point `p` (m), and the antennas' weights on the two polarisations of its plane
+/// of incidence. With `k_i` the incident direction (Tx → p), `k_r` the reflected one
+/// (p → Rx; the two and the normal are coplanar), `s = (n × k_i)/|n × k_i|` and the
+/// in-plane unit vectors `p_i = s × k_i`, `p_r = s × k_r` (Born & Wolf's convention, in
+/// which `r_TM = −r_TE` at normal incidence): the received field is
+/// `(e_t·s)(e_r·s) R_TE + (e_t·p_i)(e_r·p_r) R_TM`, so `w_te = (e_t·s)(e_r·s)` and
+/// `w_tm = −(e_t·p_i)(e_r·p_r)`. For a perfect mirror (`R_TE = −1`, `R_TM = 1`) this is
+/// `−(e_r·e_t − 2 (n·e_t)(n·e_r))`, the image dipole's field. At normal incidence no plane is
+/// defined; the two share `e_r·e_t` equally (then `R_TM = −R_TE`: `e_r·e_t R_TE` either way).
+fn face_weights(tx: &Antenna, rx: &Antenna, p: &Vec3, nrm: &Vec3) -> (f64, f64, f64) {
+    let k_i = (p - tx.p_WA).normalize();
+    let k_r = (rx.p_WA - p).normalize();
+    let cos_i = k_i.dot(nrm).abs().min(1.0);
+    let (e_t, e_r) = (tx.e_W(), rx.e_W());
+    let s = nrm.cross(&k_i);
+    if s.norm() < 1e-9 {
+        let co = e_r.dot(&e_t);
+        return (cos_i.acos(), 0.5 * co, 0.5 * co);
+    }
+    let s = s.normalize();
+    let (p_i, p_r) = (s.cross(&k_i), s.cross(&k_r));
+    let w_te = e_t.dot(&s) * e_r.dot(&s);
+    let w_tm = -(e_t.dot(&p_i) * e_r.dot(&p_r));
+    (cos_i.acos(), w_te, w_tm)
+}
+
 /// The fraction of a face's first Fresnel zone (radius `fresnel`, m, about the specular
 /// point `p`) that both antennas `t`, `r` see past the scene's opaque objects: 5 probes, `p`
 /// and `p ± (F/2)` along the face's two in-plane axes (kept on the face, centre `fc`, size
@@ -824,24 +888,22 @@ impl EchoModel {
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
     fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
         let lambda_c = self.waveform.center_wavelength_m();
-        let co = rx.e_W().dot(&tx.e_W());
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let fc = Vec3::new(w.x_front_m, w.center_yz_m[0], w.center_yz_m[1]);
             let size = Vec3::new(0.0, w.size_yz_m[0], w.size_yz_m[1]);
             let nrm = -Vec3::x();
-            if let Some((path, amp, _)) = self.face(occ, tx, rx, &fc, &nrm, 0, &size, lambda_c) {
-                // Incidence angle at the specular point: half the angle between the legs'
-                // image directions; for the common offset it is small.
-                let T_img = tx.p_WA - nrm * (2.0 * (tx.p_WA - fc).dot(&nrm));
-                let cos_i = ((rx.p_WA - T_img).normalize().dot(&-nrm)).abs().min(1.0);
+            if let Some((path, amp, p)) = self.face(occ, tx, rx, &fc, &nrm, 0, &size, lambda_c) {
+                let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
                 out.push(Contribution {
                     path_m: path,
-                    amp_c: amp * co,
+                    amp_c: amp,
                     freq_exponent: -1.0,
-                    reflection: Reflection::WallFace {
+                    reflection: Reflection::Face {
                         material: w.material,
-                        d: w.thickness_m,
-                        theta: cos_i.acos(),
+                        d: Some(w.thickness_m),
+                        theta,
+                        w_te,
+                        w_tm,
                     },
                     point: None,
                     transits: Vec::new(),
@@ -954,22 +1016,12 @@ impl EchoModel {
                     material,
                     ..
                 } => {
-                    let reflection = match *material {
-                        BoxMaterial::Metal => Reflection::Constant(-1.0),
+                    let constant = match *material {
+                        BoxMaterial::Metal => Some(-1.0),
                         BoxMaterial::Absorber { reflectivity_db } => {
-                            Reflection::Constant(-(10f64.powf(reflectivity_db / 20.0)))
+                            Some(-(10f64.powf(reflectivity_db / 20.0)))
                         }
-                        BoxMaterial::Dielectric {
-                            permittivity,
-                            wall_thickness_m,
-                        } => {
-                            let n = permittivity.sqrt();
-                            let gamma = (1.0 - n) / (1.0 + n);
-                            match wall_thickness_m {
-                                Some(d) => Reflection::Slab { gamma, n, d },
-                                None => Reflection::Constant(gamma),
-                            }
-                        }
+                        BoxMaterial::Dielectric { .. } => None,
                     };
                     for axis in 0..3 {
                         for sign in [-1.0, 1.0] {
@@ -980,9 +1032,41 @@ impl EchoModel {
                             if let Some((p_len, amp, p_spec)) =
                                 self.face(occ, tx, rx, &fc, &nrm, axis, size_m, lambda_c)
                             {
+                                let (amp_c, reflection) = match (constant, *material) {
+                                    // The PEC mirror's polarisation (the image dipole).
+                                    (Some(g), _) => (
+                                        amp * mirror_polarisation(&et, &er, &nrm),
+                                        Reflection::Constant(g),
+                                    ),
+                                    (
+                                        None,
+                                        BoxMaterial::Dielectric {
+                                            permittivity,
+                                            loss_tangent,
+                                            wall_thickness_m,
+                                        },
+                                    ) => {
+                                        let (theta, w_te, w_tm) =
+                                            face_weights(tx, rx, &p_spec, &nrm);
+                                        let material = Dielectric {
+                                            permittivity,
+                                            loss_tangent,
+                                        };
+                                        let d = wall_thickness_m;
+                                        let face = Reflection::Face {
+                                            material,
+                                            d,
+                                            theta,
+                                            w_te,
+                                            w_tm,
+                                        };
+                                        (amp, face)
+                                    }
+                                    (None, _) => continue,
+                                };
                                 out.push(Contribution {
                                     path_m: p_len,
-                                    amp_c: amp * co,
+                                    amp_c,
                                     freq_exponent: -1.0,
                                     reflection,
                                     // A face inside a shell is seen through its wall.
@@ -1318,18 +1402,35 @@ mod tests {
     fn band_fills_match_the_per_frequency_formulas() {
         let reflections = [
             Reflection::Constant(-0.3),
-            Reflection::Slab {
-                gamma: -0.25,
-                n: 1.67,
-                d: 0.003,
+            Reflection::Face {
+                material: Dielectric {
+                    permittivity: 2.8,
+                    loss_tangent: 0.0,
+                },
+                d: Some(0.003),
+                theta: 0.0,
+                w_te: 0.5,
+                w_tm: 0.5,
             },
-            Reflection::WallFace {
+            Reflection::Face {
                 material: Dielectric {
                     permittivity: 4.0,
                     loss_tangent: 0.02,
                 },
-                d: 0.06,
+                d: Some(0.06),
                 theta: 0.2,
+                w_te: 0.7,
+                w_tm: 0.3,
+            },
+            Reflection::Face {
+                material: Dielectric {
+                    permittivity: 2.8,
+                    loss_tangent: 0.01,
+                },
+                d: None,
+                theta: 0.9,
+                w_te: 0.1,
+                w_tm: -0.4,
             },
             Reflection::SphereSpecular { a: 0.02 },
             Reflection::SphereCreeping {

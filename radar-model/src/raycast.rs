@@ -253,6 +253,7 @@ mod tests {
                 size_m: Vec3::new(0.2, 0.2, 0.2),
                 material: BoxMaterial::Dielectric {
                     permittivity: 2.8,
+                    loss_tangent: 0.0,
                     wall_thickness_m: None,
                 },
             },

@@ -22,6 +22,8 @@ pub enum BoxMaterial {
     Dielectric {
         /// Relative permittivity ε_r (≥ 1).
         permittivity: f64,
+        /// Loss tangent tan δ (≥ 0).
+        loss_tangent: f64,
         /// Wall thickness of a hollow shell (m); `None` for a solid block.
         wall_thickness_m: Option<f64>,
     },

@@ -10,7 +10,7 @@ mod run;
 mod serve;
 
 use anyhow::Context;
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use rigs::RigArg;
 use run::RunOptions;
 use sim_core::{RcsError, RunError, Scene, SceneError};
@@ -286,6 +286,38 @@ enum RadarCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Reflection and transmission of a dielectric slab in air (the model's walls and shell
+    /// walls) at an incidence angle over frequency, TE and TM, with loss.
+    Slab(SlabArgs),
+}
+
+#[derive(Args)]
+struct SlabArgs {
+    /// Relative permittivity ε_r (≥ 1).
+    #[arg(long, allow_negative_numbers = true)]
+    permittivity: f64,
+    /// Loss tangent tan δ (≥ 0).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    loss_tangent: f64,
+    /// Thickness d (m).
+    #[arg(long, allow_negative_numbers = true)]
+    thickness_m: f64,
+    /// Incidence angle from the normal θ (deg, 0 ≤ θ < 90).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    incidence_deg: f64,
+    /// First frequency F1 (Hz).
+    #[arg(long, allow_negative_numbers = true)]
+    f_start_hz: f64,
+    /// Last frequency F2 (Hz), above F1.
+    #[arg(long, allow_negative_numbers = true)]
+    f_stop_hz: f64,
+    /// Number of frequencies N (≥ 2), evenly spaced from F1 to F2.
+    #[arg(long)]
+    points: usize,
+    /// Print JSON `{"frequency_hz", "r_te", "r_tm", "t_te", "t_tm"}` (complex values as
+    /// `[re, im]`) instead of a table.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Subcommand)]
@@ -801,6 +833,23 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Radar {
+            what: RadarCommand::Slab(a),
+        } => {
+            let req = sim_core::SlabRequest {
+                permittivity: a.permittivity,
+                loss_tangent: a.loss_tangent,
+                thickness_m: a.thickness_m,
+                incidence_deg: a.incidence_deg,
+            };
+            let r = sim_core::slab_coefficients(&req, a.f_start_hz, a.f_stop_hz, a.points)?;
+            if a.json {
+                outln!("{}", sim_core::pretty(&r));
+            } else {
+                print_slab(&req, &r)?;
+            }
+            Ok(())
+        }
         Command::Bench {
             what: BenchCommand::Twin { scene, json },
         } => {
@@ -971,6 +1020,36 @@ fn print_sphere_rcs(radius_m: f64, r: &sim_core::SphereRcs) -> anyhow::Result<()
             ka,
             s,
             10.0 * (s / pa2).log10()
+        );
+    }
+    Ok(())
+}
+
+fn print_slab(req: &sim_core::SlabRequest, r: &sim_core::SlabCoefficients) -> anyhow::Result<()> {
+    outln!(
+        "dielectric slab in air: ε_r = {}, tan δ = {}, d = {:.2} mm, θ = {}°",
+        req.permittivity,
+        req.loss_tangent,
+        req.thickness_m * 1e3,
+        req.incidence_deg
+    );
+    outln!(
+        "  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}",
+        "f (GHz)",
+        "|R_TE| dB",
+        "|R_TM| dB",
+        "|T_TE| dB",
+        "|T_TM| dB"
+    );
+    let db = |z: [f64; 2]| 20.0 * z[0].hypot(z[1]).log10();
+    for (i, f) in r.frequency_hz.iter().enumerate() {
+        outln!(
+            "  {:>10.4}  {:>10.3}  {:>10.3}  {:>10.3}  {:>10.3}",
+            f / 1e9,
+            db(r.r_te[i]),
+            db(r.r_tm[i]),
+            db(r.t_te[i]),
+            db(r.t_tm[i])
         );
     }
     Ok(())

@@ -52,7 +52,10 @@ pub use plan::{
     robot_plan, steering, stripmap_request, viewpoint_W, world_beamwidths_rad,
 };
 pub use progress::{NoProgress, Progress};
-pub use rcs::{LinkRcs, RCS_MAX_POINTS, RcsError, SphereRcs, link_rcs, sphere_rcs};
+pub use rcs::{
+    LinkRcs, RCS_MAX_POINTS, RcsError, SlabCoefficients, SlabRequest, SphereRcs, link_rcs,
+    slab_coefficients, sphere_rcs,
+};
 pub use recording::{Recording, RecordingError};
 pub use replay::{ReplayError, ReplayRig, read_recording};
 pub use rig::{

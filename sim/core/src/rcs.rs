@@ -5,8 +5,11 @@
 //! (a rod at broadside, E along and across it), computed by the scattering code that scenes
 //! use ([`radar_model::sphere_rcs_m2`], [`radar_model::link_backscatter_model`]: an echo
 //! model with the object alone far away, over a 1 m² point), at `N` frequencies evenly
-//! spaced from F1 to F2, both ends included.
+//! spaced from F1 to F2, both ends included. `twin radar slab` prints the reflection and
+//! transmission of a dielectric slab in air ([`radar_model::media::slab`], what walls and
+//! shells use) at an incidence angle, for both polarisations.
 
+use radar_model::media::{Dielectric, PlanePolarisation, slab};
 use radar_model::{RadarError, Waveform, link_backscatter_model, sphere_rcs_m2};
 use serde::Serialize;
 
@@ -101,6 +104,93 @@ pub fn link_rcs(
     })
 }
 
+/// Reflection and transmission of a slab in air over frequency, both polarisations, as
+/// `[re, im]` pairs: `R` at the front face, `T` from the front face to the back (the
+/// convention of [`radar_model::media`]: TE is E perpendicular to the plane of incidence,
+/// TM is E in it, with Born & Wolf's sign for the TM reflection, `r_TM = +(n−1)/(n+1)` at
+/// normal incidence).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SlabCoefficients {
+    /// Frequencies (Hz), evenly spaced, both ends included.
+    pub frequency_hz: Vec<f64>,
+    /// TE reflection `[re, im]`.
+    pub r_te: Vec<[f64; 2]>,
+    /// TM reflection `[re, im]`.
+    pub r_tm: Vec<[f64; 2]>,
+    /// TE transmission `[re, im]`.
+    pub t_te: Vec<[f64; 2]>,
+    /// TM transmission `[re, im]`.
+    pub t_tm: Vec<[f64; 2]>,
+}
+
+/// What [`slab_coefficients`] is asked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlabRequest {
+    /// Relative permittivity ε_r (≥ 1).
+    pub permittivity: f64,
+    /// Loss tangent tan δ (≥ 0).
+    pub loss_tangent: f64,
+    /// Thickness (m, > 0).
+    pub thickness_m: f64,
+    /// Incidence angle from the normal (deg, 0 ≤ θ < 90).
+    pub incidence_deg: f64,
+}
+
+/// The slab's coefficients at `points` frequencies from `f_start_hz` to `f_stop_hz` (Hz).
+/// Checks every value (bad input names its flag).
+pub fn slab_coefficients(
+    req: &SlabRequest,
+    f_start_hz: f64,
+    f_stop_hz: f64,
+    points: usize,
+) -> Result<SlabCoefficients, RcsError> {
+    let p = req.permittivity;
+    if !(p.is_finite() && p >= 1.0) {
+        return Err(bad(
+            "--permittivity",
+            p.to_string(),
+            "must be finite and >= 1",
+        ));
+    }
+    let tan_d = req.loss_tangent;
+    if !(tan_d.is_finite() && tan_d >= 0.0) {
+        return Err(bad(
+            "--loss-tangent",
+            tan_d.to_string(),
+            "must be finite and >= 0",
+        ));
+    }
+    check_length("--thickness-m", req.thickness_m)?;
+    let a = req.incidence_deg;
+    if !(a.is_finite() && (0.0..90.0).contains(&a)) {
+        return Err(bad(
+            "--incidence-deg",
+            a.to_string(),
+            "must be in [0, 90) (deg)",
+        ));
+    }
+    let w = band(f_start_hz, f_stop_hz, points)?;
+    let m = Dielectric {
+        permittivity: p,
+        loss_tangent: tan_d,
+    };
+    let pair = |z: radar_model::Complex64| [z.re, z.im];
+    let f = w.frequencies_hz();
+    let at = |pol| -> Vec<(radar_model::Complex64, radar_model::Complex64)> {
+        f.iter()
+            .map(|&f| slab(&m, req.thickness_m, f, a.to_radians(), pol))
+            .collect()
+    };
+    let (te, tm) = (at(PlanePolarisation::Te), at(PlanePolarisation::Tm));
+    Ok(SlabCoefficients {
+        r_te: te.iter().map(|(r, _)| pair(*r)).collect(),
+        r_tm: tm.iter().map(|(r, _)| pair(*r)).collect(),
+        t_te: te.iter().map(|(_, t)| pair(*t)).collect(),
+        t_tm: tm.iter().map(|(_, t)| pair(*t)).collect(),
+        frequency_hz: f,
+    })
+}
+
 fn bad(flag: &'static str, value: String, reason: &'static str) -> RcsError {
     RcsError::BadArgument {
         flag,
@@ -173,6 +263,34 @@ mod tests {
             assert!(e.is_bad_input(), "{e}");
         }
         assert!(link_rcs(0.006, 0.1, 3e9, 10e9, 8).is_ok());
+        let good = SlabRequest {
+            permittivity: 4.0,
+            loss_tangent: 0.02,
+            thickness_m: 0.06,
+            incidence_deg: 30.0,
+        };
+        assert!(slab_coefficients(&good, 3e9, 10e9, 8).is_ok());
+        for req in [
+            SlabRequest {
+                permittivity: 0.5,
+                ..good
+            },
+            SlabRequest {
+                loss_tangent: -0.1,
+                ..good
+            },
+            SlabRequest {
+                thickness_m: 0.0,
+                ..good
+            },
+            SlabRequest {
+                incidence_deg: 90.0,
+                ..good
+            },
+        ] {
+            let e = slab_coefficients(&req, 3e9, 10e9, 8).unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+        }
         for (a, l) in [(0.0, 0.1), (0.006, -0.1), (0.006, f64::NAN)] {
             let e = link_rcs(a, l, 3e9, 10e9, 8).unwrap_err();
             assert!(e.is_bad_input(), "{e}");

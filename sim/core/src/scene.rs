@@ -408,6 +408,9 @@ pub struct BoxObject {
     pub reflectivity_db: Option<f64>,
     /// Wall thickness of a hollow shell (m; plastic, dielectric); default: solid.
     pub wall_thickness_m: Option<f64>,
+    /// Loss tangent tan δ (≥ 0; plastic, dielectric; default 0): its faces' reflection and,
+    /// for a shell, the absorption of its front wall.
+    pub loss_tangent: Option<f64>,
 }
 
 /// Imaging algorithm.
@@ -862,6 +865,7 @@ impl Scene {
                         "permittivity",
                         "reflectivity_db",
                         "wall_thickness_m",
+                        "loss_tangent",
                     ],
                 ),
                 ObjectKind::Wall => (
@@ -924,6 +928,7 @@ impl Scene {
                     permittivity: t.permittivity,
                     reflectivity_db: t.reflectivity_db,
                     wall_thickness_m: t.wall_thickness_m,
+                    loss_tangent: t.loss_tangent,
                 }),
             });
         }
@@ -1157,6 +1162,19 @@ impl Scene {
                                 &k("reflectivity_db"),
                                 format!("a passive absorber reflects at most 0 dB (got {rdb})"),
                             ));
+                        }
+                    }
+                    if let Some(tan_d) = b.loss_tangent {
+                        if !dielectric {
+                            return Err(self.error(
+                                &k("loss_tangent"),
+                                "only plastic and dielectric boxes take a loss tangent",
+                            ));
+                        }
+                        fin(&k("loss_tangent"), &[tan_d])?;
+                        if tan_d < 0.0 {
+                            return Err(self
+                                .error(&k("loss_tangent"), format!("must be >= 0 (got {tan_d})")));
                         }
                     }
                     if let Some(t) = b.wall_thickness_m {
@@ -1504,7 +1522,7 @@ impl Scene {
                         size_yz_m: [b.size_m[1], b.size_m[2]],
                         material: radar_model::media::Dielectric {
                             permittivity: b.permittivity.unwrap_or(2.8),
-                            loss_tangent: 0.0,
+                            loss_tangent: b.loss_tangent.unwrap_or(0.0),
                         },
                         reflects: false,
                     })
@@ -1620,6 +1638,7 @@ impl Scene {
                             },
                             Material::Plastic | Material::Dielectric => BoxMaterial::Dielectric {
                                 permittivity: b.permittivity.unwrap_or(2.8),
+                                loss_tangent: b.loss_tangent.unwrap_or(0.0),
                                 wall_thickness_m: b.wall_thickness_m,
                             },
                         },

@@ -1,0 +1,123 @@
+//! Pins the reflection of dielectric box faces: at oblique incidence each polarisation of the
+//! plane of incidence reflects by its own lossy Fresnel coefficient (Born & Wolf §1.5.2,
+//! written out here), TM vanishes at Brewster's angle, and metal faces reflect both
+//! polarisations alike (the image dipole), against which the dielectric's echo is measured.
+#![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
+
+use nalgebra::UnitQuaternion;
+use radar_model::{
+    Antenna, BoxMaterial, Complex64, EchoModel, HornPattern, RadarScene, Scatterer, Vec3, Waveform,
+};
+use rand_chacha::ChaCha20Rng;
+use rand_core::SeedableRng;
+
+/// The echo of a block whose front face (normal −x) is at x = 1 m, seen by a Tx at
+/// (0, −tan θ, 0) and an Rx at (0, +tan θ, 0), both aimed at the specular point (1, 0, 0),
+/// with E along `e_A` in each antenna's frame (z: TE, across the plane of incidence;
+/// y: TM, in it).
+fn echo(material: BoxMaterial, theta: f64, e_A: Vec3) -> Vec<Complex64> {
+    let p = HornPattern {
+        beamwidth_h_rad: 20f64.to_radians(),
+        beamwidth_v_rad: 20f64.to_radians(),
+    };
+    let m = EchoModel {
+        waveform: Waveform::new(8e9, 4e9, 32).unwrap(),
+        tx_pattern: p,
+        rx_pattern: p,
+        scene: RadarScene {
+            objects: vec![Scatterer::Box {
+                name: "block".into(),
+                center_W: Vec3::new(2.0, 0.0, 0.0),
+                size_m: Vec3::new(2.0, 10.0, 10.0),
+                material,
+            }],
+            ..Default::default()
+        },
+        noise: None,
+    };
+    let spec = Vec3::new(1.0, 0.0, 0.0);
+    let antenna = |y: f64| {
+        let p_WA = Vec3::new(0.0, y, 0.0);
+        Antenna {
+            p_WA,
+            R_WA: UnitQuaternion::rotation_between(&Vec3::x(), &(spec - p_WA)).unwrap(),
+            e_A,
+        }
+    };
+    let mut rng = ChaCha20Rng::seed_from_u64(0);
+    m.echo(&antenna(-theta.tan()), &antenna(theta.tan()), &mut rng)
+        .unwrap()
+        .iter()
+        .map(|z| Complex64::new(f64::from(z.re), f64::from(z.im)))
+        .collect()
+}
+
+/// Born & Wolf (1.5.20)-(1.5.21) from air into index n (complex, n = sqrt(ε_r (1 − j tan δ))
+/// for e^{+jωt}): (r_TE, r_TM) with r_TM = (n cos θ − cos θ_t)/(n cos θ + cos θ_t).
+fn fresnel(n: Complex64, theta: f64) -> (Complex64, Complex64) {
+    let ci = Complex64::new(theta.cos(), 0.0);
+    let mut ct = (Complex64::new(1.0, 0.0) - (theta.sin() / n).powi(2)).sqrt();
+    if (n * ct).im > 0.0 {
+        ct = -ct;
+    }
+    ((ci - n * ct) / (ci + n * ct), (n * ci - ct) / (n * ci + ct))
+}
+
+#[test]
+fn oblique_faces_reflect_each_polarisation_by_its_fresnel_coefficient() {
+    let (eps, tan_d) = (4.0, 0.02);
+    let n = Complex64::new(eps, -eps * tan_d).sqrt();
+    let dielectric = BoxMaterial::Dielectric {
+        permittivity: eps,
+        loss_tangent: tan_d,
+        wall_thickness_m: None,
+    };
+    let brewster = 2f64.atan();
+    for theta in [
+        10f64.to_radians(),
+        40f64.to_radians(),
+        brewster,
+        75f64.to_radians(),
+    ] {
+        // Metal: the image dipole's field is the same for E across and in the plane of
+        // incidence (e_r·e_t − 2(n·e_t)(n·e_r) = 1 for both; e_r·e_t alone would give
+        // cos 2θ for TM), and the horns' patterns are round, so the two echoes are equal.
+        let (m_te, m_tm) = (
+            echo(BoxMaterial::Metal, theta, Vec3::z()),
+            echo(BoxMaterial::Metal, theta, Vec3::y()),
+        );
+        let peak = m_te.iter().fold(0.0f64, |a, z| a.max(z.norm()));
+        for (a, b) in m_te.iter().zip(&m_tm) {
+            assert!((a - b).norm() < 1e-6 * peak, "metal TE {a} vs TM {b}");
+        }
+        let (r_te, r_tm) = fresnel(n, theta);
+        for (e_A, want) in [(Vec3::z(), -r_te), (Vec3::y(), r_tm)] {
+            // The metal face's echo is −1 times the image dipole's in both polarisations, so
+            // the ratio is the dielectric's coefficient in the radar's frame: −r_TE for TE,
+            // +r_TM for TM (Born & Wolf's TM sign is that of the in-plane vectors, which the
+            // reflection turns round).
+            let d = echo(dielectric, theta, e_A);
+            let m = echo(BoxMaterial::Metal, theta, e_A);
+            let peak = m.iter().fold(0.0f64, |a, z| a.max(z.norm()));
+            for (a, b) in d.iter().zip(&m) {
+                assert!(
+                    (a - b * want).norm() < 1e-5 * peak,
+                    "θ {:.1}° e {e_A:?}: {} vs {}",
+                    theta.to_degrees(),
+                    a / b,
+                    want
+                );
+            }
+        }
+    }
+    // At Brewster's angle the lossless face returns no TM at all (TE: −r_TE = 0.6).
+    let lossless = BoxMaterial::Dielectric {
+        permittivity: eps,
+        loss_tangent: 0.0,
+        wall_thickness_m: None,
+    };
+    let tm = echo(lossless, brewster, Vec3::y());
+    let te = echo(lossless, brewster, Vec3::z());
+    let peak = te.iter().fold(0.0f64, |a, z| a.max(z.norm()));
+    assert!(tm.iter().all(|z| z.norm() < 1e-6 * peak), "{tm:?}");
+}
