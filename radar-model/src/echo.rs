@@ -1016,70 +1016,101 @@ impl EchoModel {
                     material,
                     ..
                 } => {
-                    let constant = match *material {
-                        BoxMaterial::Metal => Some(-1.0),
-                        BoxMaterial::Absorber { reflectivity_db } => {
-                            Some(-(10f64.powf(reflectivity_db / 20.0)))
-                        }
-                        BoxMaterial::Dielectric { .. } => None,
-                    };
-                    for axis in 0..3 {
-                        for sign in [-1.0, 1.0] {
-                            let mut nrm = Vec3::zeros();
-                            nrm[axis] = sign;
-                            let mut fc = *center_W;
-                            fc[axis] += sign * 0.5 * size_m[axis];
-                            if let Some((p_len, amp, p_spec)) =
-                                self.face(occ, tx, rx, &fc, &nrm, axis, size_m, lambda_c)
-                            {
-                                let (amp_c, reflection) = match (constant, *material) {
-                                    // The PEC mirror's polarisation (the image dipole).
-                                    (Some(g), _) => (
-                                        amp * mirror_polarisation(&et, &er, &nrm),
-                                        Reflection::Constant(g),
-                                    ),
-                                    (
-                                        None,
-                                        BoxMaterial::Dielectric {
-                                            permittivity,
-                                            loss_tangent,
-                                            wall_thickness_m,
-                                        },
-                                    ) => {
-                                        let (theta, w_te, w_tm) =
-                                            face_weights(tx, rx, &p_spec, &nrm);
-                                        let material = Dielectric {
-                                            permittivity,
-                                            loss_tangent,
-                                        };
-                                        let d = wall_thickness_m;
-                                        let face = Reflection::Face {
-                                            material,
-                                            d,
-                                            theta,
-                                            w_te,
-                                            w_tm,
-                                        };
-                                        (amp, face)
-                                    }
-                                    (None, _) => continue,
-                                };
-                                out.push(Contribution {
-                                    path_m: p_len,
-                                    amp_c,
-                                    freq_exponent: -1.0,
-                                    reflection,
-                                    // A face inside a shell is seen through its wall.
-                                    point: Some(p_spec),
-                                    transits: Vec::new(),
-                                });
-                            }
-                        }
-                    }
+                    self.box_faces(occ, tx, rx, center_W, size_m, *material, &mut out);
                 }
             }
         }
         out
+    }
+
+    /// The mirror contributions of a box's faces (centre `center`, edge lengths `size`, m):
+    /// its outer faces and, for a hollow shell, the inner faces of its walls (seen from
+    /// outside through the wall in front: the back wall's inside reflects again; their legs
+    /// cross the front wall like any point inside, see [`Self::through_walls`]).
+    #[allow(clippy::too_many_arguments)]
+    fn box_faces(
+        &self,
+        occ: &Occluders,
+        tx: &Antenna,
+        rx: &Antenna,
+        center: &Vec3,
+        size: &Vec3,
+        material: BoxMaterial,
+        out: &mut Vec<Contribution>,
+    ) {
+        let lambda_c = self.waveform.center_wavelength_m();
+        let constant = match material {
+            BoxMaterial::Metal => Some(-1.0),
+            BoxMaterial::Absorber { reflectivity_db } => {
+                Some(-(10f64.powf(reflectivity_db / 20.0)))
+            }
+            BoxMaterial::Dielectric { .. } => None,
+        };
+        // (face size, +1 for the outer faces' outward normals or -1 for inner ones).
+        let mut shells = vec![(*size, 1.0)];
+        if let BoxMaterial::Dielectric {
+            wall_thickness_m: Some(d),
+            ..
+        } = material
+        {
+            let inner = size.map(|s| s - 2.0 * d);
+            if inner.iter().all(|s| *s > 0.0) {
+                shells.push((inner, -1.0));
+            }
+        }
+        for (face_size, outward) in shells {
+            for axis in 0..3 {
+                for sign in [-1.0, 1.0] {
+                    let mut nrm = Vec3::zeros();
+                    nrm[axis] = sign * outward;
+                    let mut fc = *center;
+                    fc[axis] += sign * 0.5 * face_size[axis];
+                    let Some((path_m, amp, p)) =
+                        self.face(occ, tx, rx, &fc, &nrm, axis, &face_size, lambda_c)
+                    else {
+                        continue;
+                    };
+                    let (amp_c, reflection) = match (constant, material) {
+                        // The PEC mirror's polarisation (the image dipole).
+                        (Some(g), _) => (
+                            amp * mirror_polarisation(&tx.e_W(), &rx.e_W(), &nrm),
+                            Reflection::Constant(g),
+                        ),
+                        (
+                            None,
+                            BoxMaterial::Dielectric {
+                                permittivity,
+                                loss_tangent,
+                                wall_thickness_m,
+                            },
+                        ) => {
+                            let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
+                            let face = Reflection::Face {
+                                material: Dielectric {
+                                    permittivity,
+                                    loss_tangent,
+                                },
+                                d: wall_thickness_m,
+                                theta,
+                                w_te,
+                                w_tm,
+                            };
+                            (amp, face)
+                        }
+                        (None, _) => continue,
+                    };
+                    out.push(Contribution {
+                        path_m,
+                        amp_c,
+                        freq_exponent: -1.0,
+                        reflection,
+                        // A face inside a shell is seen through its wall.
+                        point: Some(p),
+                        transits: Vec::new(),
+                    });
+                }
+            }
+        }
     }
 
     /// The contributions of a metal sphere (centre `c`, radius `a`, m): specular and

@@ -2,7 +2,8 @@
 //! reflection r(1 − e^{−2jδ})/(1 − r² e^{−2jδ}) of an image source, and inserting a wall
 //! in front of a target multiplies its echo by the slab's insertion transfer function
 //! (T e^{+j k0 d})² for the two passes (Born & Wolf §1.6.4; lossless slab at normal
-//! incidence).
+//! incidence), and a plastic shell's back wall reflects from inside by the lossy slab
+//! coefficient, seen through its front wall.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::UnitQuaternion;
@@ -117,6 +118,68 @@ fn a_wall_in_front_multiplies_the_echo_by_the_insertion_transfer_function() {
         assert!(
             (got - want).norm() < 2e-3 * want.norm(),
             "n {n}: {got} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn a_shells_back_wall_reflects_from_inside_through_its_front_wall() {
+    // A plastic shell (ε_r 2.8, tan δ 0.01, walls 3 mm) 1 m away, 40 cm deep, the antenna on
+    // its axis. As sim-core builds it: the box, and its front wall as a non-reflecting wall
+    // that refracts and delays what lies inside. Three scenes, by linearity of the echo:
+    // A = the shell; B = its front face alone (a reflecting wall of the same slab, size and
+    // place); C = a metal plate where the back wall's inner face is, behind the same front
+    // wall. A − B is the inner face's echo; it and C share the image source, the taper and
+    // the two passes through the front wall, so (A − B) / C = −R(f), the lossy Airy slab
+    // reflection at normal incidence (Born & Wolf §1.6.4; −1 is the metal's Γ).
+    let (eps, tan_d, d) = (2.8, 0.01, 0.003);
+    let m = Dielectric {
+        permittivity: eps,
+        loss_tangent: tan_d,
+    };
+    let (x0, depth, side) = (1.0, 0.4, 0.6);
+    let front = |reflects: bool| Wall {
+        name: "front".into(),
+        x_front_m: x0,
+        thickness_m: d,
+        center_yz_m: [0.0, 0.0],
+        size_yz_m: [side, side],
+        material: m,
+        reflects,
+    };
+    let shell = Scatterer::Box {
+        name: "shell".into(),
+        center_W: Vec3::new(x0 + depth / 2.0, 0.0, 0.0),
+        size_m: Vec3::new(depth, side, side),
+        material: radar_model::BoxMaterial::Dielectric {
+            permittivity: eps,
+            loss_tangent: tan_d,
+            wall_thickness_m: Some(d),
+        },
+    };
+    let inner_side = side - 2.0 * d;
+    let plate = Scatterer::Box {
+        name: "plate".into(),
+        center_W: Vec3::new(x0 + depth - d + 0.0005, 0.0, 0.0),
+        size_m: Vec3::new(0.001, inner_side, inner_side),
+        material: radar_model::BoxMaterial::Metal,
+    };
+    let (w, a) = echo(vec![shell], vec![front(false)]);
+    let (_, b) = echo(vec![], vec![front(true)]);
+    let (_, c) = echo(vec![plate], vec![front(false)]);
+    let n = m.index();
+    let r = (1.0 - n) / (1.0 + n);
+    let peak = c.iter().fold(0.0f64, |m, z| m.max(z.norm()));
+    for i in 0..w.samples {
+        let delta = TAU * w.frequency_hz(i) / SPEED_OF_LIGHT_MPS * n * d;
+        let e2 = (Complex64::new(0.0, -2.0) * delta).exp();
+        let slab_r = r * (1.0 - e2) / (1.0 - r * r * e2);
+        let inner = a[i] - b[i];
+        assert!(
+            (inner + slab_r * c[i]).norm() < 1e-4 * peak,
+            "sample {i}: (A − B)/C = {} vs −R = {}",
+            inner / c[i],
+            -slab_r
         );
     }
 }
