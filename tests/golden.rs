@@ -14,7 +14,9 @@
 //! `scenes/through_wall.toml` to sliding mode (its run re-taken); then `pointing.level` (the arc
 //! modes) and `imaged_area_m` joined every `plan.json`, and no other file changed. The exact
 //! cylinder series for links and box faces shadowed like every contribution (issue 16)
-//! changed the suitcase cases only (the one scene with links); the AVX-512 set, which could
+//! changed the suitcase cases only (the one scene with links); dielectric faces reflecting by
+//! the oblique, lossy Fresnel coefficient of each polarisation and the shells' inner faces
+//! then changed the suitcase and through-wall cases; the AVX-512 set, which could
 //! not be re-taken on the AVX2-only machine of that change, was dropped, to be taken again on
 //! an AVX-512 machine (it then says there are no fingerprints for its instruction set). A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:

@@ -40,10 +40,10 @@ fn slab(eps: f64, tan_d: f64, d: f64, deg: f64) -> Value {
 /// e^{+jωt} (B&W's e^{−iωt} conjugated): with β = k0 n d cos θ_t and p = n cos θ_t (TE) or
 /// q = cos θ_t / n (TM), M = [[cos β, j sin β / p], [j p sin β, cos β]]; with air on both
 /// sides (p_0 = q_0 = cos θ_i), r = ((m11 + m12 p0) p0 − (m21 + m22 p0)) / D and
-/// t = 2 p0 / D, D = (m11 + m12 p0) p0 + (m21 + m22 p0). B&W's TM r is that of the
-/// magnetic field; the electric field's, in the Fresnel convention of radar_model::media,
-/// is its negative, which is what this prints. Reads {"eps", "tan", "d", "deg", "f"};
-/// prints [[r_te], [r_tm], [t_te], [t_tm]] as [re, im] pairs.
+/// t = 2 p0 / D, D = (m11 + m12 p0) p0 + (m21 + m22 p0). With q, B&W's TM r is in their
+/// Fresnel sign convention (1.5.21: +(n−1)/(n+1) at normal incidence), the one of
+/// radar_model::media. Reads {"eps", "tan", "d", "deg", "f"}; prints
+/// [[r_te], [r_tm], [t_te], [t_tm]] as [re, im] pairs.
 const PY_SLAB: &str = r#"
 import sys, json
 import numpy as np
@@ -65,8 +65,6 @@ for f in d["f"]:
         den = (m11 + m12 * p0) * p0 + (m21 + m22 * p0)
         r = ((m11 + m12 * p0) * p0 - (m21 + m22 * p0)) / den
         t = 2 * p0 / den
-        if pol == "tm":
-            r = -r
         i = 0 if pol == "te" else 1
         out[i].append([r.real, r.imag]); out[i + 2].append([t.real, t.imag])
 print(json.dumps(out))

@@ -170,8 +170,8 @@ enum Reflection {
     /// A dielectric face (a wall's, a shell's or a block's) at incidence `theta` (rad): a slab
     /// of `material` and thickness `d` (m), or the half-space when `d` is `None`, with
     /// the angle-dependent, lossy Fresnel coefficients of both polarisations weighted by the
-    /// antennas' E-fields along them, `w_te R_TE − w_tm R_TM` (see [`face_weights`]; the
-    /// sign of [`crate::media::slab_copolar`]).
+    /// antennas' E-fields along them, `w_te R_TE − w_tm R_TM` (see [`face_weights`]; at
+    /// normal incidence `R_TM = −R_TE` in the convention of [`crate::media`]).
     Face {
         material: Dielectric,
         d: Option<f64>,

@@ -125,16 +125,6 @@ pub fn slab(
     (r * (one - e2) / den, (one - r * r) * e1 / den)
 }
 
-/// Co-polar reflection of a slab of `material`, thickness `d_m` (m), facing the radar, at
-/// `f_hz` (Hz) and incidence `theta_i` (rad), in the radar's fixed frame: `(R_TE − R_TM)/2`
-/// (the TM coefficient of this module's convention changes sign against the radar's frame:
-/// at normal incidence `r_TM = −r_TE`, and the co-polar reflection is `R_TE`).
-pub fn slab_copolar(material: &Dielectric, d_m: f64, f_hz: f64, theta_i: f64) -> Complex64 {
-    let (r_te, _) = slab(material, d_m, f_hz, theta_i, PlanePolarisation::Te);
-    let (r_tm, _) = slab(material, d_m, f_hz, theta_i, PlanePolarisation::Tm);
-    0.5 * (r_te - r_tm)
-}
-
 /// A ray path from A through a planar slab to B.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlabPath {

@@ -18,8 +18,9 @@
 //! Γ = (1 − n) / (1 + n),    δ = 2π f n d cos θ_t / c
 //! ```
 //!
-//! ([`radar_model::media::slab`], TE and TM averaged co-polar at the geometry's incidence
-//! as the echo model does). The front face returns `Γ` at its delay; the back face
+//! ([`radar_model::media::slab`], TE at the geometry's incidence: the horns sit side by side
+//! across their E-field, so the plane of incidence through Tx, Rx and the wall's normal is
+//! perpendicular to E, and the echo model reflects it by R_TE). The front face returns `Γ` at its delay; the back face
 //! `−(1 − Γ²) Γ` one optical thickness later (`2 n d / c`), weakened by the absorption
 //! `|e^{−2jδ}|`; then the reverberations. So the faces' delays give the depth and the
 //! optical thickness `n d`, the front face's amplitude gives `Γ` and so `n`, the back
@@ -50,7 +51,7 @@
 //! such as an absorber's face has only one), and the model explains the gated echo to
 //! `max_misfit_db`.
 
-use radar_model::media::{Dielectric, slab_copolar};
+use radar_model::media::{Dielectric, PlanePolarisation, slab};
 use radar_model::{Complex64, SPEED_OF_LIGHT_MPS, Waveform, Window};
 use rustfft::{Fft, FftPlanner};
 use serde::Serialize;
@@ -210,13 +211,13 @@ impl Profiler {
             .collect()
     }
 
-    /// The slab's co-polar reflection at `f` Hz.
+    /// The slab's reflection at `f` Hz for E across the plane of incidence (TE).
     fn slab_reflection(&self, eps: f64, d: f64, tan_d: f64, f: f64) -> Complex64 {
         let m = Dielectric {
             permittivity: eps,
             loss_tangent: tan_d,
         };
-        slab_copolar(&m, d, f, self.theta_rad)
+        slab(&m, d, f, self.theta_rad, PlanePolarisation::Te).0
     }
 
     fn model(&self, mirror: &[Complex64], p: &Params) -> Vec<Complex64> {
