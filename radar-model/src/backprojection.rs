@@ -6,7 +6,8 @@
 //! I(v) = Σ_k exp(+j 2π f_0 τ_k(v)) · p_k(τ_k(v)),   τ_k(v) = (|p_WV - p_WTx,k| + |p_WRx,k - p_WV|) / c
 //! ```
 //!
-//! with `p_k` the range profile of pulse k ([`crate::RangeCompressor`]), read by linear
+//! with `p_k` the range profile of pulse k ([`crate::RangeCompressor`], referred to the start
+//! frequency `f_0`), read (demodulated to the centre frequency, below) by linear
 //! interpolation on its upsampled delay grid `τ_m = m Δτ` and zero beyond the kept span.
 //! [`backproject`] images a [`Grid`], [`backproject_voxels`] any list of voxels (a 2-D
 //! slice, a 3-D box, scattered points); [`backproject_through`] and
@@ -15,20 +16,24 @@
 //! is tested against.
 //!
 //! # How the fast imager computes it
-//! * **Tables, per pulse (f64, stored f32).** Write `τ = (i + ½ + u) Δτ` with `i` the bin and
-//!   `u ∈ [-½, ½]` the offset from the bin centre. Then, exactly,
+//! * **Tables, per pulse (f64, stored f32).** The profile is first demodulated to the
+//!   centre frequency `f_c`: `q(τ) = exp(-j 2π (f_c - f_0) τ) p(τ)` carries the band as
+//!   `[-B/2, B/2]` instead of `[0, B]`, so linear interpolation, whose error grows with the
+//!   square of the frequency, errs far less (below), and `I(v) = Σ_k exp(+j 2π f_c τ) q_k(τ)`
+//!   is the same sum. Write `τ = (i + ½ + u) Δτ` with `i` the bin and `u ∈ [-½, ½]` the
+//!   offset from the bin centre. Then, exactly,
 //!
 //!   ```text
-//!   exp(j 2π f_0 τ) · p(τ) = exp(j φ u) · (m_i + u d_i),   φ = 2π f_0 Δτ (rad)
-//!   m_i = e_i (p_i + p_{i+1}) / 2,   d_i = e_i (p_{i+1} - p_i),   e_i = exp(j 2π f_0 (i + ½) Δτ)
+//!   exp(j 2π f_c τ) · q(τ) = exp(j φ u) · (m_i + u d_i),   φ = 2π f_c Δτ (rad)
+//!   m_i = e_i (q_i + q_{i+1}) / 2,   d_i = e_i (q_{i+1} - q_i),   e_i = exp(j 2π f_c (i + ½) Δτ)
 //!   ```
 //!
-//!   so the large phase `2π f_0 τ` (hundreds of rad) is reduced by the bin index itself, in
+//!   so the large phase `2π f_c τ` (hundreds of rad) is reduced by the bin index itself, in
 //!   f64, and the per-voxel work is one table load, two FMAs for the interpolation and a
 //!   sin/cos of the small angle `φ u`, `|φ u| ≤ φ/2`. With `Δτ ≈ 1/(U B)` (upsampling U),
-//!   `φ/2 ≤ π/4` once `U ≥ 4 f_0 / B` (6 for the 6-10 GHz sweep); then that sin/cos is the
-//!   polynomial [`poly_sin_cos`] uses on its reduced argument, with no further reduction,
-//!   and otherwise the full [`poly_sin_cos`].
+//!   `φ/2 ≤ π/4` once `U ≥ 4 f_c / B` (8 for the 6-10 GHz sweep, the default); then that
+//!   sin/cos is the polynomial [`poly_sin_cos`] uses on its reduced argument, with no
+//!   further reduction, and otherwise the full [`poly_sin_cos`].
 //! * **Geometry, per pulse and tile (f64 → f32).** The image is cut into tiles of 512
 //!   voxels: compact 8 × 8 × 8 or 16 × 32 blocks of a grid, runs of 512 of a voxel list.
 //!   Voxel positions are stored relative to the tile's first voxel, in f32 (structure of
@@ -71,16 +76,22 @@
 //! `(n - 1) d` too deep. Cost: two divisions and two square roots more per voxel-pulse.
 //!
 //! # Accuracy against the exact matched filter
-//! Linear interpolation of a profile component at frequency `f` (relative to `f_0`, so
-//! `0 ≤ f ≤ B`) has error `-t(1-t)/2 · (2π f Δτ)² p` at fraction `t` of a bin; averaged over
-//! `t` its power is `θ⁴/120` of the signal with `θ = 2π f Δτ`. With `Δτ ≈ 1/(U B)` for an
-//! upsampling `U` and the energy of a Hann window near `f ≈ B/2`, the signal-to-error ratio
-//! is about `10 log10(120 U⁴ / π⁴) - 1` dB: ~36 dB for `U = 8`, ~60 dB for `U = 32`, ~72 dB
-//! for `U = 64`. The f32 arithmetic adds errors near -100 dB. So the interpolation, not the
-//! arithmetic, sets the agreement with [`backproject_reference`]: choose `U` for the
-//! fidelity you need. Measured (tests/backprojection.rs, three points, Hann): 73 dB at
-//! `U = 64` against the exact filter, 103-106 dB at `U = 8` against the same interpolation
-//! in f64.
+//! Linear interpolation of a profile component at frequency `f` (relative to the centre,
+//! `|f| ≤ B/2` after the demodulation) has error `-t(1-t)/2 · (2π f Δτ)² q` at fraction `t`
+//! of a bin; averaged over `t` its power is `θ⁴/120` of the signal with `θ = 2π f Δτ`. So
+//! the signal-to-error ratio is
+//!
+//! ```text
+//! SER = 10 log10( 120 Σ_n w_n² / Σ_n w_n² (2π (f_n - f_c) Δτ)⁴ )      (dB)
+//! ```
+//!
+//! for window weights `w_n`: with a Hann window, 55 dB for `U = 8`, 79 dB for `U = 32` and
+//! 91 dB for `U = 64` (N = 64 to 1024 samples). Referred to the start frequency, as before
+//! the demodulation, the same sum with `f_n - f_0` gives 36, 60 and 72 dB: the demodulation
+//! is worth 19.5 dB, or the same accuracy at 0.32 times the upsampling and table memory. The f32 arithmetic adds
+//! errors near -100 dB. So the interpolation, not the arithmetic, sets the agreement with
+//! [`backproject_reference`]: choose `U` for the fidelity you need. Pinned in
+//! tests/backprojection.rs against that formula.
 //!
 //! # Point-spread function (derivation for the tests)
 //! For a point at range R, the image near it is the Fourier transform of the data's
@@ -429,7 +440,8 @@ fn pulse_table(
     max_delay_s: f64,
 ) -> Result<PulseTable, RadarError> {
     let prof = compressor.compress(p.echo, max_delay_s);
-    let f0 = compressor.waveform().start_frequency_hz;
+    let wf = compressor.waveform();
+    let (f0, fc) = (wf.start_frequency_hz, wf.center_frequency_hz());
     let v = &prof.values;
     if v.len() > MAX_TABLE {
         return Err(RadarError::OutOfRange {
@@ -442,10 +454,14 @@ fn pulse_table(
     let len = v.len();
     let soa_len = len + WINDOW;
     let mut soa = vec![0f32; 4 * soa_len];
-    for (i, w) in v.windows(2).enumerate() {
-        let e = Complex64::from_polar(1.0, TAU * f0 * (i as f64 + 0.5) * prof.delay_step_s);
-        let m = e * (z(w[0]) + z(w[1])) * 0.5;
-        let d = e * (z(w[1]) - z(w[0]));
+    let step = prof.delay_step_s;
+    // The profile demodulated to the centre frequency, q_i = e^{-j2π(f_c - f_0) τ_i} p_i.
+    let q = |i: usize| z(v[i]) * Complex64::from_polar(1.0, -TAU * (fc - f0) * i as f64 * step);
+    for i in 0..len.saturating_sub(1) {
+        let e = Complex64::from_polar(1.0, TAU * fc * (i as f64 + 0.5) * step);
+        let (q0, q1) = (q(i), q(i + 1));
+        let m = e * (q0 + q1) * 0.5;
+        let d = e * (q1 - q0);
         for (c, x) in [m.re, m.im, d.re, d.im].into_iter().enumerate() {
             soa[c * soa_len + i] = x as f32;
         }
@@ -1389,7 +1405,7 @@ fn image_tiles(
         .map(|p| pulse_table(compressor, p, max_delay_s))
         .collect::<Result<_, _>>()?;
     let step = compressor.delay_step_s();
-    let phi = TAU * wf.start_frequency_hz * step;
+    let phi = TAU * wf.center_frequency_hz() * step;
     let k = KernelParams {
         bins_per_m: 1.0 / (SPEED_OF_LIGHT_MPS * step),
         phi: phi as f32,
@@ -1585,7 +1601,7 @@ mod tests {
 
     #[test]
     fn table_reproduces_the_interpolated_matched_filter() {
-        // exp(jφu)(m_i + u d_i) must equal exp(j2πf0τ) lerp(p)(τ) (module docs).
+        // exp(jφu)(m_i + u d_i) must equal exp(j2πf_cτ) lerp(q)(τ) (module docs).
         let wf = crate::Waveform::new(8e9, 4e9, 64).unwrap();
         let rc = RangeCompressor::new(wf, crate::Window::Hann, 8);
         let echo: Vec<Complex32> = (0..64)
@@ -1599,7 +1615,14 @@ mod tests {
         let t = pulse_table(&rc, &p, 4e-9).unwrap();
         let prof = rc.compress(&echo, 4e-9);
         let step = prof.delay_step_s;
-        let phi = TAU * wf.start_frequency_hz * step;
+        let (f0, fc) = (wf.start_frequency_hz, wf.center_frequency_hz());
+        let phi = TAU * fc * step;
+        // The demodulated profile q at the grid points, linearly interpolated.
+        let q = |i: usize| {
+            let p = prof.values[i];
+            Complex64::new(f64::from(p.re), f64::from(p.im))
+                * Complex64::from_polar(1.0, -TAU * (fc - f0) * i as f64 * step)
+        };
         for tau in [1.0e-9, 2.1e-9, 2.1003e-9, 3.3e-9] {
             let x = tau / step;
             let i = x.floor() as usize;
@@ -1611,9 +1634,9 @@ mod tests {
                     f64::from(e[0]) + u * f64::from(e[2]),
                     f64::from(e[1]) + u * f64::from(e[3]),
                 );
-            let pt = prof.at(tau);
-            let want = Complex64::from_polar(1.0, TAU * wf.start_frequency_hz * tau)
-                * Complex64::new(f64::from(pt.re), f64::from(pt.im));
+            let t_frac = x - i as f64;
+            let want = Complex64::from_polar(1.0, TAU * fc * tau)
+                * (q(i) * (1.0 - t_frac) + q(i + 1) * t_frac);
             assert!((v - want).norm() < 1e-6, "{tau}: {v} vs {want}");
         }
         let n = t.soa_len;

@@ -123,14 +123,18 @@ fn ser_db(fast: &[Complex32], truth: &[Complex64]) -> f64 {
     10.0 * (s / e).log10()
 }
 
-/// The fast imager's own semantics in f64: Σ_k exp(+j 2π f_0 τ) · p_k(τ), with p_k
-/// read by linear interpolation of the upsampled profile (backprojection module docs).
+/// The fast imager's own semantics in f64: Σ_k exp(+j 2π f_c τ) · q_k(τ), with q_k the
+/// profile demodulated to the centre frequency, q(τ_i) = exp(-j 2π (f_c - f_0) τ_i) p(τ_i),
+/// read by linear interpolation of the upsampled grid (backprojection module docs).
 fn interpolated_reference(
     rc: &RangeCompressor,
     ps: &[BackprojectionPulse<'_>],
     voxels: &[Vec3],
 ) -> Vec<Complex64> {
-    let f0 = rc.waveform().start_frequency_hz;
+    let (f0, fc) = (
+        rc.waveform().start_frequency_hz,
+        rc.waveform().center_frequency_hz(),
+    );
     let profiles: Vec<_> = ps.iter().map(|p| rc.compress(p.echo, 10e-9)).collect();
     voxels
         .iter()
@@ -142,9 +146,16 @@ fn interpolated_reference(
                     let x = tau / prof.delay_step_s;
                     let i = x.floor() as usize;
                     let t = x - i as f64;
-                    let z = |c: Complex32| Complex64::new(f64::from(c.re), f64::from(c.im));
-                    let s = z(prof.values[i]) * (1.0 - t) + z(prof.values[i + 1]) * t;
-                    Complex64::from_polar(1.0, TAU * f0 * tau) * s
+                    let q = |i: usize| {
+                        let c = prof.values[i];
+                        Complex64::new(f64::from(c.re), f64::from(c.im))
+                            * Complex64::from_polar(
+                                1.0,
+                                -TAU * (fc - f0) * i as f64 * prof.delay_step_s,
+                            )
+                    };
+                    let s = q(i) * (1.0 - t) + q(i + 1) * t;
+                    Complex64::from_polar(1.0, TAU * fc * tau) * s
                 })
                 .sum()
         })
@@ -155,8 +166,9 @@ fn positions(g: &Grid) -> Vec<Vec3> {
     (0..g.len()).map(|k| g.position(k)).collect()
 }
 
-/// Theory (backprojection module docs): with 64x upsampling, linear interpolation costs
-/// about 72 dB of signal-to-error against the exact matched filter; the contract is 60 dB.
+/// Theory (backprojection module docs): with 64x upsampling, linear interpolation of the
+/// demodulated profile costs about 91 dB of signal-to-error against the exact matched
+/// filter; the contract is 60 dB.
 #[test]
 fn fast_imager_matches_the_exact_matched_filter_to_60_db() {
     let wf = waveform();
@@ -178,8 +190,53 @@ fn fast_imager_matches_the_exact_matched_filter_to_60_db() {
     }
 }
 
+/// The signal-to-error ratio of linear interpolation after demodulating to the centre
+/// frequency (backprojection module docs): 10 log10(120 Σ w² / Σ w² (2π (f_n − f_c) Δτ)⁴).
+fn interpolation_ser_db(rc: &RangeCompressor, f_ref: f64) -> f64 {
+    let wf = rc.waveform();
+    let dt = rc.delay_step_s();
+    let (mut s, mut e) = (0.0, 0.0);
+    for (n, w) in rc.weights().iter().enumerate() {
+        let th = TAU * (wf.frequency_hz(n) - f_ref) * dt;
+        s += w * w;
+        e += w * w * th.powi(4);
+    }
+    10.0 * (120.0 * s / e).log10()
+}
+
+/// At the default 8x upsampling, against the exact matched filter: the interpolation of the
+/// demodulated profile errs by the theory's 55 dB (36 dB had it been referred to the start
+/// frequency, as the imager once did: the comparison shows the demodulation's worth). The
+/// image's error spreads over the targets' delays as the formula's average does; bound:
+/// within 2 dB of it (−2 dB: 37 % more error power; measured below).
+#[test]
+fn at_8x_the_interpolation_error_is_the_demodulated_theorys() {
+    let wf = waveform();
+    let acq = acquisition(&wf);
+    let ps = pulses(&acq);
+    let rc = RangeCompressor::new(wf, Window::Hann, 8);
+    let theory = interpolation_ser_db(&rc, wf.center_frequency_hz());
+    let undemodulated = interpolation_ser_db(&rc, wf.start_frequency_hz);
+    assert!(theory - undemodulated > 15.0, "{theory} vs {undemodulated}");
+    for (name, grid) in [
+        ("3-D box, 2 mm", box_grid(12, 0.002)),
+        ("2-D slice, 3 mm", slice_grid(33, 0.003)),
+    ] {
+        let fast = backproject(&rc, &ps, &grid, &|_| {}).unwrap();
+        let truth = backproject_reference(&rc, &ps, &grid).unwrap();
+        let ser = ser_db(&fast, &truth);
+        eprintln!(
+            "{name}: SER {ser:.1} dB, theory {theory:.1} dB (start-referenced {undemodulated:.1} dB)"
+        );
+        assert!(
+            (ser - theory).abs() < 2.0,
+            "{name}: SER {ser:.1} dB vs {theory:.1} dB"
+        );
+    }
+}
+
 /// At the default 8x upsampling the interpolation itself differs from the exact filter
-/// by ~36 dB (module docs), so compare with the same interpolation done in f64: what
+/// by ~55 dB (module docs), so compare with the same interpolation done in f64: what
 /// remains is the fast kernel's own error (f32 geometry and accumulation, the polynomial
 /// sin/cos), expected near -100 dB.
 #[test]
