@@ -16,7 +16,8 @@
 //! cylinder series for links and box faces shadowed like every contribution (issue 16)
 //! changed the suitcase cases only (the one scene with links); dielectric faces reflecting by
 //! the oblique, lossy Fresnel coefficient of each polarisation and the shells' inner faces
-//! then changed the suitcase and through-wall cases; the AVX-512 set, which could
+//! then changed the suitcase and through-wall cases, as did the backprojection's
+//! demodulation to the centre frequency; the AVX-512 set, which could
 //! not be re-taken on the AVX2-only machine of that change, was dropped, to be taken again on
 //! an AVX-512 machine (it then says there are no fingerprints for its instruction set). A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:

@@ -102,8 +102,11 @@
 //! * **Box faces**: each face that both antennas see reflects as a mirror (image source);
 //!   its specular point must lie on the face, tapered over one Fresnel zone
 //!   `F = sqrt(λ_c R_t R_r / (R_t + R_r))` at the edges by `(1 + erf(e/F))/2`
-//!   (e: distance inside the edge), and dimmed by the share of that zone which opaque
-//!   objects hide from either antenna (5 probes, see the shadowing below). Metal Γ = -1;
+//!   (e: distance inside the edge), and dimmed by the share of that zone which the opaque
+//!   boxes standing between it and either antenna shadow (each box's shadow on the face
+//!   plane taken as a rectangle with the same erf edges, so a shadow edge dims the face as
+//!   the face's own edge there would). The shadows of spheres and links on faces (a few
+//!   per cent of a Fresnel zone) are not modelled, nor is diffraction beyond that law. Metal Γ = -1;
 //!   absorber |Γ|² = `reflectivity_db`; plastic and dielectric: the Fresnel coefficients
 //!   of [`crate::media`] at the face's incidence angle θ, with loss (`n = sqrt(ε_r (1 − j
 //!   tan δ))`), of the half-space or, for a shell wall of thickness d, of the Airy slab,
@@ -111,9 +114,10 @@
 //!   along them: `P Γ = (e_t·s)(e_r·s) R_TE(θ) + (e_t·p_i)(e_r·p_r) R_TM(θ)`, s the normal
 //!   of the plane of incidence, `p_i`, `p_r` the in-plane directions of the incident and
 //!   reflected E (Born & Wolf's convention; at normal incidence `R_TM = −R_TE` and this is
-//!   `e_r·e_t R_TE`). A TM-polarised wave at the Brewster angle is not reflected. Metal
-//!   and absorber faces take the mirror's polarisation, `P = e_r·e_t − 2 (n·e_t)(n·e_r)`
-//!   (the same expression for R_TE = −1, R_TM = 1).
+//!   `e_r·e_t R_TE`), the E-fields taken transverse to each antenna's ray (a horn looking
+//!   askance at a face radiates no field along the ray). A TM-polarised wave at the
+//!   Brewster angle is not reflected. Metal and absorber faces take the same weights with
+//!   R_TE = −1, R_TM = 1 (the image dipole), times their Γ.
 //! * **Occlusion** (shadowing): a point-like contribution whose straight Tx or Rx ray
 //!   passes through an opaque object — a metal or absorber box, a metal sphere, a metal
 //!   link — is dropped, so what stands behind another object is hidden. The rays are
@@ -681,16 +685,22 @@ impl Transit {
 /// of incidence. With `k_i` the incident direction (Tx → p), `k_r` the reflected one
 /// (p → Rx; the two and the normal are coplanar), `s = (n × k_i)/|n × k_i|` and the
 /// in-plane unit vectors `p_i = s × k_i`, `p_r = s × k_r` (Born & Wolf's convention, in
-/// which `r_TM = −r_TE` at normal incidence): the received field is
-/// `(e_t·s)(e_r·s) R_TE + (e_t·p_i)(e_r·p_r) R_TM`, so `w_te = (e_t·s)(e_r·s)` and
-/// `w_tm = −(e_t·p_i)(e_r·p_r)`. For a perfect mirror (`R_TE = −1`, `R_TM = 1`) this is
-/// `−(e_r·e_t − 2 (n·e_t)(n·e_r))`, the image dipole's field. At normal incidence no plane is
-/// defined; the two share `e_r·e_t` equally (then `R_TM = −R_TE`: `e_r·e_t R_TE` either way).
+/// which `r_TM = −r_TE` at normal incidence), and the antennas' E-fields taken transverse
+/// to their rays (`ê_t ∝ e_t − (e_t·k_i) k_i`, `ê_r ∝ e_r − (e_r·k_r) k_r`: a horn looking
+/// askance at the face radiates no field along the ray): the received field is
+/// `(ê_t·s)(ê_r·s) R_TE + (ê_t·p_i)(ê_r·p_r) R_TM`, so `w_te = (ê_t·s)(ê_r·s)` and
+/// `w_tm = −(ê_t·p_i)(ê_r·p_r)`. A perfect mirror (`R_TE = −1`, `R_TM = 1`) gives
+/// `−(w_te + w_tm)`, the image dipole's field. At normal incidence no plane is defined;
+/// the two share `ê_r·ê_t` equally (then `R_TM = −R_TE`: `ê_r·ê_t R_TE` either way).
 fn face_weights(tx: &Antenna, rx: &Antenna, p: &Vec3, nrm: &Vec3) -> (f64, f64, f64) {
     let k_i = (p - tx.p_WA).normalize();
     let k_r = (rx.p_WA - p).normalize();
     let cos_i = k_i.dot(nrm).abs().min(1.0);
-    let (e_t, e_r) = (tx.e_W(), rx.e_W());
+    let transverse = |e: Vec3, k: &Vec3| {
+        let t = e - k * e.dot(k);
+        if t.norm() > 1e-12 { t.normalize() } else { t }
+    };
+    let (e_t, e_r) = (transverse(tx.e_W(), &k_i), transverse(rx.e_W(), &k_r));
     let s = nrm.cross(&k_i);
     if s.norm() < 1e-9 {
         let co = e_r.dot(&e_t);
@@ -703,39 +713,53 @@ fn face_weights(tx: &Antenna, rx: &Antenna, p: &Vec3, nrm: &Vec3) -> (f64, f64, 
     (cos_i.acos(), w_te, w_tm)
 }
 
-/// The fraction of a face's first Fresnel zone (radius `fresnel`, m, about the specular
-/// point `p`) that both antennas `t`, `r` see past the scene's opaque objects: 5 probes, `p`
-/// and `p ± (F/2)` along the face's two in-plane axes (kept on the face, centre `fc`, size
-/// `size`, normal along world `axis`), each counting 1/5 when neither leg is shadowed
-/// ([`Occluders::line_of_sight`]). 1 when nothing in the scene shadows.
-#[allow(clippy::too_many_arguments)]
-fn fresnel_zone_seen(
-    occ: &Occluders,
+/// The share of a face's first Fresnel zone (radius `fresnel`, m, about the specular point
+/// `p` on the face plane normal to world `axis`) that the opaque boxes `blockers` (centre,
+/// edge lengths, m) leave lit for both antennas `t` and `r`. A box standing wholly between
+/// an antenna and the face plane casts a shadow on the plane, taken as the bounding
+/// rectangle of its corners' central projections from the antenna; the rectangle covers
+/// `Π_k (erf((hi_k − p_k)/F) − erf((lo_k − p_k)/F))/2` of the zone (the knife-edge law of the
+/// face's own edges, so a shadow edge dims the face as the face's edge there would); shadows
+/// of several boxes multiply, and the worse antenna counts. 1 when nothing blocks.
+fn fresnel_zone_lit(
+    blockers: &[(Vec3, Vec3)],
     t: &Vec3,
     r: &Vec3,
     p: &Vec3,
-    fc: &Vec3,
     axis: usize,
-    size: &Vec3,
     fresnel: f64,
 ) -> f64 {
-    if occ.is_empty() {
-        return 1.0;
-    }
-    let mut probes = vec![*p];
-    for k in (0..3).filter(|&k| k != axis) {
-        for sign in [-1.0, 1.0] {
-            let mut q = *p;
-            let half = 0.5 * size[k];
-            q[k] = (q[k] + sign * 0.5 * fresnel).clamp(fc[k] - half, fc[k] + half);
-            probes.push(q);
+    let plane = p[axis];
+    let lit_from = |a: &Vec3| -> f64 {
+        let mut lit = 1.0;
+        for (c, size) in blockers {
+            let (lo_a, hi_a) = (c[axis] - 0.5 * size[axis], c[axis] + 0.5 * size[axis]);
+            // Wholly between the antenna and the plane (strictly: what rests on the face
+            // does not shadow it).
+            let (near, far) = (a[axis].min(plane), a[axis].max(plane));
+            if !(lo_a > near && hi_a < far) {
+                continue;
+            }
+            let mut lo = [f64::INFINITY; 3];
+            let mut hi = [f64::NEG_INFINITY; 3];
+            for k in 0..8 {
+                let h = |bit: usize| if k & bit != 0 { 0.5 } else { -0.5 };
+                let corner = c + size.component_mul(&Vec3::new(h(1), h(2), h(4)));
+                let q = a + (corner - a) * ((plane - a[axis]) / (corner[axis] - a[axis]));
+                for m in 0..3 {
+                    lo[m] = lo[m].min(q[m]);
+                    hi[m] = hi[m].max(q[m]);
+                }
+            }
+            let covered: f64 = (0..3)
+                .filter(|&m| m != axis)
+                .map(|m| 0.5 * (erf((hi[m] - p[m]) / fresnel) - erf((lo[m] - p[m]) / fresnel)))
+                .product();
+            lit *= 1.0 - covered.clamp(0.0, 1.0);
         }
-    }
-    let seen = probes
-        .iter()
-        .filter(|q| occ.line_of_sight(t, q) && occ.line_of_sight(q, r))
-        .count();
-    seen as f64 / probes.len() as f64
+        lit
+    };
+    lit_from(t).min(lit_from(r))
 }
 
 /// Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7).
@@ -880,19 +904,19 @@ impl EchoModel {
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
         let occ = Occluders::new(&self.scene);
         let mut out = self.object_contributions(&occ, tx, rx);
-        self.wall_faces(&occ, tx, rx, &mut out);
+        self.wall_faces(tx, rx, &mut out);
         self.through_walls(tx, rx, &mut out);
         out
     }
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
-    fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
+    fn wall_faces(&self, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
         let lambda_c = self.waveform.center_wavelength_m();
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let fc = Vec3::new(w.x_front_m, w.center_yz_m[0], w.center_yz_m[1]);
             let size = Vec3::new(0.0, w.size_yz_m[0], w.size_yz_m[1]);
             let nrm = -Vec3::x();
-            if let Some((path, amp, p)) = self.face(occ, tx, rx, &fc, &nrm, 0, &size, lambda_c) {
+            if let Some((path, amp, p)) = self.face(tx, rx, &fc, &nrm, 0, &size, lambda_c) {
                 let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
                 out.push(Contribution {
                     path_m: path,
@@ -1016,7 +1040,7 @@ impl EchoModel {
                     material,
                     ..
                 } => {
-                    self.box_faces(occ, tx, rx, center_W, size_m, *material, &mut out);
+                    self.box_faces(tx, rx, center_W, size_m, *material, &mut out);
                 }
             }
         }
@@ -1030,7 +1054,6 @@ impl EchoModel {
     #[allow(clippy::too_many_arguments)]
     fn box_faces(
         &self,
-        occ: &Occluders,
         tx: &Antenna,
         rx: &Antenna,
         center: &Vec3,
@@ -1066,16 +1089,15 @@ impl EchoModel {
                     let mut fc = *center;
                     fc[axis] += sign * 0.5 * face_size[axis];
                     let Some((path_m, amp, p)) =
-                        self.face(occ, tx, rx, &fc, &nrm, axis, &face_size, lambda_c)
+                        self.face(tx, rx, &fc, &nrm, axis, &face_size, lambda_c)
                     else {
                         continue;
                     };
+                    let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
                     let (amp_c, reflection) = match (constant, material) {
-                        // The PEC mirror's polarisation (the image dipole).
-                        (Some(g), _) => (
-                            amp * mirror_polarisation(&tx.e_W(), &rx.e_W(), &nrm),
-                            Reflection::Constant(g),
-                        ),
+                        // The mirror's polarisation (the image dipole): −(w_te + w_tm),
+                        // the −1 in Γ.
+                        (Some(g), _) => (amp * (w_te + w_tm), Reflection::Constant(g)),
                         (
                             None,
                             BoxMaterial::Dielectric {
@@ -1084,7 +1106,6 @@ impl EchoModel {
                                 wall_thickness_m,
                             },
                         ) => {
-                            let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
                             let face = Reflection::Face {
                                 material: Dielectric {
                                     permittivity,
@@ -1209,10 +1230,27 @@ impl EchoModel {
     /// world `axis`): (path length, amplitude at f_c without Γ and polarisation, specular
     /// point).
     #[allow(clippy::too_many_arguments)]
+    /// The scene's opaque boxes (centre, edge lengths, m): what may shadow a face (a box's
+    /// own faces lie on its surface, which [`fresnel_zone_lit`] does not count as between).
+    fn blockers(&self) -> Vec<(Vec3, Vec3)> {
+        self.scene
+            .objects
+            .iter()
+            .filter_map(|o| match o {
+                Scatterer::Box {
+                    center_W,
+                    size_m,
+                    material,
+                    ..
+                } if material.is_opaque() => Some((*center_W, *size_m)),
+                _ => None,
+            })
+            .collect()
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn face(
         &self,
-        occ: &Occluders,
         tx: &Antenna,
         rx: &Antenna,
         fc: &Vec3,
@@ -1239,7 +1277,7 @@ impl EchoModel {
             let inside = 0.5 * size[k] - (p[k] - fc[k]).abs();
             taper *= 0.5 * (1.0 + erf(inside / fresnel));
         }
-        taper *= fresnel_zone_seen(occ, &T, &R, &p, fc, axis, size, fresnel);
+        taper *= fresnel_zone_lit(&self.blockers(), &T, &R, &p, axis, fresnel);
         if taper < 1e-4 {
             return None;
         }

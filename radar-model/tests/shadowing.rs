@@ -87,51 +87,55 @@ fn a_rod_shadows_what_is_straight_behind_it() {
     );
 }
 
-fn plate(name: &str, x: f64, y: f64, side: f64, material: BoxMaterial) -> Scatterer {
+fn plate(name: &str, x: f64, y: [f64; 2], side_z: f64, material: BoxMaterial) -> Scatterer {
     Scatterer::Box {
         name: name.into(),
-        center_W: Vec3::new(x, y, 0.0),
-        size_m: Vec3::new(0.002, side, side),
+        center_W: Vec3::new(x, 0.5 * (y[0] + y[1]), 0.0),
+        size_m: Vec3::new(0.002, y[1] - y[0], side_z),
         material,
     }
 }
 
 #[test]
 fn a_plate_behind_an_absorber_is_hidden_and_a_partly_hidden_one_is_dimmed() {
-    // A 30 cm metal plate 0.8 m away, facing the radar, and a -20 dB absorber slab at 0.6 m.
-    // Box faces obey the same shadow rule as every contribution: the face's first Fresnel
-    // zone (F = sqrt(λ_c R_t R_r / (R_t + R_r)) = 12.2 cm here) is probed at its specular
-    // point and ±F/2 along both face axes, each probe 1/5 of the face's echo when both legs
-    // are clear.
+    // A metal plate 0.8 m away, facing the radar, and a -20 dB absorber slab at 0.6 m. A box
+    // face's first Fresnel zone (F = sqrt(λ_c R_t R_r / (R_t + R_r)) = 12.2 cm here) is lit
+    // but for the shadows of the opaque boxes between it and the antennas.
     let metal = BoxMaterial::Metal;
     let absorber = BoxMaterial::Absorber {
         reflectivity_db: -20.0,
     };
-    let plate_m = plate("plate", 0.8, 0.0, 0.3, metal);
-    // Fully hidden: the slab (40 cm) covers every ray to the plate's Fresnel zone, so the
-    // plate adds nothing (before, +13 to +19 dB of echo energy).
-    let slab = plate("slab", 0.6, 0.0, 0.4, absorber);
+    let plate_m = plate("plate", 0.8, [-0.15, 0.15], 0.3, metal);
+    // Fully hidden: the slab (1 m, its shadow 1.33 m on the plate's plane, 5.4 F from the
+    // specular point each way) shadows the plate's zone to 1e-13, below the 1e-4 at which a
+    // face is dropped, so the plate adds nothing (before, +13 to +19 dB of echo energy).
+    let slab = plate("slab", 0.6, [-0.5, 0.5], 1.0, absorber);
     assert_eq!(
         echo(vec![slab.clone()]),
-        echo(vec![slab, plate_m.clone()]),
+        echo(vec![slab, plate_m]),
         "a hidden plate must add nothing"
     );
-    // Partly hidden: a slab whose edge casts its shadow F/4 off the specular point (its edge
-    // at y = 2.3 cm) hides the probe at +F/2 (that ray crosses the slab's plane at y = 4.6 cm)
-    // and no other: the plate's echo is 4/5 of its echo alone.
+    // Partly hidden: a slab whose shadow edge falls F/4 beside the specular point dims a
+    // wide plate as the plate's own edge there would (both truncate the Fresnel zone at
+    // the same line: the knife-edge law (1 + erf(e/F))/2): the shadowed plate's echo
+    // equals that of a plate cut at the shadow's edge.
     let f = (0.0375 * 0.8 * 0.8 / 1.6f64).sqrt();
-    let edge = 0.6 / 0.8 * (f / 4.0);
-    let slab = plate("slab", 0.6, edge + 0.2, 0.4, absorber);
-    let alone = echo(vec![plate_m.clone()]);
+    let e = f / 4.0;
+    let wide = plate("plate", 0.8, [-0.8, 0.8], 0.3, metal);
+    let cut = plate("plate", 0.8, [-0.8, e], 0.3, metal);
+    // The lower edge of its back face (x = 0.601 m) projects from the antenna at the origin
+    // to e on the plate's face (x = 0.799 m; the slab's front edge, at 0.599 m, lies beyond).
+    let slab = plate("slab", 0.6, [e * 0.601 / 0.799, 1.2], 1.5, absorber);
     let slab_only = echo(vec![slab.clone()]);
-    let both = echo(vec![slab, plate_m]);
-    let peak = alone.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    for i in 0..alone.len() {
+    let both = echo(vec![slab, wide]);
+    let want = echo(vec![cut]);
+    let peak = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..want.len() {
         let plate_part = both[i] - slab_only[i];
         assert!(
-            (plate_part - 0.8 * alone[i]).abs() < 1e-5 * peak,
-            "sample {i}: {plate_part} vs 4/5 of {}",
-            alone[i]
+            (plate_part - want[i]).abs() < 1e-4 * peak,
+            "sample {i}: {plate_part} vs the cut plate's {}",
+            want[i]
         );
     }
 }
