@@ -107,6 +107,12 @@ fn channels_show_the_wires_orientation_and_not_the_spheres() {
             .as_f64()
             .unwrap()
     };
+    eprintln!(
+        "HH/VV: horizontal wire {:+.2} dB, vertical {:+.2} dB, sphere {:+.2} dB",
+        ratio("horizontal"),
+        ratio("vertical"),
+        ratio("sphere")
+    );
     assert!(ratio("horizontal") >= 12.0, "{}", ratio("horizontal"));
     assert!(ratio("vertical") <= -12.0, "{}", ratio("vertical"));
     assert!(ratio("sphere").abs() < 0.3, "{}", ratio("sphere"));
