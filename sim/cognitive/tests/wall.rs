@@ -105,6 +105,13 @@ fn wall_permittivity_and_thickness_on_slab_scenes() {
             let c = cue_of(&Front::Wall(eps, d, 0.02))
                 .unwrap_or_else(|| panic!("no wall found for eps {eps}, d {d}"));
             let what = format!("eps {eps}, d {d}: {c:?}");
+            eprintln!(
+                "eps {eps} d {d}: eps {:+.4} %, d {:+.4} %, depth {:+.2} um, tan {:+.1e}",
+                100.0 * (c.permittivity / eps - 1.0),
+                100.0 * (c.thickness_m / d - 1.0),
+                1e6 * (c.x_front_m - 0.5),
+                c.loss_tangent - 0.02
+            );
             assert!((c.permittivity / eps - 1.0).abs() < 2e-3, "{what}");
             assert!((c.thickness_m / d - 1.0).abs() < 2e-3, "{what}");
             assert!((c.x_front_m - 0.5).abs() < 2e-5, "{what}");
