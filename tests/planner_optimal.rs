@@ -15,8 +15,6 @@ mod common;
 
 use common::{repo, small_robot_scene};
 use planner::{HeadTarget, InverseKinematics, Motion, time_optimal::LIMIT_MARGIN};
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 fn suitcase() -> sim_core::Scene {
     let path = repo().join("scenes/suitcase.toml");
@@ -88,28 +86,9 @@ fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
         .collect();
     let input = serde_json::json!({
         "s": timed.law.s_m, "q": q, "v": v, "a": a, "v_cap": plan.speed_mps,
-    })
-    .to_string();
-    let mut child = Command::new(py)
-        .args(["-c", PY_TOPPRA])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
-        "toppra: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    });
+    let out = common::peers::run_python(py, PY_TOPPRA, &input);
+    let r: serde_json::Value = serde_json::from_slice(&out).unwrap();
     (plan.observation_time_s, r["duration"].as_f64().unwrap())
 }
 

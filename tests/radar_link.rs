@@ -8,8 +8,6 @@ mod common;
 
 use common::twin;
 use serde_json::Value;
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 /// `twin radar rcs --link-radius-m a --link-length-m l ... --json`.
 fn link_rcs(a: f64, l: f64, f1: f64, f2: f64, n: usize) -> Value {
@@ -82,22 +80,9 @@ fn agrees_with_the_exact_cylinder_series_in_scipy() {
     for (a, l) in [(0.001, 0.1), (0.006, 0.1), (0.02, 0.2), (0.04, 0.3)] {
         let j = link_rcs(a, l, 3e9, 10e9, 57);
         let f = list(&j, "frequency_hz");
-        let mut child = Command::new(&peers.python)
-            .args(["-c", PY_CYLINDER])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let input = serde_json::json!({ "a": a, "l": l, "f": f }).to_string();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        assert!(out.status.success(), "scipy cylinder series failed");
-        let peer: [Vec<f64>; 3] = serde_json::from_slice(&out.stdout).unwrap();
+        let input = serde_json::json!({ "a": a, "l": l, "f": f });
+        let out = common::peers::run_python(&peers.python, PY_CYLINDER, &input);
+        let peer: [Vec<f64>; 3] = serde_json::from_slice(&out).unwrap();
         let (tm, te, ph) = (
             list(&j, "rcs_tm_m2"),
             list(&j, "rcs_te_m2"),
@@ -174,22 +159,20 @@ fn table_and_bad_arguments() {
             "--sphere-radius-m",
         ),
     ] {
-        let out = twin()
-            .args(["radar", "rcs"])
-            .args(args)
-            .args([
-                "--f-start-hz",
-                "6e9",
-                "--f-stop-hz",
-                "10e9",
-                "--points",
-                "5",
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-        assert!(err.contains(needle), "{args:?}: {err}");
-        assert!(out.stdout.is_empty(), "{args:?}");
+        let band = [
+            "--f-start-hz",
+            "6e9",
+            "--f-stop-hz",
+            "10e9",
+            "--points",
+            "5",
+        ];
+        let all: Vec<&str> = ["radar", "rcs"]
+            .iter()
+            .chain(args)
+            .chain(&band)
+            .copied()
+            .collect();
+        common::assert_refused(&all, needle);
     }
 }

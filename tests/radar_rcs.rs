@@ -10,8 +10,6 @@ mod common;
 use common::twin;
 use serde_json::Value;
 use std::f64::consts::{PI, TAU};
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 const C: f64 = 299_792_458.0;
 
@@ -128,8 +126,8 @@ fn bad_arguments_exit_2_with_a_message() {
         (&["0.02", "3e9", "NaN", "8"], "--f-stop-hz"),
     ];
     for (v, flag) in cases {
-        let out = twin()
-            .args([
+        common::assert_refused(
+            &[
                 "radar",
                 "rcs",
                 "--sphere-radius-m",
@@ -141,13 +139,9 @@ fn bad_arguments_exit_2_with_a_message() {
                 "--points",
                 v[3],
                 "--json",
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{v:?}: {err}");
-        assert!(err.contains(flag), "{v:?}: {err}");
-        assert!(out.stdout.is_empty(), "{v:?}");
+            ],
+            flag,
+        );
     }
     // A missing argument is clap's bad input, also 2.
     let out = twin()
@@ -191,22 +185,9 @@ fn agrees_with_an_independent_mie_code_in_numpy() {
     };
     for a in [0.02, 0.05, 0.1] {
         let (f, s) = rcs(a, 3e9, 10e9, 71);
-        let mut child = Command::new(&peers.python)
-            .args(["-c", PY_MIE])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let input = serde_json::json!({ "a": a, "f": f }).to_string();
-        child
-            .stdin
-            .take()
-            .unwrap()
-            .write_all(input.as_bytes())
-            .unwrap();
-        let out = child.wait_with_output().unwrap();
-        assert!(out.status.success());
-        let mie: Vec<f64> = serde_json::from_slice(&out.stdout).unwrap();
+        let input = serde_json::json!({ "a": a, "f": f });
+        let out = common::peers::run_python(&peers.python, PY_MIE, &input);
+        let mie: Vec<f64> = serde_json::from_slice(&out).unwrap();
         let pa2 = PI * a * a;
         let mut worst: f64 = 0.0;
         for ((f, s), m) in f.iter().zip(&s).zip(&mie) {

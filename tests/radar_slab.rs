@@ -8,8 +8,6 @@ mod common;
 
 use common::twin;
 use serde_json::Value;
-use std::io::Write;
-use std::process::{Command, Stdio};
 
 fn slab(eps: f64, tan_d: f64, d: f64, deg: f64) -> Value {
     let out = twin()
@@ -89,23 +87,9 @@ fn agrees_with_the_characteristic_matrix_method_in_numpy() {
                 .iter()
                 .map(|v| v.as_f64().unwrap())
                 .collect();
-            let mut child = Command::new(&peers.python)
-                .args(["-c", PY_SLAB])
-                .stdin(Stdio::piped())
-                .stdout(Stdio::piped())
-                .spawn()
-                .unwrap();
-            let input = serde_json::json!({"eps": eps, "tan": tan_d, "d": d, "deg": deg, "f": f})
-                .to_string();
-            child
-                .stdin
-                .take()
-                .unwrap()
-                .write_all(input.as_bytes())
-                .unwrap();
-            let out = child.wait_with_output().unwrap();
-            assert!(out.status.success(), "numpy slab failed");
-            let peer: [Vec<[f64; 2]>; 4] = serde_json::from_slice(&out.stdout).unwrap();
+            let input = serde_json::json!({"eps": eps, "tan": tan_d, "d": d, "deg": deg, "f": f});
+            let out = common::peers::run_python(&peers.python, PY_SLAB, &input);
+            let peer: [Vec<[f64; 2]>; 4] = serde_json::from_slice(&out).unwrap();
             for (k, key) in ["r_te", "r_tm", "t_te", "t_tm"].iter().enumerate() {
                 let ours: Vec<[f64; 2]> = serde_json::from_value(j[*key].clone()).unwrap();
                 for (i, (a, b)) in ours.iter().zip(&peer[k]).enumerate() {
@@ -171,22 +155,19 @@ fn table_and_bad_arguments() {
                 a.1 = value;
             }
         }
-        let out = twin()
-            .args(["radar", "slab"])
-            .args(args.iter().flat_map(|(k, v)| [*k, *v]))
-            .args([
-                "--f-start-hz",
-                "6e9",
-                "--f-stop-hz",
-                "10e9",
-                "--points",
-                "5",
-            ])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{flag} {value}: {err}");
-        assert!(err.contains(flag), "{flag}: {err}");
-        assert!(out.stdout.is_empty());
+        let band = [
+            "--f-start-hz",
+            "6e9",
+            "--f-stop-hz",
+            "10e9",
+            "--points",
+            "5",
+        ];
+        let all: Vec<&str> = ["radar", "slab"]
+            .into_iter()
+            .chain(args.iter().flat_map(|(k, v)| [*k, *v]))
+            .chain(band)
+            .collect();
+        common::assert_refused(&all, flag);
     }
 }

@@ -1321,8 +1321,26 @@ pub fn sphere_backscatter_model(
             reason: "must be finite and > 0",
         });
     }
-    let range = (1e6 * radius_m).max(1.0);
-    let c = Vec3::new(range, 0.0, 0.0);
+    let c = Vec3::new((1e6 * radius_m).max(1.0), 0.0, 0.0);
+    let sphere = Scatterer::Sphere {
+        name: "sphere".into(),
+        center_W: c,
+        radius_m,
+    };
+    lone_backscatter(waveform, sphere, &c, Vec3::z(), "sphere backscatter")
+}
+
+/// The noiseless echo of `object` alone over that of a 1 m² point at `reference_W` (m), per
+/// frequency of `waveform`, for a monostatic pair at the origin looking along x (20° horns)
+/// with E along `e_A`: the object's complex `sqrt(σ)` (m) referred to that point. `what`
+/// names a non-finite result.
+fn lone_backscatter(
+    waveform: &Waveform,
+    object: Scatterer,
+    reference_W: &Vec3,
+    e_A: Vec3,
+    what: &'static str,
+) -> Result<Vec<Complex64>, RadarError> {
     let pattern = HornPattern {
         beamwidth_h_rad: 20f64.to_radians(),
         beamwidth_v_rad: 20f64.to_radians(),
@@ -1340,32 +1358,23 @@ pub fn sphere_backscatter_model(
     let antenna = Antenna {
         p_WA: Vec3::zeros(),
         R_WA: nalgebra::UnitQuaternion::identity(),
-        e_A: Vec3::z(),
+        e_A,
     };
-    let sphere = model(Scatterer::Sphere {
-        name: "sphere".into(),
-        center_W: c,
-        radius_m,
-    })
-    .noiseless_echo(&antenna, &antenna);
+    let echo = model(object).noiseless_echo(&antenna, &antenna);
     let point = model(Scatterer::Point {
         name: "reference".into(),
-        p_W: c,
+        p_W: *reference_W,
         rcs_m2: 1.0,
     })
     .noiseless_echo(&antenna, &antenna);
-    sphere
-        .iter()
+    echo.iter()
         .zip(&point)
         .map(|(s, p)| {
             let r = s / p;
             if r.re.is_finite() && r.im.is_finite() {
                 Ok(r)
             } else {
-                Err(RadarError::NonFinite {
-                    what: "sphere backscatter",
-                    pulse: 0,
-                })
+                Err(RadarError::NonFinite { what, pulse: 0 })
             }
         })
         .collect()
@@ -1395,55 +1404,16 @@ pub fn link_backscatter_model(
         SPEED_OF_LIGHT_MPS / (waveform.start_frequency_hz + waveform.bandwidth_hz.max(0.0));
     let range = (200.0 * length_m * length_m / lambda_min).max(1e3 * radius_m);
     let c = Vec3::new(range, 0.0, 0.0);
-    let pattern = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
-    let model = |o: Scatterer| EchoModel {
-        waveform: *waveform,
-        tx_pattern: pattern,
-        rx_pattern: pattern,
-        scene: RadarScene {
-            objects: vec![o],
-            ..Default::default()
-        },
-        noise: None,
-    };
-    let rod = model(Scatterer::Link {
+    let rod = Scatterer::Link {
         name: "link".into(),
         from_W: c - Vec3::z() * (0.5 * length_m),
         to_W: c + Vec3::z() * (0.5 * length_m),
         radius_m,
-    });
-    let point = model(Scatterer::Point {
-        name: "reference".into(),
-        p_W: c - Vec3::x() * radius_m,
-        rcs_m2: 1.0,
-    });
-    let along_across = [Vec3::z(), Vec3::y()].map(|e| {
-        let antenna = Antenna {
-            p_WA: Vec3::zeros(),
-            R_WA: nalgebra::UnitQuaternion::identity(),
-            e_A: e,
-        };
-        let reference = point.noiseless_echo(&antenna, &antenna);
-        rod.noiseless_echo(&antenna, &antenna)
-            .iter()
-            .zip(&reference)
-            .map(|(s, p)| s / p)
-            .collect::<Vec<_>>()
-    });
-    if along_across
-        .iter()
-        .flatten()
-        .any(|r| !(r.re.is_finite() && r.im.is_finite()))
-    {
-        return Err(RadarError::NonFinite {
-            what: "link backscatter",
-            pulse: 0,
-        });
-    }
-    Ok(along_across)
+    };
+    let front = c - Vec3::x() * radius_m;
+    let along = lone_backscatter(waveform, rod.clone(), &front, Vec3::z(), "link backscatter")?;
+    let across = lone_backscatter(waveform, rod, &front, Vec3::y(), "link backscatter")?;
+    Ok([along, across])
 }
 
 /// The model's far-field monostatic RCS σ (m²) of a metal sphere of radius `radius_m` (m)

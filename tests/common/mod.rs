@@ -32,6 +32,16 @@ pub fn ok(out: &std::process::Output) {
     );
 }
 
+/// Assert that `twin args...` is refused as bad input: exit code 2, a message that contains
+/// `needle` (the flag or key at fault), nothing on stdout.
+pub fn assert_refused(args: &[&str], needle: &str) {
+    let out = twin().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?}");
+}
+
 /// A scene with the paper's radar, a target area `size` (m) centred at (0.85, 0, 0.40),
 /// R = 0.5 m, and the given `[[objects]]` and `[imaging]` TOML.
 pub fn scene_toml(

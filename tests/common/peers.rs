@@ -12,7 +12,7 @@
 //! modules a check needs must import, or the check fails). A peer that cannot be had fails
 //! the test that needs it, with what is missing and how to get it. The only way to skip a
 //! peer check is to say so: `TWIN_SKIP_PEERS=1` (every peer) or a comma list of peer
-//! names (`numpy,allantools,pyarrow,jsonschema,sarpy,sarkit,lxml,rerun,check_urdf`).
+//! names (`numpy,scipy,allantools,pyarrow,jsonschema,sarpy,sarkit,lxml,rerun,toppra,check_urdf`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -26,6 +26,31 @@ pub struct Peers {
     pub python: PathBuf,
     /// The `rerun` CLI of its rerun-sdk.
     pub rerun: PathBuf,
+}
+
+/// Run the Python `code` with `python`, `input` (JSON) on its stdin, and return its stdout;
+/// fails the test, with the script's stderr, when it does not succeed.
+pub fn run_python(python: &Path, code: &str, input: &serde_json::Value) -> Vec<u8> {
+    let mut child = Command::new(python)
+        .args(["-c", code])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.to_string().as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "python peer failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
 }
 
 /// The rerun-sdk version the `rerun` crate writes (`rerun --version` must say it).
