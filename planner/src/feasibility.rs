@@ -37,6 +37,11 @@ use nalgebra::{Isometry3, Vector3};
 /// limit is `velocity / DEFAULT_ACCEL_RAMP_S` (an assumption, see robots/r17/ASSUMPTIONS.md).
 pub const DEFAULT_ACCEL_RAMP_S: f64 = 0.5;
 
+/// Most arm poses a check samples: 2 million, 5.6 h of plan at the default 0.01 s step
+/// (about 0.7 GB and a minute of IK and collision queries on one core). The R17's scans
+/// last minutes; a longer plan comes from a PRF or a speed far below the radar's.
+pub const MAX_CHECK_POSES: f64 = 2e6;
+
 /// How plans are checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeasibilityConfig {
@@ -87,6 +92,24 @@ pub enum FeasibilityError {
         field: String,
         /// Why.
         reason: String,
+    },
+    /// The plan lasts longer than the check can hold in memory (a sign of absurd inputs:
+    /// a PRF or a speed far below the radar's).
+    #[error(
+        "the plan lasts {observation_time_s} s: checking it every {time_step_s} s needs \
+         {poses} arm poses, more than the limit of {limit} ({limit_s} s)"
+    )]
+    TooLong {
+        /// The plan's observation time (s).
+        observation_time_s: f64,
+        /// The check's sampling step (s).
+        time_step_s: f64,
+        /// Poses the check would sample.
+        poses: f64,
+        /// Most poses a check may sample ([`MAX_CHECK_POSES`]).
+        limit: f64,
+        /// The longest plan at this step (s).
+        limit_s: f64,
     },
     /// A collision shape the checker cannot use.
     #[error(
@@ -305,7 +328,17 @@ pub fn check_plan(
     }
     let model = collision_model(robot, obstacles, cfg)?;
     let names: Vec<String> = robot.actuated_joints().map(|j| j.name.clone()).collect();
-    let steps = (T / dt - 1e-9).ceil().max(0.0) as usize;
+    let steps_f = (T / dt - 1e-9).ceil().max(0.0);
+    if steps_f + 1.0 > MAX_CHECK_POSES {
+        return Err(FeasibilityError::TooLong {
+            observation_time_s: T,
+            time_step_s: dt,
+            poses: steps_f + 1.0,
+            limit: MAX_CHECK_POSES,
+            limit_s: (MAX_CHECK_POSES - 1.0) * dt,
+        });
+    }
+    let steps = steps_f as usize;
     let kin = |e: KinematicsError| invalid("kinematics", e.to_string());
     let ik = InverseKinematics::new(robot);
 

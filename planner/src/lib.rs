@@ -36,7 +36,8 @@ mod urdf_raw;
 pub use collision::{Obstacle, ObstacleShape};
 pub use error::{KinematicsError, PlanError, RobotError};
 pub use feasibility::{
-    FeasibilityConfig, FeasibilityError, JointSample, JointTrajectory, check_joint_path, check_plan,
+    FeasibilityConfig, FeasibilityError, JointSample, JointTrajectory, MAX_CHECK_POSES,
+    check_joint_path, check_plan,
 };
 pub use head::HeadGeometry;
 pub use ik::{HeadTarget, IkMethod, IkSolution, IkTolerance, InverseKinematics};

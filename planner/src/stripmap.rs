@@ -20,8 +20,10 @@ pub const MAX_SLICES: f64 = 1e5;
 /// Farthest sliding pivot, in standoffs: beyond it the beam turns by less than a
 /// thousandth of stripmap's angle, and the boresight's arithmetic loses its digits.
 pub const MAX_PIVOT_RANGES: f64 = 1000.0;
-/// Most pulses a plan may have (10 million: about 10 days at 12 Hz).
-pub const MAX_PULSES: f64 = 1e7;
+/// Most pulses a plan may have: 2 million, 46 h at 12 Hz. A plan of 7.6 million pulses (the
+/// suitcase at a PRF of 100 kHz) took 1.1 GB and 43 s to plan and check (`twin plan`); the
+/// limit keeps a typing slip in `prf_hz` from filling the machine.
+pub const MAX_PULSES: f64 = 2e6;
 
 /// What the planner needs to know of the radar.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -253,6 +253,26 @@ fn absurd_values_are_refused_not_run_out_of_memory() {
     expect_err(&text, Some("acquisition"), None, "more than the limit");
     let text = GOOD.replace("center_frequency_hz = 8.0e9", "center_frequency_hz = 1e300");
     expect_err(&text, Some("acquisition"), None, "slices");
+    // Planned for the arm, as `twin plan` does. 100 kHz: 7.6 million pulses along the
+    // arm's time-optimal path, more than planner::MAX_PULSES (2 million).
+    let on_arm = |prf: &str| {
+        let s = parse(&GOOD.replace("prf_hz = 12.0", &format!("prf_hz = {prf}"))).unwrap();
+        sim_core::plan_scene_with_robot(&s).map(|_| ()).unwrap_err()
+    };
+    let e = on_arm("1e5");
+    assert_eq!(e.key.as_deref(), Some("acquisition"), "{e}");
+    assert!(
+        e.to_string().contains("more than the limit of 2000000"),
+        "{e}"
+    );
+    // 0.01 Hz: 2 218 pulses over 2.2e6 s, more poses than the arm check holds (a CI run
+    // was killed for memory on such a scene).
+    let e = on_arm("0.01");
+    assert_eq!(e.key.as_deref(), Some("robot"), "{e}");
+    assert!(
+        e.to_string().contains("arm poses, more than the limit"),
+        "{e}"
+    );
 }
 
 #[test]
