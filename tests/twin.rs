@@ -142,13 +142,17 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     assert_eq!(f("physics_hz"), 1000.0);
 }
 
-/// The suitcase's pose error is the encoders' quantisation carried to the head: each joint
-/// reads its angle rounded to a count of Δ = 2π/40 000 rad, an error uniform on ±Δ/2 of
-/// variance Δ²/12 (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4: valid when the angle
-/// moves over many counts between read-outs, as here), independent across joints; the head
-/// origin (the phase centres' mid-point) moves by the linear rows J_v of the Jacobian, so
+/// The suitcase's pose error lies between what the encoders' quantisation carried to the
+/// head gives and what an optimal filter of those readings could reach. Each joint reads
+/// its angle rounded to a count of Δ = 2π/40 000 rad, an error uniform on ±Δ/2 of variance
+/// Δ²/12 (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4: valid when the angle moves
+/// over many counts between read-outs, as here), independent across joints; the head origin
+/// (the phase centres' mid-point) moves by the linear rows J_v of the Jacobian, so
 /// E|e|² = (Δ²/12) Σ_j |J_v,j|², averaged over the pulses. The IMU fusion filters the
-/// encoders and cannot be much worse than they are; the band is ±20 %.
+/// encoders: it cannot be much worse than they are (+20 %), nor better than the steady-state
+/// Kalman filter of the same model (white readings of that variance at the encoder rate,
+/// the accelerometer's noise and bias walk at the IMU rate) allows, −20 %
+/// ([`kalman_floor_ratio`]).
 fn check_pose_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
     let rp = p.robot.as_ref().unwrap();
     let spec = sim_physics::TwinSpec::for_scene(&rp.robot, scene).unwrap();
@@ -161,12 +165,57 @@ fn check_pose_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
         }
     }
     let theory = (var / rp.trajectory.pulse_q.len() as f64).sqrt();
+    let floor = kalman_floor_ratio(&spec, theory / 3f64.sqrt());
     let rms = p.pose.pose_error.as_ref().unwrap().rms_3d_m;
-    eprintln!("pose error RMS {rms:.3e} m, quantisation theory {theory:.3e} m");
-    assert!(
-        (0.8..1.2).contains(&(rms / theory)),
-        "pose error RMS {rms} m vs {theory} m from the encoders' quantisation"
+    eprintln!(
+        "pose error RMS {rms:.3e} m, quantisation theory {theory:.3e} m, Kalman floor {:.3e} m",
+        floor * theory
     );
+    assert!(
+        (0.8 * floor..1.2).contains(&(rms / theory)),
+        "pose error RMS {rms} m vs {theory} m from the encoders' quantisation (floor {floor})"
+    );
+}
+
+/// The steady-state position σ of a Kalman filter on one axis, over its σ_m: state
+/// [p, v, b_a], prediction at the IMU rate with the estimator's accelerometer noise and
+/// bias walk (Q of the filter's docs), a reading of σ_m at the encoder rate; the prior and
+/// posterior variances averaged over the encoder interval (pulses fall anywhere in it),
+/// by iterating the Riccati recursion to its fixed point.
+fn kalman_floor_ratio(spec: &sim_physics::TwinSpec, sigma_m: f64) -> f64 {
+    use nalgebra::{Matrix3, Vector3};
+    let dt = 1.0 / spec.imu.rate_hz;
+    let every = (spec.imu.rate_hz / spec.encoder_hz).round() as usize;
+    let (qa, qb) = (
+        spec.estimator.accel_noise_density.powi(2),
+        spec.estimator.accel_bias_random_walk.powi(2),
+    );
+    let f = Matrix3::new(1.0, dt, -0.5 * dt * dt, 0.0, 1.0, -dt, 0.0, 0.0, 1.0);
+    let q = Matrix3::new(
+        qa * dt.powi(3) / 3.0,
+        qa * dt * dt / 2.0,
+        0.0,
+        qa * dt * dt / 2.0,
+        qa * dt,
+        0.0,
+        0.0,
+        0.0,
+        qb * dt,
+    );
+    let mut p = Matrix3::from_diagonal(&Vector3::new(sigma_m * sigma_m, 1e-6, 1e-2));
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..200_000 {
+        p = f * p * f.transpose() + q;
+        if k % every == every - 1 {
+            let gain = p.column(0) / (p[(0, 0)] + sigma_m * sigma_m);
+            p -= gain * p.row(0);
+        }
+        if k >= 200_000 - 100 * every {
+            sum += p[(0, 0)];
+            n += 1;
+        }
+    }
+    (sum / n as f64).sqrt() / sigma_m
 }
 
 /// The joint torque gravity exerts on each actuated joint of `robot` at `q` (N·m, the

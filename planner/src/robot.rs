@@ -530,10 +530,22 @@ impl Robot {
     pub fn jacobian(&self, q: &[f64]) -> Result<Matrix6xX<f64>, KinematicsError> {
         let h = self.head.ok_or(KinematicsError::NoHeadLink)?;
         let X = self.fk(q)?;
-        let p_BH = X[h].translation.vector;
+        Ok(self.point_jacobian(&X, h, &X[h].translation.vector))
+    }
+
+    /// Geometric Jacobian in B of the point `p_BP` (m, in B) carried by link `link`, from
+    /// the link poses `X` of [`Robot::fk`]: 6 × dof, rows 0–2 the point's velocity and
+    /// rows 3–5 the link's angular velocity per unit joint rate (m or rad per rad or m).
+    /// Column i of a revolute joint with axis a_i through p_i: `[a_i × (p − p_i); a_i]`.
+    pub fn point_jacobian(
+        &self,
+        X: &[Isometry3<f64>],
+        link: usize,
+        p_BP: &Vector3<f64>,
+    ) -> Matrix6xX<f64> {
         let mut J = Matrix6xX::zeros(self.dof());
-        let mut link = h;
-        while let Some(ji) = self.links[link].parent_joint {
+        let mut link = link;
+        while let Some(ji) = self.links.get(link).and_then(|l| l.parent_joint) {
             let j = &self.joints[ji];
             if let Some(i) = j.dof {
                 // Joint frame in B: the child's frame before the joint's own motion.
@@ -541,7 +553,7 @@ impl Robot {
                 let a = X_BJ.rotation * j.axis.into_inner();
                 let p = X_BJ.translation.vector;
                 let (v, w) = match j.kind {
-                    JointKind::Revolute => (a.cross(&(p_BH - p)), a),
+                    JointKind::Revolute => (a.cross(&(p_BP - p)), a),
                     _ => (a, Vector3::zeros()),
                 };
                 J.fixed_view_mut::<3, 1>(0, i).copy_from(&v);
@@ -549,6 +561,6 @@ impl Robot {
             }
             link = j.parent;
         }
-        Ok(J)
+        J
     }
 }

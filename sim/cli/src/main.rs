@@ -357,6 +357,46 @@ enum RobotCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The twin's arm physics from a state: the URDF's arm under gravity −z and constant
+    /// joint torques, stepped by the twin's own multibody, as JSON
+    /// `{"t_s": [...], "q_rad": [[...]], "qd_radps": [[...]]}` (one row a step, the initial
+    /// state first; columns the actuated joints in URDF order).
+    Simulate {
+        /// URDF file.
+        #[arg(long, default_value = "robots/r17/r17.urdf")]
+        urdf: PathBuf,
+        /// Initial joint angles q1,...,qn (rad).
+        #[arg(long, allow_hyphen_values = true, value_parser = robot_cmd::parse_joints)]
+        q0: std::vec::Vec<f64>,
+        /// Initial joint speeds (rad/s); default all 0.
+        #[arg(long, allow_hyphen_values = true, value_parser = robot_cmd::parse_joints)]
+        qd0: Option<std::vec::Vec<f64>>,
+        /// Constant joint torques (N·m); default none.
+        #[arg(long, allow_hyphen_values = true, value_parser = robot_cmd::parse_joints)]
+        torque_nm: Option<std::vec::Vec<f64>>,
+        /// "on": the R17 steppers energised, holding q0, with their rotor inertia, damping
+        /// and friction; "off": drive trains detached, the joints passive.
+        #[arg(long, value_enum, default_value_t = Drives::On)]
+        drives: Drives,
+        /// Simulated time (s).
+        #[arg(long)]
+        duration_s: f64,
+        /// Physics rate (Hz).
+        #[arg(long, default_value_t = 1000.0)]
+        rate_hz: f64,
+        /// Print JSON (the only output form; accepted for symmetry with `fk`).
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `twin robot simulate --drives`.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Drives {
+    /// Drive trains attached.
+    On,
+    /// Drive trains detached.
+    Off,
 }
 
 #[derive(Subcommand)]
@@ -794,9 +834,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 ))
                 .into());
             }
-            let csv = sim_core::sensors::imu::stationary_csv(&spec, duration_s, seed);
-            std::fs::write(&out, csv).with_context(|| format!("writing {}", out.display()))?;
-            outln!("{}", sim_core::pretty(&spec));
+            // Written beside the destination and renamed when whole: no partial CSV.
+            let part = out.with_extension("csv.part");
+            let write = || -> std::io::Result<()> {
+                let mut w = std::io::BufWriter::new(std::fs::File::create(&part)?);
+                sim_core::sensors::imu::write_stationary_csv(&spec, duration_s, seed, &mut w)?;
+                std::fs::rename(&part, &out)
+            };
+            write().with_context(|| format!("writing {}", out.display()))?;
+            outln!("{}", sim_core::pretty(&imu_settings(&spec)?));
             Ok(())
         }
         Command::Radar {
@@ -994,6 +1040,28 @@ fn robot(what: RobotCommand) -> anyhow::Result<()> {
             } else {
                 print!("{}", r.table());
             }
+            Ok(())
+        }
+        RobotCommand::Simulate {
+            urdf,
+            q0,
+            qd0,
+            torque_nm,
+            drives,
+            duration_s,
+            rate_hz,
+            json: _,
+        } => {
+            let opts = sim_physics::free_motion::FreeMotionOptions {
+                qd0_radps: qd0.unwrap_or_else(|| vec![0.0; q0.len()]),
+                q0_rad: q0,
+                torque_nm: torque_nm.unwrap_or_default(),
+                drives: drives == Drives::On,
+                duration_s,
+                rate_hz,
+            };
+            let m = robot_cmd::simulate(&urdf, &opts)?;
+            println!("{}", serde_json::to_string(&m)?);
             Ok(())
         }
     }
@@ -1321,4 +1389,25 @@ fn print_plan(scene: &Scene, p: &planner::Plan) -> anyhow::Result<()> {
         p.observation_time_ratio
     );
     Ok(())
+}
+
+/// The IMU settings as `twin sensors imu` prints them: the settings, and under
+/// `allan_deviation` what theory says of each triad's Allan deviation (U): its minimum, its
+/// value at τ = 1 s, and the bias bank's deviation q that makes the minimum.
+fn imu_settings(spec: &sim_core::sensors::imu::ImuSpec) -> anyhow::Result<serde_json::Value> {
+    let mut v = serde_json::to_value(spec)?;
+    let theory = |t: &sim_core::sensors::imu::TriadNoise| {
+        serde_json::json!({
+            "minimum": t.allan_minimum(),
+            "at_1_s": t.allan_deviation(1.0),
+            "bank_sigma": t.bank_sigma(),
+        })
+    };
+    if let Some(m) = v.as_object_mut() {
+        m.insert(
+            "allan_deviation".into(),
+            serde_json::json!({ "accel": theory(&spec.accel), "gyro": theory(&spec.gyro) }),
+        );
+    }
+    Ok(v)
 }

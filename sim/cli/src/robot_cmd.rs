@@ -1,5 +1,7 @@
 //! `twin robot fk`: forward kinematics of a URDF at given joint values, as JSON or a table,
-//! so that the kinematics can be checked against other URDF tools.
+//! so that the kinematics can be checked against other URDF tools; `twin robot simulate`:
+//! the twin's arm physics from a given state ([`sim_physics::free_motion`]), so that the
+//! dynamics can be checked against other rigid-body codes.
 //!
 //! Every link frame is given relative to the URDF's root link: `translation_m` (m) and
 //! `rotation_xyzw`, the unit quaternion (x, y, z, w) with w ≥ 0.
@@ -23,6 +25,40 @@ pub enum RobotCmdError {
     /// The joint values do not fit the robot.
     #[error("--joints: {0}")]
     Joints(String),
+    /// A `twin robot simulate` option is out of range, or the URDF cannot be simulated.
+    #[error("{0}")]
+    Simulate(String),
+}
+
+fn load(urdf: &Path) -> Result<Robot, RobotCmdError> {
+    Robot::from_urdf_file(urdf).map_err(|source| RobotCmdError::Urdf {
+        path: urdf.to_path_buf(),
+        source,
+    })
+}
+
+/// Load `urdf` and simulate its arm as `opts` asks. Bad options and URDFs the twin cannot
+/// simulate are [`RobotCmdError`]s (exit code 2); a simulation that fails is another error.
+pub fn simulate(
+    urdf: &Path,
+    opts: &sim_physics::free_motion::FreeMotionOptions,
+) -> anyhow::Result<sim_physics::free_motion::FreeMotion> {
+    use sim_physics::free_motion::{FreeMotionError, free_motion};
+    let robot = load(urdf)?;
+    match free_motion(&robot, opts) {
+        Ok(m) => Ok(m),
+        Err(FreeMotionError::Invalid { name, reason }) => {
+            let flag = match name {
+                "torque" => "--torque-nm".to_string(),
+                n => format!("--{}", n.replace('_', "-")),
+            };
+            Err(RobotCmdError::Simulate(format!("{flag}: {reason}")).into())
+        }
+        Err(FreeMotionError::Model(e)) => {
+            Err(RobotCmdError::Simulate(format!("{}: {e}", urdf.display())).into())
+        }
+        Err(e @ FreeMotionError::Arm(_)) => Err(e.into()),
+    }
 }
 
 /// Parse `q1,q2,...` (rad or m), every value finite.
@@ -63,10 +99,7 @@ pub struct FkReport {
 
 /// Load `urdf` and evaluate FK at `q`.
 pub fn fk(urdf: &Path, q: &[f64]) -> Result<FkReport, RobotCmdError> {
-    let robot = Robot::from_urdf_file(urdf).map_err(|source| RobotCmdError::Urdf {
-        path: urdf.to_path_buf(),
-        source,
-    })?;
+    let robot = load(urdf)?;
     let names: Vec<String> = robot.actuated_joints().map(|j| j.name.clone()).collect();
     if q.len() != names.len() {
         return Err(RobotCmdError::Joints(format!(

@@ -6,6 +6,10 @@
 //! each encoder attitude `R_enc` pulls `R̂` toward itself by the fraction `Δt_enc / τ_att`
 //! (geodesic interpolation), and the gyro bias estimate follows the residual rotation with
 //! time constant `τ_b`. High frequencies come from the gyro, low ones from the encoders.
+//! As a loop this is Mahony's PI filter: with the attitude error `e` (rad) the correction
+//! rate is `e/τ_att` and the bias rate `−e/(τ_att τ_b)`, so the error obeys
+//! `s² + s/τ_att + 1/(τ_att τ_b) = 0`, whose slow root is `−1/τ_b (1 + O(τ_att/τ_b))`: the
+//! bias estimate settles with time constant τ_b, the attitude with τ_att.
 //!
 //! *Position*: a linear Kalman filter on the IMU point I with state `x = [p_WI, v_WI, b_a]`
 //! (m, m/s, m/s²). Prediction at the IMU rate with `a_W = R̂ (f̃ − b_a) + g_W`:
@@ -16,7 +20,11 @@
 //! ```
 //!
 //! with `σ_a`, `σ_b` the accelerometer's white noise and bias random walk densities.
-//! Update with each encoder-derived position of I, measurement noise `σ_enc` (m). The lever
+//! Update with each encoder-derived position of I, measurement covariance
+//! `R = R_WB J_p Σ_q J_pᵀ R_WBᵀ` (m²): the joints' angle variances `Σ_q` (quantisation and
+//! noise of the encoders in force) through the IMU point's positional Jacobian `J_p` at the
+//! reading ([`ArmKinematics::reading`]). The filter starts at the first encoder reading,
+//! with that reading's position, attitude and covariance ([`HeadTracker::start`]). The lever
 //! arm's centripetal and Euler terms are neglected (the head does not rotate in stripmap;
 //! at 0.1 rad/s and 5 cm they are below 5e-4 m/s², under the accelerometer noise).
 //!
@@ -24,7 +32,7 @@
 //! the last state with the last acceleration.
 
 use crate::sensors::imu::{ImuSample, STANDARD_GRAVITY_MPS2};
-use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 type Mat9 = SMatrix<f64, 9, 9>;
 
@@ -35,8 +43,6 @@ pub struct EstimatorSpec {
     pub accel_noise_density: f64,
     /// Accelerometer bias random walk σ_b (m/s³/√Hz).
     pub accel_bias_random_walk: f64,
-    /// Standard deviation of an encoder-derived position (m).
-    pub encoder_position_sigma_m: f64,
     /// Time constant with which the attitude follows the encoders (s).
     pub attitude_time_constant_s: f64,
     /// Time constant of the gyro bias estimate (s).
@@ -58,20 +64,21 @@ pub struct PoseEstimator {
 
 impl PoseEstimator {
     /// Start at rest at `p_WI` with attitude `R_WI`, at time `t_s`, with initial position
-    /// uncertainty `sigma_p_m` (m) and accelerometer bias uncertainty `sigma_b` (m/s²).
+    /// covariance `P_p` (m²) and accelerometer bias uncertainty `sigma_b` (m/s²); the
+    /// velocity starts at 0 ± 1 mm/s.
     pub fn new(
         spec: EstimatorSpec,
         t_s: f64,
         p_WI: Vector3<f64>,
         R_WI: UnitQuaternion<f64>,
-        sigma_p_m: f64,
+        P_p: &Matrix3<f64>,
         sigma_b: f64,
     ) -> Self {
         let mut x = SVector::<f64, 9>::zeros();
         x.fixed_rows_mut::<3>(0).copy_from(&p_WI);
         let mut p = Mat9::zeros();
+        p.fixed_view_mut::<3, 3>(0, 0).copy_from(P_p);
         for i in 0..3 {
-            p[(i, i)] = sigma_p_m * sigma_p_m;
             p[(3 + i, 3 + i)] = 1e-6;
             p[(6 + i, 6 + i)] = sigma_b * sigma_b;
         }
@@ -133,32 +140,18 @@ impl PoseEstimator {
         self.last_w_I = w;
     }
 
-    /// Fuse an encoder-derived pose of I: position (m) and attitude, measured at the state
-    /// time; `dt_enc_s` is the encoder sample interval (s).
+    /// Fuse an encoder-derived pose of I, measured at the state time: position (m) with
+    /// covariance `R_p` (m²) and attitude; `dt_enc_s` is the encoder sample interval (s).
     pub fn update_encoders(
         &mut self,
         p_WI: &Vector3<f64>,
         R_WI: &UnitQuaternion<f64>,
         dt_enc_s: f64,
-    ) {
-        let sigma = self.spec.encoder_position_sigma_m;
-        self.update_encoders_sigma(p_WI, R_WI, dt_enc_s, sigma);
-    }
-
-    /// [`Self::update_encoders`] with the position's standard deviation `sigma_m` (m)
-    /// instead of the settings' encoder sigma.
-    pub fn update_encoders_sigma(
-        &mut self,
-        p_WI: &Vector3<f64>,
-        R_WI: &UnitQuaternion<f64>,
-        dt_enc_s: f64,
-        sigma_m: f64,
+        R_p: &Matrix3<f64>,
     ) {
         // Position: Kalman update, H = [I 0 0].
-        let s2 = sigma_m.powi(2);
         let hp = self.p.fixed_view::<3, 9>(0, 0).into_owned();
-        let s =
-            self.p.fixed_view::<3, 3>(0, 0).into_owned() + SMatrix::<f64, 3, 3>::identity() * s2;
+        let s = self.p.fixed_view::<3, 3>(0, 0).into_owned() + R_p;
         if let Some(s_inv) = s.try_inverse() {
             let k = hp.transpose() * s_inv;
             let innov = p_WI - self.x.fixed_rows::<3>(0);
@@ -170,9 +163,8 @@ impl PoseEstimator {
         let alpha = (dt_enc_s / self.spec.attitude_time_constant_s).clamp(0.0, 1.0);
         let err = (self.R_WI.inverse() * R_WI).scaled_axis();
         self.R_WI *= UnitQuaternion::from_scaled_axis(err * alpha);
-        // A residual rotation err (rad) left over one encoder interval means the gyro ran
-        // ahead by err/Δt; the bias estimate moves toward that at 1/τ_b.
-        self.b_g -= err / self.spec.gyro_bias_time_constant_s;
+        // The integral arm of the PI loop (module docs): ḃ = −e/(τ_att τ_b).
+        self.b_g -= err * (alpha / self.spec.gyro_bias_time_constant_s);
     }
 
     /// Estimated position (m) and attitude of I at time `t_s` (propagated from the state).
@@ -183,6 +175,11 @@ impl PoseEstimator {
             + 0.5 * self.last_a_W * dt * dt;
         let r = self.R_WI * UnitQuaternion::from_scaled_axis(self.last_w_I * dt);
         (p, r)
+    }
+
+    /// Estimated gyro bias (rad/s, in I).
+    pub fn gyro_bias(&self) -> Vector3<f64> {
+        self.b_g
     }
 
     /// Estimated velocity of I (m/s).
@@ -256,20 +253,60 @@ pub struct ArmKinematics<'a> {
     pub X_IH: nalgebra::Isometry3<f64>,
     /// Encoder counts of joint `i` to its angle (rad).
     pub to_rad: CountsToRad<'a>,
+    /// Standard deviation of each joint's encoder angle (rad): quantisation and noise of
+    /// the encoders in force (e.g. [`crate::sensors::encoder::EncoderSpec::angle_sigma_rad`]).
+    pub joint_sigma_rad: Vec<f64>,
 }
 
 impl ArmKinematics<'_> {
+    /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics),
+    /// and the covariance of its position in W (m²): `R_WB J_p Σ_q J_pᵀ R_WBᵀ` with the
+    /// positional Jacobian of the IMU's origin at the reading.
+    pub fn reading(
+        &self,
+        t_s: f64,
+        counts: &[Option<i64>],
+    ) -> Result<(nalgebra::Isometry3<f64>, Matrix3<f64>), TrackError> {
+        let kin = |reason: String| TrackError::Kinematics { t_s, reason };
+        let q = self.angles(counts);
+        let X = self.robot.fk(&q).map_err(|e| kin(e.to_string()))?;
+        let X_BI = X
+            .get(self.imu_link)
+            .ok_or_else(|| kin(format!("no link {}", self.imu_link)))?;
+        if self.joint_sigma_rad.len() != q.len() {
+            return Err(kin(format!(
+                "{} encoder sigmas for {} joints",
+                self.joint_sigma_rad.len(),
+                q.len()
+            )));
+        }
+        let J = self
+            .robot
+            .point_jacobian(&X, self.imu_link, &X_BI.translation.vector);
+        let Jp = J.fixed_rows::<3>(0);
+        let sq =
+            nalgebra::DVector::from_iterator(q.len(), self.joint_sigma_rad.iter().map(|s| s * s));
+        let R_B = Jp * nalgebra::DMatrix::from_diagonal(&sq) * Jp.transpose();
+        let R_WB = self.X_WB.rotation.to_rotation_matrix().into_inner();
+        let R_B = Matrix3::from_iterator(R_B.iter().copied());
+        Ok((self.X_WB * X_BI, R_WB * R_B * R_WB.transpose()))
+    }
+
+    fn angles(&self, counts: &[Option<i64>]) -> Vec<f64> {
+        counts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
+            .collect()
+    }
+
     /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics).
     pub fn X_WI_of(
         &self,
         t_s: f64,
         counts: &[Option<i64>],
     ) -> Result<nalgebra::Isometry3<f64>, TrackError> {
-        let q: Vec<f64> = counts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
-            .collect();
+        let q = self.angles(counts);
         let fk = self.robot.fk(&q).map_err(|e| TrackError::Kinematics {
             t_s,
             reason: e.to_string(),
@@ -294,19 +331,38 @@ pub struct HeadTracker<'a> {
 }
 
 impl<'a> HeadTracker<'a> {
-    /// A tracker starting from `est` over `arm`.
-    pub fn new(est: PoseEstimator, arm: ArmKinematics<'a>) -> Self {
-        Self { est, arm }
+    /// A tracker over `arm` that starts at its first encoder reading, `counts` at `t_s`:
+    /// at rest, at that reading's pose, with its position covariance, and an accelerometer
+    /// bias uncertainty `sigma_b` (m/s²).
+    pub fn start(
+        spec: EstimatorSpec,
+        arm: ArmKinematics<'a>,
+        t_s: f64,
+        counts: &[Option<i64>],
+        sigma_b: f64,
+    ) -> Result<Self, TrackError> {
+        let (X_WI, R_p) = arm.reading(t_s, counts)?;
+        let est = PoseEstimator::new(
+            spec,
+            t_s,
+            X_WI.translation.vector,
+            X_WI.rotation,
+            &R_p,
+            sigma_b,
+        );
+        match est.is_finite() {
+            true => Ok(Self { est, arm }),
+            false => Err(TrackError::NonFinite { t_s }),
+        }
     }
 
-    /// Take one reading.
+    /// Take one reading (an IMU sample before the state time is ignored).
     pub fn apply(&mut self, ev: &SensorEvent) -> Result<(), TrackError> {
         match ev {
             SensorEvent::Imu(s) => self.est.predict(s),
             SensorEvent::Encoders { t_s, counts, dt_s } => {
-                let X_WI = self.arm.X_WI_of(*t_s, counts)?;
-                let sigma = self.est.spec.encoder_position_sigma_m;
-                self.fuse(*t_s, &X_WI.translation.vector, &X_WI, *dt_s, sigma)?;
+                let (X_WI, R_p) = self.arm.reading(*t_s, counts)?;
+                self.fuse(*t_s, &X_WI.translation.vector, &X_WI, *dt_s, &R_p)?;
             }
         }
         Ok(())
@@ -318,10 +374,9 @@ impl<'a> HeadTracker<'a> {
         p_WI: &Vector3<f64>,
         X_WI: &nalgebra::Isometry3<f64>,
         dt_s: f64,
-        sigma_m: f64,
+        R_p: &Matrix3<f64>,
     ) -> Result<(), TrackError> {
-        self.est
-            .update_encoders_sigma(p_WI, &X_WI.rotation, dt_s, sigma_m);
+        self.est.update_encoders(p_WI, &X_WI.rotation, dt_s, R_p);
         match self.est.is_finite() {
             true => Ok(()),
             false => Err(TrackError::NonFinite { t_s }),
@@ -342,8 +397,8 @@ impl<'a> HeadTracker<'a> {
     /// Take an encoder read-out made at `t_s`, at or after the state time (a controller
     /// polled between IMU samples), whose time stamp is uncertain by `stamp_sigma_s` (s;
     /// half the exchange that fetched it): the position is moved back to the state time
-    /// along the estimated velocity `v`, and fused with the variance
-    /// `σ_enc² + (|v| σ_t)²`, the encoders' own and what the time stamp adds.
+    /// along the estimated velocity `v`, and fused with the covariance `R + σ_t² v vᵀ`, the
+    /// encoders' own and what the time stamp adds along the motion.
     pub fn apply_encoders_at(
         &mut self,
         t_s: f64,
@@ -351,15 +406,11 @@ impl<'a> HeadTracker<'a> {
         dt_s: f64,
         stamp_sigma_s: f64,
     ) -> Result<(), TrackError> {
-        let X_WI = self.arm.X_WI_of(t_s, counts)?;
+        let (X_WI, R_p) = self.arm.reading(t_s, counts)?;
         let v = self.est.velocity();
         let lead = (t_s - self.est.time_s()).max(0.0);
         let p = X_WI.translation.vector - v * lead;
-        let sigma = self
-            .est
-            .spec
-            .encoder_position_sigma_m
-            .hypot(v.norm() * stamp_sigma_s);
-        self.fuse(t_s, &p, &X_WI, dt_s, sigma)
+        let R = R_p + v * v.transpose() * stamp_sigma_s.powi(2);
+        self.fuse(t_s, &p, &X_WI, dt_s, &R)
     }
 }

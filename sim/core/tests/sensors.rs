@@ -28,11 +28,20 @@ fn record(spec: &ImuSpec, seconds: f64, seed: u64) -> Vec<[f64; 6]> {
         .collect()
 }
 
-/// IEEE 952 (table C.1) at τ (s): white noise N gives N/√τ, a bias random walk K gives
-/// K sqrt(τ/3); a Gauss–Markov bias of σ_bi and τ_c ≫ τ walks like K = σ_bi sqrt(2/τ_c).
+/// IEEE 952 (table C.1) at τ (s): white noise N gives N²/τ, a bias random walk K gives
+/// K² τ/3, each Gauss–Markov process of the bias bank (deviation q, correlation time T)
+/// q² (T/τ)² (2u − 3 + 4e^−u − e^−2u) with u = τ/T; written out here from the standard.
 fn adev_theory(n: &sim_core::sensors::imu::TriadNoise, tau: f64) -> f64 {
-    let k_gm = n.bias_instability * (2.0 / n.bias_correlation_time_s).sqrt();
-    (n.noise_density.powi(2) / tau + (n.bias_random_walk.powi(2) + k_gm.powi(2)) * tau / 3.0).sqrt()
+    let q = n.bank_sigma();
+    let bank: f64 = n
+        .bank_times_s()
+        .iter()
+        .map(|&tc| {
+            let u = tau / tc;
+            q * q * (tc / tau).powi(2) * (2.0 * u - 3.0 + 4.0 * (-u).exp() - (-2.0 * u).exp())
+        })
+        .sum();
+    (n.noise_density.powi(2) / tau + bank + n.bias_random_walk.powi(2) * tau / 3.0).sqrt()
 }
 
 #[test]
@@ -62,9 +71,9 @@ fn allan_deviation_at_one_second_is_the_noise_density() {
 
 #[test]
 fn default_imu_follows_the_allan_theory_at_one_second() {
-    // ADIS16448 class: the gyro's σ_A(1 s) is its noise density within 10 % (the bias walk
-    // adds 0.2 %); the accelerometer's bias walk (6e-3 m/s³/√Hz) adds K/√3 = 3.5e-3 in
-    // quadrature, so it is compared with the full theory.
+    // ADIS16448: the gyro's σ_A(1 s) is its noise density within 10 % (the bias bank adds
+    // 4.5 %); the accelerometer is flicker-dominated from 1 s on (its floor of 0.25 mg is
+    // above its white noise's 0.187 mg at 1 s), so it is compared with the full theory.
     let spec = ImuSpec::adis16448();
     let rec = record(&spec, 1200.0, 5);
     let m = spec.rate_hz as usize;

@@ -344,6 +344,13 @@ impl R17Config {
         (count as f64 / self.encoder_counts_per_degree[i]).to_radians()
     }
 
+    /// Standard deviation of each joint's encoder angle (rad): the quantisation of one
+    /// count, (1/counts_per_degree)° / √12.
+    pub fn encoder_sigma_rad(&self) -> [f64; JOINTS] {
+        self.encoder_counts_per_degree
+            .map(|c| (1.0 / c).to_radians() / 12f64.sqrt())
+    }
+
     /// Joint angle (rad) to encoder counts.
     pub fn encoder_counts(&self, i: usize, q_rad: f64) -> i64 {
         (q_rad.to_degrees() * self.encoder_counts_per_degree[i]).round() as i64

@@ -36,7 +36,7 @@ use crate::roboforth::{self, JOINTS, Where};
 use nalgebra::Isometry3;
 use planner::{HeadGeometry, JointTrajectory, Plan, Robot};
 use radar_model::Waveform;
-use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
+use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, SensorEvent};
 use sim_core::sensors::imu::ImuSample;
 use sim_core::{Ending, Pulse, PulseRecord, PulseStream, Rig, RigError, RobotPlan, StreamEnd};
 use std::collections::VecDeque;
@@ -742,20 +742,15 @@ impl R17Stream<'_> {
             imu_link: self.imu_idx,
             X_IH: self.X_IH,
             to_rad,
+            joint_sigma_rad: rig.config.encoder_sigma_rad().to_vec(),
         };
-        let X_WI = arm.X_WI_of(t, counts).map_err(|e| HwError::Device {
-            device: "estimator",
-            reason: e.to_string(),
+        let tracker = HeadTracker::start(rig.estimator, arm, t, counts, 0.1).map_err(|e| {
+            HwError::Device {
+                device: "estimator",
+                reason: e.to_string(),
+            }
         })?;
-        let est = PoseEstimator::new(
-            rig.estimator,
-            t,
-            X_WI.translation.vector,
-            X_WI.rotation,
-            rig.estimator.encoder_position_sigma_m,
-            0.1,
-        );
-        self.tracker = Some(HeadTracker::new(est, arm));
+        self.tracker = Some(tracker);
         Ok(())
     }
 

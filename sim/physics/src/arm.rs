@@ -342,6 +342,25 @@ impl ArmSim {
         Some((nv(b.velocity_at_point(p)), nv(b.angvel())))
     }
 
+    /// Set the joint speeds (rad/s), one per joint.
+    pub fn set_qdot(&mut self, qdot: &[f64]) -> Result<(), ArmError> {
+        if qdot.len() != self.joints.len() {
+            return Err(ArmError::Arity {
+                expected: self.joints.len(),
+                got: qdot.len(),
+            });
+        }
+        for (h, v) in self.joints.iter().zip(qdot) {
+            if let Some((mb, link)) = self.world.multibody_joints.get_mut(*h)
+                && let Some(id) = mb.link(link).map(|l| l.assembly_id())
+            {
+                mb.generalized_velocity_mut()[id] = *v;
+            }
+        }
+        self.read_state();
+        Ok(())
+    }
+
     /// Advance one step with joint torques `tau` (N·m).
     pub fn step(&mut self, tau: &[f64]) -> Result<(), ArmError> {
         let drives: Vec<JointDrive> = tau.iter().map(|t| JointDrive::torque(*t)).collect();

@@ -140,8 +140,6 @@ impl HeadState {
 /// (343.6 s at 1 kHz, 6 joints).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmRecording {
-    /// Pose of the IMU at `−settle_s`.
-    pub(crate) X_WI0: Isometry3<f64>,
     /// Joints.
     pub(crate) n: usize,
     /// Joint angles after each step (rad), `steps × n`, row-major.
@@ -272,9 +270,7 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         .collect();
     let steps = input.steps();
     let tel_every = input.telemetry_every();
-    let (X_WI0, _) = link_motion(&arm, &input.imu)?;
     let mut rec = ArmRecording {
-        X_WI0,
         n,
         q: Vec::with_capacity(steps * n),
         imu: Vec::with_capacity(steps + 1),

@@ -9,11 +9,16 @@
 //!
 //! [`virtual_r17`] is the twin behind the R17's own protocols (`twin serve-r17`).
 //!
-//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `rigs`, `virtual_r17`.
+//! [`free_motion`] is the arm's physics on its own (`twin robot simulate`), for checks by
+//! other rigid-body codes.
+//!
+//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `free_motion`, `rigs`,
+//! `virtual_r17`.
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
 pub mod arm;
 pub mod arm_run;
+pub mod free_motion;
 pub mod rigs;
 pub mod stepper;
 pub mod twin;

@@ -25,8 +25,8 @@
 //!    are to first order: it reports the mean specific force `R_WI(t_n)ᵀ (Δv_WI / T − g_W)`
 //!    and the mean rate `log(R_WI(t_{n−1})ᵀ R_WI(t_n)) / T` over its interval
 //!    `T = 1/rate`, so vibration above its Nyquist rate averages out instead of aliasing.
-//!    The estimator ([`PoseEstimator`]) predicts with each IMU sample and fuses forward
-//!    kinematics of each encoder read-out.
+//!    The estimator ([`HeadTracker`]) starts at the first encoder read-out, predicts with
+//!    each IMU sample and fuses forward kinematics of each read-out.
 //! 4. Radar: a pulse planned at `t_k` fires at `t_k + δ_k` (trigger jitter, Gaussian);
 //!    the true head pose there (cubic Hermite between the physics steps around it) gives
 //!    the true Tx/Rx and the echo; the estimator's pose at the nominal `t_k` is what the
@@ -49,7 +49,7 @@ use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use planner::{JointKind, Plan, Robot};
 use radar_model::standard_normal;
-use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, PoseEstimator, SensorEvent};
+use sim_core::estimation::{ArmKinematics, EstimatorSpec, HeadTracker, SensorEvent};
 use sim_core::sensors::encoder::{Encoder, EncoderSpec};
 use sim_core::sensors::imu::{Imu, ImuSpec, interval_motion};
 use sim_core::{
@@ -158,21 +158,7 @@ impl TwinSpec {
                 latency_s: 0.0,
             })
             .collect();
-        let estimator = EstimatorSpec {
-            // The filter's process noise covers more than the accelerometer's white noise:
-            // attitude error leaking gravity and the lever-arm terms it neglects. A floor
-            // of 0.02 m/s²/√Hz (5x the ADIS16448's) keeps it from trusting its dead
-            // reckoning over the encoders too much. Suitcase pose error RMS
-            // (`twin run scenes/suitcase.toml`): 0.051 mm at the IMU's own 0.004,
-            // 0.049 mm at 0.02, 0.060 mm at 0.1, 0.071 mm at 0.3.
-            accel_noise_density: imu.accel.noise_density.max(0.02),
-            accel_bias_random_walk: imu.accel.bias_random_walk,
-            // Quantisation of 40 000 counts/rev at ~0.7 m reach: 0.7 · 2π/40000/√12 per
-            // joint, a few joints adding: ~0.06 mm.
-            encoder_position_sigma_m: 6e-5,
-            attitude_time_constant_s: 0.5,
-            gyro_bias_time_constant_s: 50.0,
-        };
+        let estimator = estimator_for(&imu);
         Self {
             physics_hz: 1000.0,
             encoder_hz: 100.0,
@@ -188,6 +174,21 @@ impl TwinSpec {
             link_length_error_sigma_m: 0.0,
             payload_kg: 0.0,
         }
+    }
+}
+
+/// The estimator's settings for the IMU in force: its accelerometer's white noise density,
+/// and the random walk its bias bank and walk make over short horizons
+/// ([`sim_core::sensors::imu::TriadNoise::bias_walk_equivalent`]); the attitude follows the
+/// encoders with τ_att = 0.5 s and the gyro bias settles with τ_b = 50 s. The encoder
+/// noise comes from the encoders themselves through the arm's Jacobian
+/// ([`sim_core::estimation::ArmKinematics::reading`]).
+pub fn estimator_for(imu: &ImuSpec) -> EstimatorSpec {
+    EstimatorSpec {
+        accel_noise_density: imu.accel.noise_density,
+        accel_bias_random_walk: imu.accel.bias_walk_equivalent(),
+        attitude_time_constant_s: 0.5,
+        gyro_bias_time_constant_s: 50.0,
     }
 }
 
@@ -528,8 +529,6 @@ pub struct Sensed {
     pub triggers: Vec<SensedTrigger>,
     /// The arm's telemetry (decimated).
     pub telemetry: Telemetry,
-    /// The IMU's pose at the start of the settle (the estimator's start).
-    pub X_WI0: Isometry3<f64>,
     /// The IMU's pose relative to the head, on the nominal arm.
     pub X_IH: Isometry3<f64>,
 }
@@ -674,7 +673,6 @@ pub fn sense(
         events,
         triggers: out,
         telemetry,
-        X_WI0: rec.X_WI0,
         X_IH,
     })
 }
@@ -714,28 +712,36 @@ impl TwinRig {
         let sensed = sense(rp, spec, self.radar.seed, &input, &rec, &triggers)?;
         drop(rec);
         let (_, imu_idx) = head_and_imu(&rp.robot, spec)?;
-        let est = PoseEstimator::new(
-            spec.estimator,
-            -spec.settle_s,
-            sensed.X_WI0.translation.vector,
-            sensed.X_WI0.rotation,
-            1e-3,
-            0.1,
-        );
         let to_rad = Box::new(|i: usize, c: i64| spec.encoders[i].count_to_rad(c));
-        let mut tracker = HeadTracker::new(
-            est,
-            ArmKinematics {
-                robot: &rp.robot,
-                X_WB: rp.config.X_WB,
-                imu_link: imu_idx,
-                X_IH: sensed.X_IH,
-                to_rad,
-            },
-        );
-        let mut taken = 0;
+        let arm = ArmKinematics {
+            robot: &rp.robot,
+            X_WB: rp.config.X_WB,
+            imu_link: imu_idx,
+            X_IH: sensed.X_IH,
+            to_rad,
+            joint_sigma_rad: spec.encoders.iter().map(|e| e.angle_sigma_rad()).collect(),
+        };
+        // The estimator starts at the first encoder reading (all joints read).
+        let first = sensed.events.iter().position(|ev| {
+            matches!(ev, SensorEvent::Encoders { counts, .. } if counts.iter().all(Option::is_some))
+        });
+        let Some(first) = first else {
+            return Err(physics("no encoder reading before the first pulse".into()));
+        };
+        let SensorEvent::Encoders { t_s, counts, .. } = &sensed.events[first] else {
+            return Err(physics("no encoder reading before the first pulse".into()));
+        };
+        let mut tracker = HeadTracker::start(spec.estimator, arm, *t_s, counts, 0.1)
+            .map_err(|e| physics(e.to_string()))?;
+        let mut taken = first + 1;
         let mut poses = Vec::with_capacity(n_pulses);
         for (tr, p) in sensed.triggers.iter().zip(&plan.pulse_list) {
+            if tr.events_before < taken {
+                return Err(physics(format!(
+                    "the pulse at {} s fired before the first encoder reading at {t_s} s",
+                    p.t_s
+                )));
+            }
             for ev in &sensed.events[taken..tr.events_before] {
                 tracker.apply(ev).map_err(|e| physics(e.to_string()))?;
             }

@@ -30,6 +30,13 @@ impl EncoderSpec {
         std::f64::consts::TAU / self.counts_per_rev
     }
 
+    /// Standard deviation of the angle an encoder reports (rad): quantisation's
+    /// resolution/√12 and the count noise, added in power.
+    pub fn angle_sigma_rad(&self) -> f64 {
+        let r = self.resolution_rad();
+        (r * r / 12.0 + (self.noise_counts * r).powi(2)).sqrt()
+    }
+
     /// A count in radians.
     pub fn count_to_rad(&self, count: i64) -> f64 {
         count as f64 * self.resolution_rad()

@@ -1,0 +1,166 @@
+//! Pins `twin robot simulate`, the twin's own arm physics, against Pinocchio (Python `pin`,
+//! provisioned by `common::peers` and required): the passive R17 (`--drives off`) falling
+//! for 0.3 s from rest at three poses ends within the issue's 1e-2 rad of Pinocchio's ABA
+//! at 1 kHz and 1.5e-3 rad at 8 kHz, both its joint error and its energy error (Pinocchio's
+//! kinetic + potential energy of twin's states) shrink as the step (first order, 8x from
+//! 1 to 8 kHz within 20 %), and bad options exit with code 2.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use common::twin;
+use serde_json::Value;
+
+/// Poses (rad) the arm falls from, at rest: inside the R17's joint limits, none singular.
+const POSES: [[f64; 6]; 3] = [
+    [0.0, 0.5, -0.3, 0.2, 0.1, 0.0],
+    [0.7, -0.4, 0.9, -0.6, 0.5, 0.3],
+    [-1.0, 0.2, 0.4, 1.0, -0.8, -0.5],
+];
+
+/// twin's fall from `q0` for 0.3 s at `rate_hz`: (q rows, q̇ rows).
+fn fall(q0: &[f64; 6], rate_hz: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let q0: Vec<String> = q0.iter().map(f64::to_string).collect();
+    let out = twin()
+        .args([
+            "robot",
+            "simulate",
+            "--drives",
+            "off",
+            "--duration-s",
+            "0.3",
+            "--json",
+        ])
+        .args(["--q0", &q0.join(","), "--rate-hz", &rate_hz.to_string()])
+        .args([
+            "--urdf",
+            common::repo().join("robots/r17/r17.urdf").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    common::ok(&out);
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = |k: &str| -> Vec<Vec<f64>> { serde_json::from_value(v[k].clone()).unwrap() };
+    let t: Vec<f64> = serde_json::from_value(v["t_s"].clone()).unwrap();
+    assert_eq!(t.len(), (0.3 * rate_hz).round() as usize + 1);
+    assert!((t.last().unwrap() - 0.3).abs() < 1e-9);
+    (rows("q_rad"), rows("qd_radps"))
+}
+
+/// Pinocchio: the fall from `q0` by ABA and classical RK4 at 20 µs (its error, O(h⁴), is
+/// far below twin's), and the mechanical energy of each of twin's states `(q, qd)`.
+const PIN: &str = "import json, sys, numpy as np, pinocchio as pin\n\
+a = json.load(sys.stdin)\n\
+model = pin.buildModelFromUrdf(a['urdf'])\n\
+model.gravity.linear = np.array([0.0, 0.0, -9.80665])\n\
+data = model.createData()\n\
+zero = np.zeros(model.nv)\n\
+f = lambda q, v: (v, pin.aba(model, data, q, v, zero))\n\
+q, v, h = np.array(a['q0']), zero.copy(), 2e-5\n\
+for _ in range(int(round(0.3 / h))):\n\
+\x20   k1 = f(q, v); k2 = f(q + h/2*k1[0], v + h/2*k1[1])\n\
+\x20   k3 = f(q + h/2*k2[0], v + h/2*k2[1]); k4 = f(q + h*k3[0], v + h*k3[1])\n\
+\x20   q = q + h/6*(k1[0] + 2*k2[0] + 2*k3[0] + k4[0]); v = v + h/6*(k1[1] + 2*k2[1] + 2*k3[1] + k4[1])\n\
+E = lambda q, v: pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q)\n\
+runs = [[E(np.array(x), np.array(y)) for x, y in zip(r['q'], r['qd'])] for r in a['runs']]\n\
+print(json.dumps({'names': [model.names[i] for i in range(1, model.njoints)], 'q_end': q.tolist(), 'energy_J': runs}))\n";
+
+#[test]
+fn the_passive_arm_falls_as_pinocchio_integrates_it() {
+    let Some(peers) = common::peers::python(&["pin"]) else {
+        return;
+    };
+    let urdf = common::repo().join("robots/r17/r17.urdf");
+    for q0 in &POSES {
+        let runs: Vec<_> = [1000.0, 8000.0].iter().map(|r| fall(q0, *r)).collect();
+        // Energy of every 1 ms state (the 8 kHz run decimated to the same instants).
+        let input = serde_json::json!({
+            "urdf": urdf,
+            "q0": q0,
+            "runs": [
+                { "q": runs[0].0, "qd": runs[0].1 },
+                { "q": runs[1].0.iter().step_by(8).collect::<Vec<_>>(),
+                  "qd": runs[1].1.iter().step_by(8).collect::<Vec<_>>() },
+            ],
+        });
+        let r: Value =
+            serde_json::from_slice(&common::peers::run_python(&peers.python, PIN, &input)).unwrap();
+        let names: Vec<String> = serde_json::from_value(r["names"].clone()).unwrap();
+        assert_eq!(
+            names,
+            ["waist", "shoulder", "elbow", "hand", "wrist", "head_roll"]
+        );
+        let q_ref: Vec<f64> = serde_json::from_value(r["q_end"].clone()).unwrap();
+        let err = |q: &[f64]| {
+            q.iter()
+                .zip(&q_ref)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let (e1, e8) = (
+            err(runs[0].0.last().unwrap()),
+            err(runs[1].0.last().unwrap()),
+        );
+        let energy: Vec<Vec<f64>> = serde_json::from_value(r["energy_J"].clone()).unwrap();
+        let drift = |e: &[f64]| e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
+        let (d1, d8) = (drift(&energy[0]), drift(&energy[1]));
+        eprintln!(
+            "q0 {q0:?}: |q − q_pin| {e1:.2e} rad at 1 kHz, {e8:.2e} at 8 kHz; \
+             energy drift {d1:.3e} J, {d8:.3e} J (E0 = {:.3} J)",
+            energy[0][0]
+        );
+        // The issue's goals.
+        assert!(e1 < 1e-2, "1 kHz: {e1} rad");
+        assert!(e8 < 1.5e-3, "8 kHz: {e8} rad");
+        // rapier's multibody step is first order (semi-implicit Euler): errors scale as Δt,
+        // 8x from 1 to 8 kHz, within 20 %.
+        assert!(
+            (6.4..9.6).contains(&(e1 / e8)),
+            "joint error ratio {}",
+            e1 / e8
+        );
+        assert!(
+            (6.4..9.6).contains(&(d1 / d8)),
+            "energy drift ratio {}",
+            d1 / d8
+        );
+    }
+}
+
+#[test]
+fn bad_simulate_options_exit_2() {
+    for (args, says) in [
+        (
+            vec!["--q0", "0,0.5"],
+            "--q0: 2 values for 6 actuated joints",
+        ),
+        (vec!["--q0", "0,0,0,0,0,0", "--qd0", "1"], "--qd0: 1 values"),
+        (
+            vec!["--q0", "0,0,0,0,0,0", "--torque-nm", "1,2"],
+            "--torque-nm: 2 values",
+        ),
+        (
+            vec!["--q0", "0,0,0,0,0,0", "--rate-hz", "0"],
+            "--rate-hz: must be > 0",
+        ),
+        (
+            vec!["--q0", "0,0,0,0,0,0", "--rate-hz", "1e9"],
+            "at most 10000000 steps",
+        ),
+        (vec!["--q0", "0,nan,0,0,0,0"], "not finite"),
+    ] {
+        let out = twin()
+            .args(["robot", "simulate", "--duration-s", "0.1"])
+            .args([
+                "--urdf",
+                common::repo().join("robots/r17/r17.urdf").to_str().unwrap(),
+            ])
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
