@@ -1,9 +1,10 @@
 //! Pins `twin robot simulate`, the twin's own arm physics, against Pinocchio (Python `pin`,
 //! provisioned by `common::peers` and required): the passive R17 (`--drives off`) falling
 //! for 0.3 s from rest at three poses ends within the issue's 1e-2 rad of Pinocchio's ABA
-//! at 1 kHz and 1.5e-3 rad at 8 kHz, both its joint error and its energy error (Pinocchio's
-//! kinetic + potential energy of twin's states) shrink as the step (first order, 8x from
-//! 1 to 8 kHz within 20 %), and bad options exit with code 2.
+//! at 1 kHz and 1.5e-3 rad at 8 kHz with either solver (`--solver rapier|reduced`), both
+//! its joint error and its energy error (Pinocchio's kinetic + potential energy of twin's
+//! states) shrink with the step at each solver's order (rapier first, reduced second, within
+//! 20 %), and bad options exit with code 2.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -18,8 +19,8 @@ const POSES: [[f64; 6]; 3] = [
     [-1.0, 0.2, 0.4, 1.0, -0.8, -0.5],
 ];
 
-/// twin's fall from `q0` for 0.3 s at `rate_hz`: (q rows, q̇ rows).
-fn fall(q0: &[f64; 6], rate_hz: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+/// twin's fall from `q0` for 0.3 s at `rate_hz` with `solver`: (q rows, q̇ rows).
+fn fall(q0: &[f64; 6], rate_hz: f64, solver: &str) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let q0: Vec<String> = q0.iter().map(f64::to_string).collect();
     let out = twin()
         .args([
@@ -32,6 +33,7 @@ fn fall(q0: &[f64; 6], rate_hz: f64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
             "--json",
         ])
         .args(["--q0", &q0.join(","), "--rate-hz", &rate_hz.to_string()])
+        .args(["--solver", solver])
         .args([
             "--urdf",
             common::repo().join("robots/r17/r17.urdf").to_str().unwrap(),
@@ -65,24 +67,44 @@ E = lambda q, v: pin.computeKineticEnergy(model, data, q, v) + pin.computePotent
 runs = [[E(np.array(x), np.array(y)) for x, y in zip(r['q'], r['qd'])] for r in a['runs']]\n\
 print(json.dumps({'names': [model.names[i] for i in range(1, model.njoints)], 'q_end': q.tolist(), 'energy_J': runs}))\n";
 
+/// How each solver's errors shrink with the step: rapier's multibody step is first order
+/// (semi-implicit Euler), 8x from 1 to 8 kHz; the reduced solver's trapezoidal
+/// predictor–corrector second order, 4x from 1 to 2 kHz (from 1 to 8 kHz its errors reach
+/// a floor of ~3e-6 rad where twin's model and Pinocchio's differ, well below both goals);
+/// each within 20 %. (solver, rate the order is read at (Hz), error ratio from 1 kHz.)
+const SOLVERS: [(&str, f64, f64); 2] = [("rapier", 8000.0, 8.0), ("reduced", 2000.0, 4.0)];
+
 #[test]
 fn the_passive_arm_falls_as_pinocchio_integrates_it() {
     let Some(peers) = common::peers::python(&["pin"]) else {
         return;
     };
+    for (solver, order_hz, order_ratio) in SOLVERS {
+        falls_as_pinocchio(peers, solver, order_hz, order_ratio);
+    }
+}
+
+fn falls_as_pinocchio(peers: &common::peers::Peers, solver: &str, order_hz: f64, ratio: f64) {
     let urdf = common::repo().join("robots/r17/r17.urdf");
+    let mut rates = vec![1000.0, 8000.0];
+    if !rates.contains(&order_hz) {
+        rates.push(order_hz);
+    }
     for q0 in &POSES {
-        let runs: Vec<_> = [1000.0, 8000.0].iter().map(|r| fall(q0, *r)).collect();
-        // Energy of every 1 ms state (the 8 kHz run decimated to the same instants).
-        let input = serde_json::json!({
-            "urdf": urdf,
-            "q0": q0,
-            "runs": [
-                { "q": runs[0].0, "qd": runs[0].1 },
-                { "q": runs[1].0.iter().step_by(8).collect::<Vec<_>>(),
-                  "qd": runs[1].1.iter().step_by(8).collect::<Vec<_>>() },
-            ],
-        });
+        let runs: Vec<_> = rates.iter().map(|r| fall(q0, *r, solver)).collect();
+        // Energy of every 1 ms state (the faster runs decimated to the same instants).
+        let decimated: Vec<_> = runs
+            .iter()
+            .zip(&rates)
+            .map(|((q, qd), r)| {
+                let every = (r / 1000.0).round() as usize;
+                serde_json::json!({
+                    "q": q.iter().step_by(every).collect::<Vec<_>>(),
+                    "qd": qd.iter().step_by(every).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        let input = serde_json::json!({ "urdf": urdf, "q0": q0, "runs": decimated });
         let r: Value =
             serde_json::from_slice(&common::peers::run_python(&peers.python, PIN, &input)).unwrap();
         let names: Vec<String> = serde_json::from_value(r["names"].clone()).unwrap();
@@ -91,39 +113,34 @@ fn the_passive_arm_falls_as_pinocchio_integrates_it() {
             ["waist", "shoulder", "elbow", "hand", "wrist", "head_roll"]
         );
         let q_ref: Vec<f64> = serde_json::from_value(r["q_end"].clone()).unwrap();
-        let err = |q: &[f64]| {
-            q.iter()
-                .zip(&q_ref)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max)
-        };
-        let (e1, e8) = (
-            err(runs[0].0.last().unwrap()),
-            err(runs[1].0.last().unwrap()),
-        );
+        let err: Vec<f64> = runs
+            .iter()
+            .map(|(q, _)| {
+                q.last()
+                    .unwrap()
+                    .iter()
+                    .zip(&q_ref)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
         let energy: Vec<Vec<f64>> = serde_json::from_value(r["energy_J"].clone()).unwrap();
-        let drift = |e: &[f64]| e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max);
-        let (d1, d8) = (drift(&energy[0]), drift(&energy[1]));
+        let drift: Vec<f64> = energy
+            .iter()
+            .map(|e| e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max))
+            .collect();
         eprintln!(
-            "q0 {q0:?}: |q − q_pin| {e1:.2e} rad at 1 kHz, {e8:.2e} at 8 kHz; \
-             energy drift {d1:.3e} J, {d8:.3e} J (E0 = {:.3} J)",
+            "{solver}, q0 {q0:?}: |q − q_pin| {err:?} rad at {rates:?} Hz; energy drift {drift:?} J (E0 = {:.3} J)",
             energy[0][0]
         );
         // The issue's goals.
-        assert!(e1 < 1e-2, "1 kHz: {e1} rad");
-        assert!(e8 < 1.5e-3, "8 kHz: {e8} rad");
-        // rapier's multibody step is first order (semi-implicit Euler): errors scale as Δt,
-        // 8x from 1 to 8 kHz, within 20 %.
-        assert!(
-            (6.4..9.6).contains(&(e1 / e8)),
-            "joint error ratio {}",
-            e1 / e8
-        );
-        assert!(
-            (6.4..9.6).contains(&(d1 / d8)),
-            "energy drift ratio {}",
-            d1 / d8
-        );
+        assert!(err[0] < 1e-2, "{solver} 1 kHz: {} rad", err[0]);
+        assert!(err[1] < 1.5e-3, "{solver} 8 kHz: {} rad", err[1]);
+        let k = rates.iter().position(|r| *r == order_hz).unwrap();
+        let order = (0.8 * ratio)..(1.2 * ratio);
+        let (e, d) = (err[0] / err[k], drift[0] / drift[k]);
+        assert!(order.contains(&e), "{solver}: joint error ratio {e}");
+        assert!(order.contains(&d), "{solver}: energy drift ratio {d}");
     }
 }
 

@@ -4,7 +4,10 @@
 //! bit-identical outputs with 1 and 2 rayon threads; the pose error is the encoders'
 //! quantisation and the tracking error the drives' lag and steps (theory within 20 %); the sensors sample on their own
 //! clocks whatever the physics rate, and the pose error hardly depends on that rate;
-//! `twin bench twin` splits its time into the arm and the replay over its recording.
+//! `twin bench twin` splits its time into the arm and the replay over its recording and
+//! tabulates the figures against the physics rate; with the reduced solver they converge
+//! (second order in the step); a payload beyond pull-out loses steps and the watchdog stops
+//! the scan.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -131,6 +134,7 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     let scene = write(dir.path(), "small_robot.toml", &small_robot_scene());
     let out = twin()
         .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
+        .args(["--convergence-hz", "1000,500"])
         .output()
         .unwrap();
     ok(&out);
@@ -140,6 +144,83 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
     assert!(b["pulses"].as_u64().unwrap() > 0);
     assert_eq!(f("physics_hz"), 1000.0);
+    assert_eq!(b["solver"], "rapier");
+    // The convergence table: ascending rates, the finest the reference of the path change.
+    let c = &b["convergence"];
+    assert_eq!(c["reference_hz"].as_f64(), Some(1000.0));
+    let rows = c["rows"].as_array().unwrap();
+    let hz: Vec<f64> = rows
+        .iter()
+        .map(|r| r["physics_hz"].as_f64().unwrap())
+        .collect();
+    assert_eq!(hz, [500.0, 1000.0]);
+    assert_eq!(rows[1]["path_change_rms_m"].as_f64(), Some(0.0));
+    for r in rows {
+        for k in ["pose_error_rms_m", "tracking_error_rms_m", "arm_s"] {
+            assert!(r[k].as_f64().unwrap() > 0.0, "{k} in {r}");
+        }
+        assert!(
+            r["jitter_rms_m"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|v| v.as_f64().unwrap() > 0.0)
+        );
+    }
+    assert!(rows[0]["path_change_rms_m"].as_f64().unwrap() > 0.0);
+    // A rate that is not one is refused.
+    let out = twin()
+        .args([
+            "bench",
+            "twin",
+            scene.to_str().unwrap(),
+            "--convergence-hz",
+            "0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--convergence-hz: 0"));
+}
+
+/// The reduced solver (`--solver reduced`) with its drives at 8 kHz whatever the physics
+/// rate: the simulated path converges in the physics step at second order (the trapezoidal
+/// predictor–corrector), so against 8 kHz the path moves 4x less at 1 kHz than at 500 Hz
+/// ((2² − 0.25²)/(1² − 0.25²) = 4.2, within 20 %), and the head's pulse-to-pulse jitter,
+/// a vibration measure, agrees across the rates within 1 %. The pose error is the issue's
+/// goal: at the default 1 kHz within 10 % of the finest rate.
+#[test]
+fn the_reduced_solver_converges_in_the_physics_step_at_second_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(dir.path(), "small_robot.toml", &small_robot_scene());
+    let out = twin()
+        .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
+        .args(["--solver", "reduced", "--convergence-hz", "500,1000,8000"])
+        .output()
+        .unwrap();
+    ok(&out);
+    let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(b["solver"], "reduced");
+    let rows = b["convergence"]["rows"].as_array().unwrap();
+    let g = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
+    let ratio = g(0, "path_change_rms_m") / g(1, "path_change_rms_m");
+    eprintln!(
+        "path change {:.3e} m at 500 Hz, {:.3e} m at 1 kHz: ratio {ratio:.2}",
+        g(0, "path_change_rms_m"),
+        g(1, "path_change_rms_m")
+    );
+    let want = (4.0 - 0.0625) / (1.0 - 0.0625);
+    assert!((0.8 * want..1.2 * want).contains(&ratio), "{ratio}");
+    let jitter =
+        |i: usize| -> Vec<f64> { serde_json::from_value(rows[i]["jitter_rms_m"].clone()).unwrap() };
+    for (coarse, fine) in jitter(0).iter().zip(jitter(2)) {
+        assert!((coarse / fine - 1.0).abs() < 0.01, "{coarse} vs {fine}");
+    }
+    let pose = g(1, "pose_error_rms_m") / g(2, "pose_error_rms_m");
+    assert!(
+        (pose - 1.0).abs() < 0.1,
+        "pose error at 1 kHz / 8 kHz: {pose}"
+    );
 }
 
 /// The suitcase's pose error lies between what the encoders' quantisation carried to the
@@ -330,4 +411,67 @@ fn suitcase_pose_and_tracking_errors_follow_from_the_sensors_and_drives() {
     .unwrap();
     check_pose_error(&scene, &p);
     check_tracking_error(&scene, &p);
+}
+
+/// A payload beyond the elbow's pull-out torque: the suitcase's scan, flown with 3 kg at the
+/// head, loses steps late in the scan (the elbow's load peaks as the head comes down). The
+/// loss is not injected: the stepper's sine torque law slips a whole electrical cycle (4
+/// full steps, `stepper.rs`) where load and inertia exceed it, the joint-side encoder reads
+/// the slipped angle, and the twin's watchdog sees the drive's step count and its encoder
+/// disagree by more than 2 full steps. The run stops as the real arm's would: exit code 3,
+/// the pulses before the fault imaged and written with `"complete": false`.
+#[test]
+fn a_payload_beyond_pull_out_loses_steps_and_the_watchdog_stops_the_scan() {
+    // Both solvers: the slip is the drives' law, not a solver's artefact (measured: rapier
+    // at t = 186.74 s, 3.8 full steps; reduced at 186.69 s, 3.6 full steps).
+    for solver in ["rapier", "reduced"] {
+        loses_steps_with(solver);
+    }
+}
+
+fn loses_steps_with(solver: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("scenes/suitcase.toml"))
+        .unwrap()
+        .replace(
+            "[robot]",
+            &format!("[twin]\npayload_kg = 3.0\nsolver = \"{solver}\"\n\n[robot]"),
+        );
+    let scene = write(dir.path(), "heavy.toml", &text);
+    let out_dir = dir.path().join("out");
+    let out = twin()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--no-rrd",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{solver}: {err}");
+    assert!(err.contains("missed steps on elbow"), "{solver}: {err}");
+    let acq: Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("acquisition.json")).unwrap()).unwrap();
+    assert_eq!(acq["complete"], Value::Bool(false));
+    let reason = acq["stop_reason"].as_str().unwrap();
+    assert!(reason.contains("missed steps on"), "{reason}");
+    // The lag the watchdog saw is a slip, one electrical cycle of the rotor (4 full steps,
+    // stepper.rs; ±20 %: the 100 Hz telemetry may catch it just short of the next
+    // equilibrium), not a lag within the stable half-cycle (< 1 full step).
+    let full: f64 = reason
+        .split(", ")
+        .find_map(|p| p.strip_suffix(" full steps apart (limit 2)"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((3.2..4.8).contains(&full), "{solver}: {reason}");
+    // The scan got well under way before it (the plan has 2 298 pulses), and what was
+    // recorded was imaged.
+    let pulses = acq["pulses"].as_u64().unwrap();
+    assert!((500..2298).contains(&pulses), "{solver}: {pulses} pulses");
+    assert!(out_dir.join("image.npy").is_file());
+    // Without the payload the same scan completes (the other tests here).
 }

@@ -116,7 +116,7 @@ pub struct TwinBench {
     pub simulated_s: f64,
     /// Wall time (s).
     pub wall_s: f64,
-    /// Of it, the arm's simulation (s): rapier and the drives, single-threaded.
+    /// Of it, the arm's simulation (s): its solver and the drives, single-threaded.
     pub arm_s: f64,
     /// Of it, the sensors, the estimator and the echoes replayed over the arm's recording
     /// (s): what each further run of a study that shares the arm costs.
@@ -125,12 +125,47 @@ pub struct TwinBench {
     pub pulses: usize,
     /// Physics rate (Hz).
     pub physics_hz: f64,
+    /// The arm's multibody solver.
+    pub solver: sim_core::ArmSolver,
     /// Worker threads available to the echo synthesis (rayon).
     pub threads: usize,
+    /// The figures against the physics rate ([`twin_convergence`]), when asked for.
+    pub convergence: Option<TwinConvergence>,
+}
+
+/// A twin rig for `plan` whose arm is simulated here, timed (s), and kept for its
+/// acquisition (announced twice: this call and the acquisition).
+fn timed_twin_rig(
+    radar: sim_core::IdealRig,
+    robot: sim_core::RobotPlan,
+    spec: sim_physics::TwinSpec,
+    seed: u64,
+    plan: &planner::Plan,
+) -> Result<(sim_physics::TwinRig, f64), sim_core::RunError> {
+    let input = sim_physics::arm_input(&robot, &spec, seed, plan)?;
+    let cache = std::sync::Arc::new(sim_physics::ArmCache::for_runs([
+        input.clone(),
+        input.clone(),
+    ]));
+    let t_arm = Instant::now();
+    cache
+        .recording(&input, &|_| {})
+        .map_err(sim_core::RigError::from)?;
+    let arm_s = t_arm.elapsed().as_secs_f64();
+    let rig = sim_physics::TwinRig {
+        radar,
+        robot,
+        spec,
+        arm_cache: Some(cache),
+    };
+    Ok((rig, arm_s))
 }
 
 /// Time the physics twin's acquisition of `scene` (which needs a `[robot]`).
-pub fn twin(scene: &sim_core::Scene) -> Result<TwinBench, sim_core::RunError> {
+pub fn twin(
+    scene: &sim_core::Scene,
+    convergence_hz: &[f64],
+) -> Result<TwinBench, sim_core::RunError> {
     use sim_core::RunError;
     let t0 = Instant::now();
     let (plan, robot) = sim_core::plan_scene_with_robot(scene)?;
@@ -141,25 +176,9 @@ pub fn twin(scene: &sim_core::Scene) -> Result<TwinBench, sim_core::RunError> {
     };
     let ideal = sim_core::IdealRig::for_scene(scene, &plan, scene.seed())?;
     let spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
-    let physics_hz = spec.physics_hz;
+    let (physics_hz, solver) = (spec.physics_hz, spec.solver);
     let simulated_s = plan.observation_time_s + spec.settle_s;
-    // The arm first (announced twice: this call and the acquisition), then the rest.
-    let input = sim_physics::arm_input(&robot, &spec, scene.seed(), &plan)?;
-    let cache = std::sync::Arc::new(sim_physics::ArmCache::for_runs([
-        input.clone(),
-        input.clone(),
-    ]));
-    let t_arm = Instant::now();
-    cache
-        .recording(&input, &|_| {})
-        .map_err(sim_core::RigError::from)?;
-    let arm_s = t_arm.elapsed().as_secs_f64();
-    let mut rig = sim_physics::TwinRig {
-        radar: ideal,
-        robot,
-        spec,
-        arm_cache: Some(cache),
-    };
+    let (mut rig, arm_s) = timed_twin_rig(ideal, robot, spec, scene.seed(), &plan)?;
     let t_replay = Instant::now();
     let acq = sim_core::acquire(&mut rig, &plan, &|_, _| {})?;
     let replay_s = t_replay.elapsed().as_secs_f64();
@@ -173,7 +192,123 @@ pub fn twin(scene: &sim_core::Scene) -> Result<TwinBench, sim_core::RunError> {
         replay_s,
         pulses: acq.pulses.len(),
         physics_hz,
+        solver,
         threads: rayon::current_num_threads(),
+        convergence: if convergence_hz.is_empty() {
+            None
+        } else {
+            Some(twin_convergence(scene, convergence_hz)?)
+        },
+    })
+}
+
+/// One physics rate of the twin's convergence table: what the scan's pulses saw.
+#[derive(Debug, Clone, Serialize)]
+pub struct RateRow {
+    /// Physics rate (Hz).
+    pub physics_hz: f64,
+    /// Head pulse-to-pulse jitter per axis (m, x y z): the RMS over consecutive pulses
+    /// k, k+1 of `d_{k+1} − d_k`, where `d_k` is the true phase-centre mid-point minus the
+    /// planned head position at pulse k (the plan's own motion cancels; what is left is
+    /// the vibration and step ripple between pulses).
+    pub jitter_rms_m: [f64; 3],
+    /// Pose error RMS, estimate − truth (m, 3-D).
+    pub pose_error_rms_m: f64,
+    /// Tracking error RMS, truth − plan (m, 3-D).
+    pub tracking_error_rms_m: f64,
+    /// RMS distance of the true pulse positions from those at the finest rate (m, 3-D):
+    /// how far the simulated path itself moves with the rate.
+    pub path_change_rms_m: f64,
+    /// Wall time of the arm's simulation at this rate (s).
+    pub arm_s: f64,
+}
+
+/// The twin's figures against its physics rate, the finest rate the reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct TwinConvergence {
+    /// One row per rate, ascending.
+    pub rows: Vec<RateRow>,
+    /// The finest rate (Hz), the reference of `path_change_rms_m`.
+    pub reference_hz: f64,
+}
+
+/// RMS over consecutive recorded pulses of the change of (truth − plan) per axis (m).
+fn pulse_jitter(acq: &sim_core::Acquisition, plan: &planner::Plan) -> [f64; 3] {
+    let Some(truth) = &acq.truth else {
+        return [f64::NAN; 3];
+    };
+    // An acquisition's pulses are the plan's first ones, in order.
+    let d: Vec<Vec3> = truth
+        .iter()
+        .zip(&plan.pulse_list)
+        .map(|(t, p)| t.p_WMid() - p.p_WH)
+        .collect();
+    let (mut sum, mut n) = ([0.0; 3], 0usize);
+    for w in d.windows(2) {
+        let e = w[1] - w[0];
+        for k in 0..3 {
+            sum[k] += e[k] * e[k];
+        }
+        n += 1;
+    }
+    sum.map(|s| (s / n.max(1) as f64).sqrt())
+}
+
+/// Fly `scene`'s scan through the twin at each of `rates_hz` (the same seed: only the
+/// physics rate differs) and tabulate jitter, pose and tracking error, and the path's
+/// change against the finest rate.
+pub fn twin_convergence(
+    scene: &sim_core::Scene,
+    rates_hz: &[f64],
+) -> Result<TwinConvergence, sim_core::RunError> {
+    use sim_core::RunError;
+    let (plan, robot) = sim_core::plan_scene_with_robot(scene)?;
+    let Some(robot) = robot else {
+        return Err(RunError::Scene(
+            scene.error("robot", "the twin benchmark needs a [robot] section"),
+        ));
+    };
+    let mut rates = rates_hz.to_vec();
+    rates.sort_by(f64::total_cmp);
+    let mut rows = Vec::new();
+    let mut paths: Vec<Vec<Vec3>> = Vec::new();
+    for &hz in &rates {
+        let mut spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
+        spec.physics_hz = hz;
+        let radar = sim_core::IdealRig::for_scene(scene, &plan, scene.seed())?;
+        let (mut rig, arm_s) = timed_twin_rig(radar, robot.clone(), spec, scene.seed(), &plan)?;
+        let acq = sim_core::acquire(&mut rig, &plan, &|_, _| {})?;
+        let pose = sim_core::pose_report(&acq, &plan);
+        paths.push(
+            acq.truth
+                .iter()
+                .flatten()
+                .map(|t| t.p_WMid())
+                .collect::<Vec<_>>(),
+        );
+        let rms = |e: Option<sim_core::ErrorStats>| e.map_or(f64::NAN, |e| e.rms_3d_m);
+        rows.push(RateRow {
+            physics_hz: hz,
+            jitter_rms_m: pulse_jitter(&acq, &plan),
+            pose_error_rms_m: rms(pose.pose_error),
+            tracking_error_rms_m: rms(pose.tracking_error),
+            path_change_rms_m: f64::NAN,
+            arm_s,
+        });
+    }
+    if let Some(reference) = paths.last() {
+        for (row, path) in rows.iter_mut().zip(&paths) {
+            let d: Vec<f64> = path
+                .iter()
+                .zip(reference)
+                .map(|(a, b)| (a - b).norm_squared())
+                .collect();
+            row.path_change_rms_m = (d.iter().sum::<f64>() / d.len().max(1) as f64).sqrt();
+        }
+    }
+    Ok(TwinConvergence {
+        reference_hz: rates.last().copied().unwrap_or(f64::NAN),
+        rows,
     })
 }
 

@@ -384,10 +384,31 @@ enum RobotCommand {
         /// Physics rate (Hz).
         #[arg(long, default_value_t = 1000.0)]
         rate_hz: f64,
+        /// The multibody solver (the twin's `[twin] solver`).
+        #[arg(long, value_enum, default_value_t = Solver::Rapier)]
+        solver: Solver,
         /// Print JSON (the only output form; accepted for symmetry with `fk`).
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `--solver`: the arm's multibody solver.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Solver {
+    /// rapier's multibody, the drives as its joint motors.
+    Rapier,
+    /// twin's reduced-coordinate solver (trapezoidal steps).
+    Reduced,
+}
+
+impl From<Solver> for sim_core::ArmSolver {
+    fn from(s: Solver) -> Self {
+        match s {
+            Solver::Rapier => Self::Rapier,
+            Solver::Reduced => Self::Reduced,
+        }
+    }
 }
 
 /// `twin robot simulate --drives`.
@@ -401,10 +422,25 @@ enum Drives {
 
 #[derive(Subcommand)]
 enum BenchCommand {
-    /// Real-time factor of the physics twin on a scene's scan.
+    /// Real-time factor of the physics twin on a scene's scan, then its convergence table:
+    /// head jitter, pose and tracking error, and the path's change, at each physics rate.
     Twin {
         /// Scene file (TOML) with a [robot].
         scene: PathBuf,
+        /// Physics rates of the convergence table (Hz, comma-separated; the finest is the
+        /// reference).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "500,1000,2000,4000,8000,16000"
+        )]
+        convergence_hz: Vec<f64>,
+        /// Time the scan only, without the convergence table.
+        #[arg(long)]
+        no_convergence: bool,
+        /// The multibody solver, in place of the scene's `[twin] solver`.
+        #[arg(long, value_enum)]
+        solver: Option<Solver>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -897,10 +933,34 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Bench {
-            what: BenchCommand::Twin { scene, json },
+            what:
+                BenchCommand::Twin {
+                    scene,
+                    convergence_hz,
+                    no_convergence,
+                    solver,
+                    json,
+                },
         } => {
-            let scene = Scene::load(&scene)?;
-            let b = bench::twin(&scene).map_err(run_error)?;
+            let mut scene = Scene::load(&scene)?;
+            if let Some(s) = solver {
+                scene.spec.twin.get_or_insert_with(Default::default).solver = Some(s.into());
+            }
+            if let Some(hz) = convergence_hz
+                .iter()
+                .find(|h| !(h.is_finite() && **h > 0.0))
+            {
+                return Err(BadArgs(format!(
+                    "--convergence-hz: {hz} is not a physics rate (a positive number of Hz)"
+                ))
+                .into());
+            }
+            let rates = if no_convergence {
+                &[][..]
+            } else {
+                &convergence_hz
+            };
+            let b = bench::twin(&scene, rates).map_err(run_error)?;
             if json {
                 outln!("{}", sim_core::pretty(&b));
             } else {
@@ -914,10 +974,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     b.threads
                 );
                 outln!(
-                    "  arm (rapier, drives) {:.2} s; sensors, estimator and echoes over its recording {:.2} s",
+                    "  arm ({} solver, drives) {:.2} s; sensors, estimator and echoes over its recording {:.2} s",
+                    b.solver.name(),
                     b.arm_s,
                     b.replay_s
                 );
+                if let Some(c) = &b.convergence {
+                    print_convergence(c)?;
+                }
             }
             Ok(())
         }
@@ -1050,6 +1114,7 @@ fn robot(what: RobotCommand) -> anyhow::Result<()> {
             drives,
             duration_s,
             rate_hz,
+            solver,
             json: _,
         } => {
             let opts = sim_physics::free_motion::FreeMotionOptions {
@@ -1059,6 +1124,7 @@ fn robot(what: RobotCommand) -> anyhow::Result<()> {
                 drives: drives == Drives::On,
                 duration_s,
                 rate_hz,
+                solver: solver.into(),
             };
             let m = robot_cmd::simulate(&urdf, &opts)?;
             println!("{}", serde_json::to_string(&m)?);
@@ -1088,6 +1154,38 @@ fn print_sphere_rcs(radius_m: f64, r: &sim_core::SphereRcs) -> anyhow::Result<()
             ka,
             s,
             10.0 * (s / pa2).log10()
+        );
+    }
+    Ok(())
+}
+
+/// The convergence table of `twin bench twin`, in µm.
+fn print_convergence(c: &bench::TwinConvergence) -> anyhow::Result<()> {
+    outln!(
+        "convergence in the physics rate (µm; path change against {} Hz):",
+        c.reference_hz
+    );
+    outln!(
+        "  {:>8}  {:>26}  {:>10}  {:>10}  {:>11}  {:>7}",
+        "rate Hz",
+        "pulse-to-pulse jitter x y z",
+        "pose RMS",
+        "track RMS",
+        "path change",
+        "arm s"
+    );
+    for r in &c.rows {
+        let [x, y, z] = r.jitter_rms_m.map(|v| v * 1e6);
+        outln!(
+            "  {:>8}  {:>8.2} {:>8.2} {:>8.2}  {:>10.2}  {:>10.2}  {:>11.2}  {:>7.2}",
+            r.physics_hz,
+            x,
+            y,
+            z,
+            r.pose_error_rms_m * 1e6,
+            r.tracking_error_rms_m * 1e6,
+            r.path_change_rms_m * 1e6,
+            r.arm_s
         );
     }
     Ok(())

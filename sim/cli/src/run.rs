@@ -36,7 +36,7 @@ pub struct RunOptions {
 /// (exit code 3).
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "{reason}\nthe stop word was sent to the arm; the {pulses} pulses recorded before the fault are imaged and written to {} (acquisition.json: \"complete\": false)",
+    "{reason}\nthe arm was stopped (the R17: its stop word); the {pulses} pulses recorded before the fault are imaged and written to {} (acquisition.json: \"complete\": false)",
     out_dir.display()
 )]
 pub struct HardwareFault {

@@ -65,9 +65,9 @@ pub use rig::{
 };
 pub use rng::named_rng;
 pub use scene::{
-    AcquisitionSection, Algorithm, BUILTIN_R17_URDF, Background, BoxObject, ErrorsSection,
-    ImagingSection, ImagingWall, ImuSection, LinesKey, LinkObject, MAX_SENSOR_RATE_HZ, Material,
-    Mode, ObjectKind, ObjectSection, ObjectTable, PointObject, Polarisation, ProfileKey,
-    RadarSection, Scene, SceneError, SceneFile, SensorsSection, SphereObject, TargetSection,
-    TwinSection, VolumeSection,
+    AcquisitionSection, Algorithm, ArmSolver, BUILTIN_R17_URDF, Background, BoxObject,
+    ErrorsSection, ImagingSection, ImagingWall, ImuSection, LinesKey, LinkObject,
+    MAX_SENSOR_RATE_HZ, Material, Mode, ObjectKind, ObjectSection, ObjectTable, PointObject,
+    Polarisation, ProfileKey, RadarSection, Scene, SceneError, SceneFile, SensorsSection,
+    SphereObject, TargetSection, TwinSection, VolumeSection,
 };

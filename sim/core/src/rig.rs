@@ -406,6 +406,8 @@ pub struct SynthStream<'a> {
     delivered: usize,
     stopped: bool,
     fault: Option<RigError>,
+    /// The fault after the last pose ([`Self::ending_in`]).
+    end_fault: Option<RigError>,
     telemetry: Option<Telemetry>,
     progress: &'a (dyn Fn(usize, usize) + Sync),
 }
@@ -426,9 +428,17 @@ impl<'a> SynthStream<'a> {
             delivered: 0,
             stopped: false,
             fault: None,
+            end_fault: None,
             telemetry,
             progress,
         }
+    }
+
+    /// The stream ends in `fault` after its poses (a rig that stopped the arm: its poses
+    /// are those before the fault), unless a radar fault comes first.
+    pub fn ending_in(mut self, fault: RigError) -> Self {
+        self.end_fault = Some(fault);
+        self
     }
 
     /// Synthesise the next chunk; on a radar fault keep the pulses before it.
@@ -510,10 +520,11 @@ impl PulseStream for SynthStream<'_> {
 
     fn finish(self: Box<Self>) -> StreamEnd {
         let delivered = self.delivered;
-        let ending = match self.fault {
-            Some(e) => Ending::Fault(e),
-            None if delivered < self.poses.len() => Ending::Stopped,
-            None => Ending::Complete,
+        let ending = match (self.fault, self.end_fault) {
+            (Some(e), _) => Ending::Fault(e),
+            (None, _) if delivered < self.poses.len() => Ending::Stopped,
+            (None, Some(e)) => Ending::Fault(e),
+            (None, None) => Ending::Complete,
         };
         // A stopped arm stopped at its last pulse: no telemetry after it.
         let telemetry = match (&ending, delivered.checked_sub(1)) {

@@ -583,6 +583,36 @@ pub struct TwinSection {
     /// simulated arm (kg; default 0). It loads the steppers; the controller does not know
     /// it.
     pub payload_kg: Option<f64>,
+    /// The arm's multibody solver (default `"rapier"`): `"rapier"`, rapier's multibody with
+    /// the drives as its joint motors, or `"reduced"`, twin's own reduced-coordinate solver
+    /// (Newton–Euler, composite inertia, the drives coupled through the mass matrix, a
+    /// trapezoidal step that adds no damping).
+    pub solver: Option<ArmSolver>,
+    /// The reduced solver's drive rate: its stepper torque law and the controller's step
+    /// count are evaluated in sub-steps of each physics step at this rate or faster (Hz;
+    /// default 8000, physics_hz..=1000000).
+    pub drive_hz: Option<f64>,
+}
+
+/// The arm's multibody solver (`[twin] solver`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArmSolver {
+    /// rapier's multibody, the drives as implicit joint motors, one backward-Euler step.
+    #[default]
+    Rapier,
+    /// Reduced coordinates: Newton–Euler and composite inertia, trapezoidal steps.
+    Reduced,
+}
+
+impl ArmSolver {
+    /// The name as the scene spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier",
+            Self::Reduced => "reduced",
+        }
+    }
 }
 
 /// `[errors]`: errors injected into what the rig reports, for any rig.
@@ -1228,6 +1258,10 @@ impl Scene {
                 .is_some_and(|h| !(100.0..=100_000.0).contains(&h))
             {
                 return Err(self.error("twin.physics_hz", "must be 100..=100000 Hz"));
+            }
+            nonneg_opt("twin.drive_hz", t.drive_hz, true)?;
+            if t.drive_hz.is_some_and(|h| h > 1e6) {
+                return Err(self.error("twin.drive_hz", "must be at most 1000000 Hz"));
             }
         }
         if let Some(e) = &s.errors {

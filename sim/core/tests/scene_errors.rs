@@ -351,6 +351,25 @@ fn plans_the_arm_cannot_execute_are_refused() {
 fn twin_and_encoder_settings_are_checked() {
     let text = format!("{GOOD}\n[twin]\nphysics_hz = 10.0\n");
     expect_err(&text, Some("twin.physics_hz"), None, "100..=100000");
+    let text = format!("{GOOD}\n[twin]\ndrive_hz = 0.0\n");
+    expect_err(&text, Some("twin.drive_hz"), None, "> 0");
+    let text = format!("{GOOD}\n[twin]\ndrive_hz = 1e7\n");
+    expect_err(&text, Some("twin.drive_hz"), None, "at most 1000000 Hz");
+    // The solver is one of the two by name, the line of the bad one given.
+    let text = format!("{GOOD}\n[twin]\nsolver = \"mujoco\"\n");
+    let line = line_of(&text, "mujoco");
+    expect_err(
+        &text,
+        Some("twin.solver"),
+        Some(line),
+        "unknown variant `mujoco`, expected `rapier` or `reduced`",
+    );
+    let ok = format!("{GOOD}\n[twin]\nsolver = \"reduced\"\ndrive_hz = 16000.0\n");
+    check(&ok).unwrap();
+    let s = parse(&ok).unwrap();
+    let t = s.spec.twin.as_ref().unwrap();
+    assert_eq!(t.solver, Some(sim_core::ArmSolver::Reduced));
+    assert_eq!(t.drive_hz, Some(16000.0));
     // Sensor rates are capped at the fastest physics rate: each read-out costs work.
     let text = format!("{GOOD}\n[sensors.encoders]\nrate_hz = 1e9\n");
     expect_err(

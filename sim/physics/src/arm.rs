@@ -57,6 +57,31 @@ pub struct ArmModel {
     pub joints: Vec<ArmJoint>,
 }
 
+impl ArmModel {
+    /// Check that the arm can be simulated from joint angles `q0` (rad): one per joint,
+    /// every link of positive mass.
+    pub fn check(&self, q0: &[f64]) -> Result<(), ArmError> {
+        if q0.len() != self.joints.len() {
+            return Err(ArmError::Arity {
+                expected: self.joints.len(),
+                got: q0.len(),
+            });
+        }
+        match self
+            .joints
+            .iter()
+            .map(|j| &j.child)
+            .find(|c| !(c.mass_kg.is_finite() && c.mass_kg > 0.0))
+        {
+            Some(c) => Err(ArmError::BadLink {
+                link: c.name.clone(),
+                reason: format!("mass {} kg must be > 0", c.mass_kg),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Why the arm simulation stopped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ArmError {
@@ -142,6 +167,19 @@ impl JointDrive {
             ..Self::default()
         }
     }
+
+    /// True if every value is finite.
+    pub fn is_finite(&self) -> bool {
+        [
+            self.stiffness_nm_per_rad,
+            self.target_q_rad,
+            self.damping_nms,
+            self.target_qdot_radps,
+            self.torque_nm,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+    }
 }
 
 /// The arm in simulation.
@@ -174,12 +212,7 @@ impl ArmSim {
         dt_s: f64,
         g_W: Vector3<f64>,
     ) -> Result<Self, ArmError> {
-        if q0.len() != model.joints.len() {
-            return Err(ArmError::Arity {
-                expected: model.joints.len(),
-                got: q0.len(),
-            });
-        }
+        model.check(q0)?;
         let mut world = PhysicsWorld::new();
         world.gravity = rv(&g_W);
         world.integration_parameters.dt = dt_s;
@@ -195,12 +228,6 @@ impl ArmSim {
         let mut X_WP = model.X_WB;
         for j in &model.joints {
             let c = &j.child;
-            if !(c.mass_kg.is_finite() && c.mass_kg > 0.0) {
-                return Err(ArmError::BadLink {
-                    link: c.name.clone(),
-                    reason: format!("mass {} kg must be > 0", c.mass_kg),
-                });
-            }
             let X_WC = X_WP * j.X_PJ;
             let i = c.inertia_L;
             let inertia = RMat::from_cols(
@@ -297,6 +324,11 @@ impl ArmSim {
         self.t_s
     }
 
+    /// The step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
     /// Joint angles (rad).
     pub fn q(&self) -> &[f64] {
         &self.q
@@ -361,12 +393,6 @@ impl ArmSim {
         Ok(())
     }
 
-    /// Advance one step with joint torques `tau` (N·m).
-    pub fn step(&mut self, tau: &[f64]) -> Result<(), ArmError> {
-        let drives: Vec<JointDrive> = tau.iter().map(|t| JointDrive::torque(*t)).collect();
-        self.step_drives(&drives)
-    }
-
     /// Advance one step with a drive per joint.
     pub fn step_drives(&mut self, drives: &[JointDrive]) -> Result<(), ArmError> {
         if drives.len() != self.joints.len() {
@@ -375,17 +401,7 @@ impl ArmSim {
                 got: drives.len(),
             });
         }
-        if let Some(i) = drives.iter().position(|d| {
-            ![
-                d.stiffness_nm_per_rad,
-                d.target_q_rad,
-                d.damping_nms,
-                d.target_qdot_radps,
-                d.torque_nm,
-            ]
-            .iter()
-            .all(|v| v.is_finite())
-        }) {
+        if let Some(i) = drives.iter().position(|d| !d.is_finite()) {
             return Err(ArmError::NonFinite {
                 t_s: self.t_s,
                 joint: self.model.joints[i].name.clone(),

@@ -9,7 +9,8 @@
 //! bit-identical recordings, and a Monte-Carlo study whose runs vary only sensor or
 //! estimator settings simulates the arm once ([`ArmCache`]).
 
-use crate::arm::{ArmError, ArmModel, ArmSim, JointDrive};
+use crate::arm::{ArmError, ArmModel};
+use crate::dynamics::{ArmDynamics, ArmSolver, build_arm};
 use crate::stepper::{Stepper, StepperSpec};
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use std::sync::{Arc, Mutex, OnceLock};
@@ -22,7 +23,7 @@ pub const TELEMETRY_HZ: f64 = 100.0;
 /// Where a named link sits: on which simulated body, and its pose in that body's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyFrame {
-    /// Body index in the [`ArmSim`] (0 = base).
+    /// Body index in the simulated arm (0 = base).
     pub body: usize,
     /// Pose of the link in the body frame.
     pub X_ML: Isometry3<f64>,
@@ -54,6 +55,10 @@ pub struct ArmInput {
     pub steppers: Vec<StepperSpec>,
     /// Physics rate (Hz).
     pub physics_hz: f64,
+    /// The multibody solver.
+    pub solver: ArmSolver,
+    /// The reduced solver's drive rate (Hz; `[twin] drive_hz`).
+    pub drive_hz: f64,
     /// Settling time before t = 0 (s).
     pub settle_s: f64,
     /// Simulated time after t = 0 (s).
@@ -220,7 +225,10 @@ impl From<ArmRunError> for sim_core::RigError {
 
 /// The pose in W of the link that `f` places on a body, and the velocity of its origin
 /// (m/s, in W): `v_WLo = v_WMo + ω_WM × p_MoLo`.
-fn link_motion(arm: &ArmSim, f: &BodyFrame) -> Result<(Isometry3<f64>, Vector3<f64>), ArmRunError> {
+fn link_motion(
+    arm: &dyn ArmDynamics,
+    f: &BodyFrame,
+) -> Result<(Isometry3<f64>, Vector3<f64>), ArmRunError> {
     let missing = || ArmRunError::MissingBody { body: f.body };
     let X_WM = arm.X_WL(f.body).ok_or_else(missing)?;
     let (v_WMo, w_WM) = arm.velocity_WL(f.body).ok_or_else(missing)?;
@@ -229,7 +237,7 @@ fn link_motion(arm: &ArmSim, f: &BodyFrame) -> Result<(Isometry3<f64>, Vector3<f
     Ok((X_WL, v_WMo + w_WM.cross(&p_MoLo_W)))
 }
 
-fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
+fn imu_state(arm: &dyn ArmDynamics, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> {
     let (X_WI, v_WI) = link_motion(arm, f)?;
     Ok(ImuPointState {
         R_WI: X_WI.rotation,
@@ -237,14 +245,14 @@ fn imu_state(arm: &ArmSim, f: &BodyFrame) -> Result<ImuPointState, ArmRunError> 
     })
 }
 
-fn head_state(arm: &ArmSim, f: &BodyFrame) -> Result<HeadState, ArmRunError> {
+fn head_state(arm: &dyn ArmDynamics, f: &BodyFrame) -> Result<HeadState, ArmRunError> {
     let (X_WH, v_WH) = link_motion(arm, f)?;
     Ok(HeadState { X_WH, v_WH })
 }
 
 /// Simulate the arm: every physics step the controller turns the joint command
 /// `q_cmd(t_end of the step)` into step pulses, the drives turn (count, q, q̇) into the
-/// torque law, and rapier advances. `progress(t_s)` is called with the simulated time now
+/// torque law, and the arm's solver advances. `progress(t_s)` is called with the simulated time now
 /// and then (for display).
 pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording, ArmRunError> {
     let n = input.steppers.len();
@@ -256,11 +264,13 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         });
     }
     let dt = input.dt_s();
-    let mut arm = ArmSim::new(
+    let mut arm = build_arm(
+        input.solver,
         input.model.clone(),
         &q_start,
         dt,
         Vector3::new(0.0, 0.0, -sim_core::sensors::imu::STANDARD_GRAVITY_MPS2),
+        input.drive_hz,
     )?;
     let mut drives: Vec<Stepper> = input
         .steppers
@@ -279,22 +289,25 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         tel_q_cmd: Vec::with_capacity((steps / tel_every + 1) * n),
         tel_steps: Vec::with_capacity((steps / tel_every + 1) * n),
     };
-    rec.imu.push(imu_state(&arm, &input.imu)?);
-    rec.head.push(head_state(&arm, &input.head)?);
-    let mut cmds: Vec<JointDrive> = Vec::with_capacity(n);
+    rec.imu.push(imu_state(arm.as_ref(), &input.imu)?);
+    rec.head.push(head_state(arm.as_ref(), &input.head)?);
     let report_every = (input.physics_hz.round() as usize).max(1);
     for k in 0..steps {
         let t1 = input.t_end_of_step(k);
+        let t0 = input.t_start_of_step(k);
+        // The controller's step generator: at each (sub-)step the count of the command
+        // at its end; the drives' torque law at the (sub-)step's state.
+        arm.step_law(&mut |t, q, qd, out| {
+            let q_cmd = interp_q(&input.trajectory, (t0 + t).max(0.0));
+            for (j, d) in drives.iter_mut().enumerate() {
+                d.pulse_toward(q_cmd[j], 1_000_000);
+                out[j] = d.drive(q[j], qd[j]);
+            }
+        })?;
         let q_cmd = interp_q(&input.trajectory, t1.max(0.0));
-        cmds.clear();
-        for (j, d) in drives.iter_mut().enumerate() {
-            d.pulse_toward(q_cmd[j], 1_000_000);
-            cmds.push(d.drive(arm.q()[j], arm.qdot()[j]));
-        }
-        arm.step_drives(&cmds)?;
         rec.q.extend_from_slice(arm.q());
-        rec.imu.push(imu_state(&arm, &input.imu)?);
-        rec.head.push(head_state(&arm, &input.head)?);
+        rec.imu.push(imu_state(arm.as_ref(), &input.imu)?);
+        rec.head.push(head_state(arm.as_ref(), &input.head)?);
         if is_telemetry_step(k, tel_every) {
             rec.tel_q_cmd.extend_from_slice(&q_cmd);
             rec.tel_steps.extend(drives.iter().map(Stepper::steps));
@@ -457,6 +470,8 @@ mod tests {
             imu: frames[r.links.iter().position(|l| l.name == "imu_link").unwrap()],
             steppers: spec.steppers,
             physics_hz,
+            solver: ArmSolver::Rapier,
+            drive_hz: crate::dynamics::DRIVE_RATE_HZ,
             settle_s: 0.01,
             t_end_s: 0.01,
             trajectory: Arc::new(JointTrajectory {

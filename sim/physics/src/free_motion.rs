@@ -1,6 +1,7 @@
 //! The twin's arm physics on its own, for checks by other rigid-body codes
 //! (`twin robot simulate`): a URDF's arm from a state `(q₀, q̇₀)` under gravity −z and
-//! constant joint torques, stepped by the same [`ArmSim`] the twin flies scans with.
+//! constant joint torques, stepped by the same solver the twin flies scans with
+//! ([`crate::dynamics`]).
 //!
 //! With the drives off the drive trains are detached: no rotor inertia (armature), no
 //! viscous damping, no friction, so the joints are passive and the motion is the URDF's
@@ -9,7 +10,8 @@
 //! stepper ([`TwinSpec::r17_defaults`]) energised and holding the step nearest `q₀`, with
 //! its rotor inertia, damping and friction: the arm the twin scans with, at rest.
 
-use crate::arm::{ArmError, ArmSim, JointDrive};
+use crate::arm::{ArmError, JointDrive};
+use crate::dynamics::{ArmDynamics, ArmSolver, build_arm};
 use crate::stepper::Stepper;
 use crate::twin::{TwinModelError, TwinSpec, arm_model};
 use nalgebra::{Isometry3, Vector3};
@@ -35,6 +37,8 @@ pub struct FreeMotionOptions {
     pub duration_s: f64,
     /// Physics rate (Hz, > 0): one step of 1/rate_hz each.
     pub rate_hz: f64,
+    /// The multibody solver.
+    pub solver: ArmSolver,
 }
 
 /// The simulated motion: one row per step, the initial state first.
@@ -126,7 +130,8 @@ pub fn free_motion(robot: &Robot, opts: &FreeMotionOptions) -> Result<FreeMotion
         }
     }
     let g_W = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
-    let mut arm = ArmSim::new(model, &opts.q0_rad, 1.0 / opts.rate_hz, g_W)?;
+    let dt = 1.0 / opts.rate_hz;
+    let mut arm = build_arm(opts.solver, model, &opts.q0_rad, dt, g_W, spec.drive_hz)?;
     arm.set_qdot(&opts.qd0_radps)?;
     let mut steppers: Vec<Stepper> = match opts.drives {
         true => spec
@@ -143,12 +148,12 @@ pub fn free_motion(robot: &Robot, opts: &FreeMotionOptions) -> Result<FreeMotion
         q_rad: Vec::with_capacity(steps + 1),
         qd_radps: Vec::with_capacity(steps + 1),
     };
-    let record = |arm: &ArmSim, out: &mut FreeMotion| {
+    let record = |arm: &dyn ArmDynamics, out: &mut FreeMotion| {
         out.t_s.push(arm.time_s());
         out.q_rad.push(arm.q().to_vec());
         out.qd_radps.push(arm.qdot().to_vec());
     };
-    record(&arm, &mut out);
+    record(arm.as_ref(), &mut out);
     let mut cmds: Vec<JointDrive> = Vec::with_capacity(robot.dof());
     for _ in 0..steps {
         cmds.clear();
@@ -160,8 +165,9 @@ pub fn free_motion(robot: &Robot, opts: &FreeMotionOptions) -> Result<FreeMotion
             d.torque_nm += tau(j);
             cmds.push(d);
         }
+        // The drives held over the step at the step's start (the torques are constant).
         arm.step_drives(&cmds)?;
-        record(&arm, &mut out);
+        record(arm.as_ref(), &mut out);
     }
     Ok(out)
 }

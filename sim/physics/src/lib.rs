@@ -12,13 +12,18 @@
 //! [`free_motion`] is the arm's physics on its own (`twin robot simulate`), for checks by
 //! other rigid-body codes.
 //!
-//! Modules, bottom up: `arm`, `stepper` → `arm_run` → `twin` → `free_motion`, `rigs`,
+//! The arm's solver is chosen per scene ([`dynamics`]): rapier's multibody ([`arm`]) or
+//! twin's own reduced-coordinate solver ([`reduced`]).
+//!
+//! Modules, bottom up: `arm`, `reduced` → `dynamics`, `stepper` → `arm_run` → `twin` → `free_motion`, `rigs`,
 //! `virtual_r17`.
 #![allow(non_snake_case)] // frame-named variables such as `p_WTx`, `R_WH`
 
 pub mod arm;
 pub mod arm_run;
+pub mod dynamics;
 pub mod free_motion;
+pub mod reduced;
 pub mod rigs;
 pub mod stepper;
 pub mod twin;

@@ -63,6 +63,10 @@ use std::sync::Arc;
 pub struct TwinSpec {
     /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
     pub physics_hz: f64,
+    /// The arm's multibody solver.
+    pub solver: sim_core::ArmSolver,
+    /// The reduced solver's drive rate (Hz): its drive law is evaluated this often.
+    pub drive_hz: f64,
     /// Encoder read-out rate into the estimator (Hz).
     pub encoder_hz: f64,
     /// Time the arm settles at the start pose before the first pulse (s).
@@ -133,6 +137,8 @@ impl TwinSpec {
                 .link_length_error_sigma_m
                 .unwrap_or(spec.link_length_error_sigma_m);
             spec.payload_kg = t.payload_kg.unwrap_or(spec.payload_kg);
+            spec.solver = t.solver.unwrap_or(spec.solver);
+            spec.drive_hz = t.drive_hz.unwrap_or(spec.drive_hz);
         }
         Ok(spec)
     }
@@ -161,6 +167,8 @@ impl TwinSpec {
         let estimator = estimator_for(&imu);
         Self {
             physics_hz: 1000.0,
+            solver: sim_core::ArmSolver::default(),
+            drive_hz: crate::dynamics::DRIVE_RATE_HZ,
             encoder_hz: 100.0,
             settle_s: 0.5,
             trigger_jitter_s: 50e-6,
@@ -458,6 +466,8 @@ pub fn arm_input_for(
         imu: frame(imu_idx)?,
         steppers: spec.steppers.clone(),
         physics_hz: spec.physics_hz,
+        solver: spec.solver,
+        drive_hz: spec.drive_hz,
         settle_s: spec.settle_s,
         t_end_s,
         trajectory,
@@ -507,14 +517,76 @@ impl Rig for TwinRig {
         plan: &'a Plan,
         progress: &'a (dyn Fn(usize, usize) + Sync),
     ) -> Result<Box<dyn PulseStream + 'a>, RigError> {
-        let (poses, telemetry) = self.replay(plan, progress)?;
-        Ok(Box::new(SynthStream::new(
-            self.radar.synth(),
-            poses,
-            Some(telemetry),
-            progress,
-        )))
+        let (mut poses, telemetry) = self.replay(plan, progress)?;
+        // The watchdog stops the arm where it lost steps: the pulses before are the
+        // acquisition, which ends in a hardware fault as on the real arm.
+        let missed = missed_steps(&self.spec, &telemetry);
+        if let Some(m) = &missed {
+            poses.retain(|p| p.t_fired_s < m.t_s);
+        }
+        let stream = SynthStream::new(self.radar.synth(), poses, Some(telemetry), progress);
+        Ok(Box::new(match missed {
+            Some(m) => stream.ending_in(RigError::Hardware {
+                reason: m.to_string(),
+            }),
+            None => stream,
+        }))
     }
+}
+
+/// How far a drive may lag its encoder before the twin's watchdog calls it lost steps
+/// (full steps of the motor). A stepper under load lags by less than one full step (the
+/// stable half of its electrical cycle, π/2); a slip throws the rotor one electrical cycle,
+/// four full steps, on. Two full steps lie halfway, as far from either as can be.
+pub const MISSED_STEP_LIMIT_FULL_STEPS: f64 = 2.0;
+
+/// Lost steps, as the twin's watchdog sees them: when, which joint, by how much.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissedSteps {
+    /// Time of the telemetry sample that showed it (s).
+    pub t_s: f64,
+    /// The joint.
+    pub joint: String,
+    /// The joint angle the drive's step count holds (rad).
+    pub q_steps_rad: f64,
+    /// The joint angle its encoder reads (rad).
+    pub q_encoder_rad: f64,
+    /// The lag in full steps of the motor.
+    pub full_steps: f64,
+}
+
+impl std::fmt::Display for MissedSteps {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "missed steps on {} at t = {:.2} s: the drive's steps hold {:.5} rad and the \
+             encoder reads {:.5} rad, {:.1} full steps apart (limit {MISSED_STEP_LIMIT_FULL_STEPS})",
+            self.joint, self.t_s, self.q_steps_rad, self.q_encoder_rad, self.full_steps
+        )
+    }
+}
+
+/// The first telemetry sample where a drive's step count and its encoder disagree by more
+/// than [`MISSED_STEP_LIMIT_FULL_STEPS`], as the R17 adapter's watchdog compares motor and
+/// encoder counts.
+pub fn missed_steps(spec: &TwinSpec, tel: &Telemetry) -> Option<MissedSteps> {
+    tel.samples.iter().find_map(|s| {
+        let mut joints = spec.steppers.iter().zip(&spec.encoders).enumerate();
+        joints.find_map(|(j, (st, enc))| {
+            let count = s.encoder_counts.get(j).copied().flatten()?;
+            let q_steps = *s.steps.get(j)? as f64 * st.step_angle_joint_rad();
+            let q_enc = enc.count_to_rad(count);
+            let full = (q_steps - q_enc).abs() * st.gear_ratio * f64::from(st.full_steps_per_rev)
+                / std::f64::consts::TAU;
+            (full > MISSED_STEP_LIMIT_FULL_STEPS).then(|| MissedSteps {
+                t_s: s.t_s,
+                joint: tel.joint_names.get(j).cloned().unwrap_or_default(),
+                q_steps_rad: q_steps,
+                q_encoder_rad: q_enc,
+                full_steps: full,
+            })
+        })
+    })
 }
 
 /// What the twin's sensors read over a flight and where the head truly was at each

@@ -5,6 +5,7 @@
 
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use sim_physics::arm::{ArmJoint, ArmModel, ArmSim, LinkInertia};
+use sim_physics::dynamics::ArmDynamics;
 
 fn pendulum(l: f64) -> ArmModel {
     ArmModel {

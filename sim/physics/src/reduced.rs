@@ -1,0 +1,573 @@
+//! The arm in reduced (joint) coordinates: a multibody solver of its own for a serial chain
+//! of revolute joints, the drives coupled exactly through the chain's mass matrix.
+//!
+//! # Equations
+//! ```text
+//! M(q) q̈ + b(q, q̇) = τ_drive(q, q̇) − β q̇ + τ_friction          (N·m)
+//! ```
+//! - `b`, the Coriolis, centrifugal and gravity forces, by the recursive Newton–Euler
+//!   algorithm at q̈ = 0 with gravity as an upward base acceleration (Featherstone, *Rigid
+//!   Body Dynamics Algorithms*, 2008, §5.3), in world coordinates;
+//! - `M`, by the composite-rigid-body algorithm (§6.2), plus each joint's armature (the
+//!   rotor inertia reflected through its gear) on the diagonal;
+//! - the drives `k (q_t − q) + d (q̇_t − q̇) + τ` ([`JointDrive`]) and the joint damping
+//!   β taken implicitly by the linearised trapezoidal rule, with `K = diag k`,
+//!   `D = diag (d + β)`, `f₀` the net generalised force at the step's start:
+//!
+//!   ```text
+//!   (M + h/2 D + h²/4 K) Δv = h f₀ − h²/2 K v₀ + λ,   v₁ = v₀ + Δv,   q₁ = q₀ + h (v₀ + v₁)/2
+//!   ```
+//!
+//!   For a linear oscillator this is the trapezoidal rule itself: no numerical damping
+//!   (its amplification factor has modulus 1 at every `ω h`), a frequency error of
+//!   `(ω h)²/12`, second-order accurate. A drive's 40–90 Hz mode rings as long as its
+//!   physical damping lets it, where a backward-Euler step damps it;
+//! - dry (Coulomb) friction as step impulses `λ_j ∈ [−h F_j, h F_j]`, found by projected
+//!   Gauss–Seidel on `A⁻¹` (the chain's coupling included), so that a joint whose friction
+//!   can hold it ends the step at rest.
+//!
+//! Frames as in [`crate::arm`]: `X_PC(q) = X_PJ · Rot(a_J, q)`; the link frame's origin is
+//! its joint's origin `o`.
+
+use crate::arm::{ArmError, ArmModel, JointDrive};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
+
+/// Gauss–Seidel sweeps of the friction impulses at most (they converge in a few for the
+/// R17's six joints; the loop stops when no impulse moves by more than 1e-14 of its bound).
+const FRICTION_SWEEPS: usize = 50;
+
+/// A drive law: `law(t, q, q̇, out)` fills one drive per joint for the (sub-)step that ends
+/// `t` (s) after the step's start, from that (sub-)step's starting state (rad, rad/s).
+pub type DriveLaw<'a> = dyn FnMut(f64, &[f64], &[f64], &mut [JointDrive]) + 'a;
+
+/// One link's kinematics at the present `q`, in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LinkKin {
+    /// Link pose `X_WC`.
+    X_WC: Isometry3<f64>,
+    /// Joint axis (unit).
+    a_W: Vector3<f64>,
+    /// Joint origin (m), the link frame's origin.
+    o_W: Vector3<f64>,
+    /// Centre of mass (m).
+    c_W: Vector3<f64>,
+    /// Inertia about the centre of mass (kg·m²).
+    I_W: Matrix3<f64>,
+    /// Mass (kg).
+    m: f64,
+}
+
+/// The arm in reduced coordinates.
+#[derive(Debug, Clone)]
+pub struct ReducedArm {
+    model: ArmModel,
+    g_W: Vector3<f64>,
+    dt_s: f64,
+    t_s: f64,
+    /// Joint angles (rad) and speeds (rad/s).
+    q: Vec<f64>,
+    qdot: Vec<f64>,
+    /// Per joint, its child link at `q`.
+    kin: Vec<LinkKin>,
+    /// Sub-steps of the drive law per step ([`ArmDynamics::step_law`](crate::dynamics::ArmDynamics::step_law)).
+    substeps: usize,
+}
+
+/// `|d|² 1 − d dᵀ`: the parallel-axis shift of a unit mass by `d` (m²).
+fn shift(d: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::identity() * d.norm_squared() - d * d.transpose()
+}
+
+impl ReducedArm {
+    /// The arm at joint angles `q0` (rad), at rest, stepping `dt_s` (s) under gravity
+    /// `g_W` (m/s²).
+    pub fn new(
+        model: ArmModel,
+        q0: &[f64],
+        dt_s: f64,
+        g_W: Vector3<f64>,
+    ) -> Result<Self, ArmError> {
+        model.check(q0)?;
+        let n = q0.len();
+        let mut arm = Self {
+            model,
+            g_W,
+            dt_s,
+            t_s: 0.0,
+            q: q0.to_vec(),
+            qdot: vec![0.0; n],
+            kin: Vec::with_capacity(n),
+            substeps: 1,
+        };
+        arm.update_kinematics();
+        Ok(arm)
+    }
+
+    /// Recompute every link's pose, axis, centre of mass and world inertia at `q`.
+    fn update_kinematics(&mut self) {
+        self.kin.clear();
+        let mut X_WP = self.model.X_WB;
+        for (j, q) in self.model.joints.iter().zip(&self.q) {
+            let X_WJ = X_WP * j.X_PJ;
+            let X_WC = X_WJ
+                * Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&j.axis_J, *q),
+                );
+            let R = X_WC.rotation.to_rotation_matrix();
+            let R = R.matrix();
+            self.kin.push(LinkKin {
+                X_WC,
+                a_W: X_WC.rotation * j.axis_J.into_inner(),
+                o_W: X_WC.translation.vector,
+                c_W: (X_WC * nalgebra::Point3::from(j.child.com_L)).coords,
+                I_W: R * j.child.inertia_L * R.transpose(),
+                m: j.child.mass_kg,
+            });
+            X_WP = X_WC;
+        }
+    }
+
+    /// Number of joints.
+    pub fn len(&self) -> usize {
+        self.q.len()
+    }
+
+    /// True for an arm without joints.
+    pub fn is_empty(&self) -> bool {
+        self.q.is_empty()
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    /// The step (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Sub-steps of the drive law per step (≥ 1).
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// Set the sub-steps of the drive law per step (at least 1).
+    pub fn set_substeps(&mut self, substeps: usize) {
+        self.substeps = substeps.max(1);
+    }
+
+    /// Joint angles (rad).
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// Joint speeds (rad/s).
+    pub fn qdot(&self) -> &[f64] {
+        &self.qdot
+    }
+
+    /// Pose of link `k` in W (0: the base; k ≥ 1: the child of joint k-1).
+    pub fn X_WL(&self, k: usize) -> Option<Isometry3<f64>> {
+        match k {
+            0 => Some(self.model.X_WB),
+            _ => self.kin.get(k - 1).map(|l| l.X_WC),
+        }
+    }
+
+    /// Linear velocity of link k's frame origin (m/s) and angular velocity (rad/s), in W.
+    pub fn velocity_WL(&self, k: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        if k > self.kin.len() {
+            return None;
+        }
+        let (mut v, mut w) = (Vector3::zeros(), Vector3::zeros());
+        let mut o_prev = self.model.X_WB.translation.vector;
+        for (l, qd) in self.kin.iter().zip(&self.qdot).take(k) {
+            v += w.cross(&(l.o_W - o_prev));
+            w += l.a_W * *qd;
+            o_prev = l.o_W;
+        }
+        Some((v, w))
+    }
+
+    /// Set the joint speeds (rad/s), one per joint.
+    pub fn set_qdot(&mut self, qdot: &[f64]) -> Result<(), ArmError> {
+        if qdot.len() != self.q.len() {
+            return Err(ArmError::Arity {
+                expected: self.q.len(),
+                got: qdot.len(),
+            });
+        }
+        self.qdot.copy_from_slice(qdot);
+        Ok(())
+    }
+
+    /// Inverse dynamics at the present `q`: the joint torques (N·m) that give the chain,
+    /// moving at `qd` (rad/s), the accelerations `qdd` (rad/s²) under gravity, without
+    /// armature, damping or friction (recursive Newton–Euler, world coordinates).
+    pub fn inverse_dynamics(&self, qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        let n = self.kin.len();
+        let mut F = vec![Vector3::zeros(); n];
+        let mut N = vec![Vector3::zeros(); n];
+        // Forward: the motion of each link, gravity as the base accelerating at −g.
+        let (mut w, mut dw) = (Vector3::zeros(), Vector3::zeros());
+        let mut a_o = -self.g_W;
+        let mut o_prev = self.model.X_WB.translation.vector;
+        for (k, l) in self.kin.iter().enumerate() {
+            let d = l.o_W - o_prev;
+            a_o += dw.cross(&d) + w.cross(&w.cross(&d));
+            dw += w.cross(&l.a_W) * qd[k] + l.a_W * qdd[k];
+            w += l.a_W * qd[k];
+            let r = l.c_W - l.o_W;
+            let a_c = a_o + dw.cross(&r) + w.cross(&w.cross(&r));
+            F[k] = a_c * l.m;
+            N[k] = l.I_W * dw + w.cross(&(l.I_W * w));
+            o_prev = l.o_W;
+        }
+        // Backward: force and moment about each joint's origin from its link outward.
+        let mut tau = vec![0.0; n];
+        let (mut f, mut m) = (Vector3::zeros(), Vector3::zeros());
+        let mut o_next: Option<Vector3<f64>> = None;
+        for k in (0..n).rev() {
+            let l = &self.kin[k];
+            if let Some(o1) = o_next {
+                m += (o1 - l.o_W).cross(&f);
+            }
+            m += N[k] + (l.c_W - l.o_W).cross(&F[k]);
+            f += F[k];
+            tau[k] = l.a_W.dot(&m);
+            o_next = Some(l.o_W);
+        }
+        tau
+    }
+
+    /// The joint-space mass matrix at the present `q` (kg·m²), armature included
+    /// (composite-rigid-body algorithm: `M_ij = a_i · L_i` for i ≤ j, `L_i` the angular
+    /// momentum about joint i's origin of the links from j outward turning at unit rate
+    /// about joint j).
+    pub fn mass_matrix(&self) -> DMatrix<f64> {
+        let n = self.kin.len();
+        let mut M = DMatrix::zeros(n, n);
+        let (mut mc, mut cc, mut Ic) = (0.0, Vector3::zeros(), Matrix3::zeros());
+        for j in (0..n).rev() {
+            let l = &self.kin[j];
+            let m = mc + l.m;
+            let c = (cc * mc + l.c_W * l.m) / m;
+            Ic = Ic + shift(&(cc - c)) * mc + l.I_W + shift(&(l.c_W - c)) * l.m;
+            (mc, cc) = (m, c);
+            let p = l.a_W.cross(&(cc - l.o_W)) * mc;
+            let h = Ic * l.a_W;
+            for i in 0..=j {
+                let li = &self.kin[i];
+                let v = li.a_W.dot(&(h + (cc - li.o_W).cross(&p)));
+                M[(i, j)] = v;
+                M[(j, i)] = v;
+            }
+            M[(j, j)] += self.model.joints[j].armature_kgm2;
+        }
+        M
+    }
+
+    /// Kinetic plus gravitational potential energy (J, potential zero at the world
+    /// origin), armature included.
+    pub fn energy_j(&self) -> f64 {
+        let v = DVector::from_column_slice(&self.qdot);
+        let kinetic = 0.5 * v.dot(&(self.mass_matrix() * &v));
+        let potential: f64 = self.kin.iter().map(|l| -l.m * self.g_W.dot(&l.c_W)).sum();
+        kinetic + potential
+    }
+
+    /// Advance one step with a drive per joint, held over the step.
+    pub fn step_drives(&mut self, drives: &[JointDrive]) -> Result<(), ArmError> {
+        if drives.len() != self.q.len() {
+            return Err(ArmError::Arity {
+                expected: self.q.len(),
+                got: drives.len(),
+            });
+        }
+        self.step_with(1, &mut |_, _, _, out| out.copy_from_slice(drives))
+    }
+
+    /// Advance one step of `dt_s` in `substeps` equal sub-steps, the drives re-evaluated at
+    /// each: `law(t, q, q̇, out)` fills one drive per joint for the sub-step that ends `t`
+    /// (s) after the step's start, at the sub-step's starting state; it is called once more
+    /// for the predictor (`t` = the step) and must give the same drive for the same
+    /// arguments.
+    ///
+    /// The rigid-body terms (`M`, `b`) are computed at the step's ends only: a predictor
+    /// (one linearised trapezoidal step with those of the start) places the end, the
+    /// corrector pass interpolates them linearly between the start and the predicted end,
+    /// which keeps the step second-order accurate; each of its sub-steps is the linearised
+    /// trapezoidal rule of the module docs, with friction. The stiff drive law is thus resolved at `substeps / dt_s` while the chain
+    /// is solved at `1 / dt_s`.
+    pub fn step_with(&mut self, substeps: usize, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
+        let (q0, v0) = (self.q.clone(), self.qdot.clone());
+        let M0 = self.mass_matrix();
+        let b0 = self.bias();
+        // The predictor only places the step's end for M and b, which the drives' small
+        // vibration hardly moves: one sub-step, no friction.
+        self.sub_pass(1, &|_| (M0.clone(), b0.clone()), false, law)?;
+        self.update_kinematics();
+        let (dM, db) = (self.mass_matrix() - &M0, self.bias() - &b0);
+        self.q = q0;
+        self.qdot = v0;
+        self.sub_pass(substeps, &|a| (&M0 + &dM * a, &b0 + &db * a), true, law)?;
+        self.t_s += self.dt_s;
+        self.update_kinematics();
+        Ok(())
+    }
+
+    /// The bias forces `b(q, q̇)` at the present state (N·m).
+    fn bias(&self) -> DVector<f64> {
+        DVector::from_vec(self.inverse_dynamics(&self.qdot, &vec![0.0; self.q.len()]))
+    }
+
+    /// One pass of sub-steps from the present state (not updating the kinematics), the
+    /// rigid-body terms at the fraction `a` of the step from `terms(a)`.
+    fn sub_pass(
+        &mut self,
+        substeps: usize,
+        terms: &dyn Fn(f64) -> (DMatrix<f64>, DVector<f64>),
+        with_friction: bool,
+        law: &mut DriveLaw<'_>,
+    ) -> Result<(), ArmError> {
+        let n = self.q.len();
+        let m = substeps.max(1);
+        let hs = self.dt_s / m as f64;
+        let mut drives = vec![JointDrive::default(); n];
+        for i in 0..m {
+            let (M, b) = terms((i as f64 + 0.5) / m as f64);
+            law((i + 1) as f64 * hs, &self.q, &self.qdot, &mut drives);
+            if let Some(j) = drives.iter().position(|d| !d.is_finite()) {
+                return Err(self.non_finite(j));
+            }
+            let mut A = M;
+            let mut rhs = DVector::zeros(n);
+            for (j, (d, jt)) in drives.iter().zip(&self.model.joints).enumerate() {
+                let (q, v) = (self.q[j], self.qdot[j]);
+                let k = d.stiffness_nm_per_rad.max(0.0);
+                let c = d.damping_nms.max(0.0);
+                let f = k * (d.target_q_rad - q) + c * (d.target_qdot_radps - v)
+                    - jt.damping_nms * v
+                    + d.torque_nm
+                    - b[j];
+                A[(j, j)] += 0.5 * hs * (c + jt.damping_nms) + 0.25 * hs * hs * k;
+                rhs[j] = hs * f - 0.5 * hs * hs * k * v;
+            }
+            let chol = A.cholesky().ok_or_else(|| self.non_finite(0))?;
+            let mut dv = chol.solve(&rhs);
+            if with_friction {
+                self.friction(&chol.inverse(), hs, &mut dv);
+            }
+            for j in 0..n {
+                let v1 = self.qdot[j] + dv[j];
+                self.q[j] += 0.5 * hs * (self.qdot[j] + v1);
+                self.qdot[j] = v1;
+            }
+            if let Some(j) = (0..n).find(|&j| !(self.q[j].is_finite() && self.qdot[j].is_finite()))
+            {
+                return Err(self.non_finite(j));
+            }
+        }
+        Ok(())
+    }
+
+    /// The state went non-finite (or the mass matrix singular) at joint `i`.
+    fn non_finite(&self, i: usize) -> ArmError {
+        ArmError::NonFinite {
+            t_s: self.t_s,
+            joint: self
+                .model
+                .joints
+                .get(i)
+                .map(|j| j.name.clone())
+                .unwrap_or_default(),
+        }
+    }
+
+    /// Dry friction: impulses `λ_j ∈ [−h F_j, h F_j]` added to `dv = W (rhs + λ)`, each
+    /// chosen in turn to bring its joint's end speed `v_j + dv_j` to zero or as near as its
+    /// bound allows (projected Gauss–Seidel on `W = A⁻¹`).
+    fn friction(&self, W: &DMatrix<f64>, h: f64, dv: &mut DVector<f64>) {
+        let v = &self.qdot;
+        let bound: Vec<f64> = self
+            .model
+            .joints
+            .iter()
+            .map(|j| h * j.friction_nm.max(0.0))
+            .collect();
+        if bound.iter().all(|b| *b == 0.0) {
+            return;
+        }
+        let n = bound.len();
+        let mut lambda = vec![0.0; n];
+        for _ in 0..FRICTION_SWEEPS {
+            let mut moved = 0.0f64;
+            for j in (0..n).filter(|&j| bound[j] > 0.0 && W[(j, j)] > 0.0) {
+                let v_end = v[j] + dv[j];
+                let new = (lambda[j] - v_end / W[(j, j)]).clamp(-bound[j], bound[j]);
+                let delta = new - lambda[j];
+                if delta != 0.0 {
+                    for i in 0..n {
+                        dv[i] += W[(i, j)] * delta;
+                    }
+                    lambda[j] = new;
+                }
+                moved = moved.max(delta.abs() / bound[j]);
+            }
+            if moved < 1e-14 {
+                break;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::dynamics::ArmDynamics;
+    use crate::twin::{TwinSpec, arm_model};
+    use planner::Robot;
+    use sim_core::sensors::imu::{ImuSpec, STANDARD_GRAVITY_MPS2};
+
+    fn r17(q: &[f64], friction: f64) -> ReducedArm {
+        let r = Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF).unwrap();
+        let spec = TwinSpec::r17_defaults(&r, ImuSpec::adis16448());
+        let (model, _) = arm_model(&r, &Isometry3::identity(), &spec.steppers, friction).unwrap();
+        ReducedArm::new(
+            model,
+            q,
+            1e-3,
+            Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2),
+        )
+        .unwrap()
+    }
+
+    const Q: [f64; 6] = [0.4, -0.7, 1.1, 0.3, -0.5, 0.9];
+    const QD: [f64; 6] = [0.5, -0.3, 0.8, -1.2, 0.6, 2.0];
+
+    #[test]
+    fn newton_euler_less_its_bias_is_the_mass_matrix_times_the_acceleration() {
+        // ID(q, q̇, q̈) − ID(q, q̇, 0) = M(q) q̈ exactly (two algorithms, one identity);
+        // eps-scaled: a few ulps of the largest term.
+        let mut arm = r17(&Q, 0.0);
+        for j in &mut arm.model.joints {
+            j.armature_kgm2 = 0.0;
+        }
+        let M = arm.mass_matrix();
+        for k in 0..6 {
+            let mut qdd = [0.0; 6];
+            qdd[k] = 1.0;
+            let a = arm.inverse_dynamics(&QD, &qdd);
+            let b = arm.inverse_dynamics(&QD, &[0.0; 6]);
+            let scale = a.iter().chain(&b).fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..6 {
+                let err = (a[i] - b[i] - M[(i, k)]).abs();
+                assert!(err < 64.0 * f64::EPSILON * scale, "M[{i},{k}]: {err:e}");
+            }
+        }
+        // Symmetric positive definite.
+        assert!((M.clone() - M.transpose()).abs().max() < 16.0 * f64::EPSILON * M.abs().max());
+        assert!(M.cholesky().is_some());
+    }
+
+    #[test]
+    fn the_mass_matrix_is_the_kinetic_energy_of_the_links() {
+        // ½ q̇ᵀ M q̇ = Σ ½ m |v_c|² + ½ ωᵀ I ω over the links, the speeds from the link
+        // velocities (an independent path: velocity_WL's recursion).
+        let mut arm = r17(&Q, 0.0);
+        for j in &mut arm.model.joints {
+            j.armature_kgm2 = 0.0;
+        }
+        arm.set_qdot(&QD).unwrap();
+        let v = DVector::from_column_slice(&QD);
+        let from_m = 0.5 * v.dot(&(arm.mass_matrix() * &v));
+        let mut direct = 0.0;
+        for (k, l) in arm.kin.iter().enumerate() {
+            let (v_o, w) = arm.velocity_WL(k + 1).unwrap();
+            let v_c = v_o + w.cross(&(l.c_W - l.o_W));
+            direct += 0.5 * l.m * v_c.norm_squared() + 0.5 * w.dot(&(l.I_W * w));
+        }
+        assert!(
+            (from_m - direct).abs() < 64.0 * f64::EPSILON * direct,
+            "{from_m} {direct}"
+        );
+    }
+
+    #[test]
+    fn the_passive_arm_keeps_its_energy_to_second_order_in_the_step() {
+        // No damping, friction or armature: the energy drift of a 0.5 s swing falls 4x
+        // per halved step (second order) and is small.
+        let drift = |dt: f64| {
+            let mut arm = r17(&Q, 0.0);
+            for j in &mut arm.model.joints {
+                j.armature_kgm2 = 0.0;
+                j.damping_nms = 0.0;
+            }
+            arm.dt_s = dt;
+            arm.set_qdot(&QD).unwrap();
+            let e0 = arm.energy_j();
+            let steps = (0.5 / dt).round() as usize;
+            let mut worst = 0.0f64;
+            for _ in 0..steps {
+                arm.step(&[0.0; 6]).unwrap();
+                worst = worst.max((arm.energy_j() - e0).abs());
+            }
+            worst
+        };
+        let (coarse, fine) = (drift(1e-3), drift(5e-4));
+        let ratio = coarse / fine;
+        eprintln!("energy drift {coarse:e} J at 1 ms, {fine:e} J at 0.5 ms");
+        assert!(
+            (3.2..4.8).contains(&ratio),
+            "{coarse:e} J / {fine:e} J = {ratio}"
+        );
+    }
+
+    #[test]
+    fn a_stiff_drive_rings_without_numerical_damping() {
+        // One joint on a spring k: the trapezoidal rule keeps the oscillator's energy
+        // (amplification modulus 1) where backward Euler would lose a fraction 1 − 1/(1 +
+        // (ωh)²) per step. The R17's elbow on k = 3e4 N·m/rad, other joints locked stiff.
+        let mut arm = r17(&Q0, 0.0);
+        for j in &mut arm.model.joints {
+            j.damping_nms = 0.0;
+        }
+        arm.g_W = Vector3::zeros();
+        let k = 3e4;
+        const Q0: [f64; 6] = [0.0, 0.3, 0.6, 0.0, 0.4, 0.0];
+        let hold: Vec<JointDrive> = Q0
+            .iter()
+            .map(|q| JointDrive {
+                stiffness_nm_per_rad: k,
+                target_q_rad: *q,
+                ..JointDrive::default()
+            })
+            .collect();
+        arm.q[2] += 1e-3;
+        arm.update_kinematics();
+        let spring = |arm: &ReducedArm| {
+            let v = DVector::from_column_slice(&arm.qdot);
+            0.5 * v.dot(&(arm.mass_matrix() * &v))
+                + arm
+                    .q
+                    .iter()
+                    .zip(Q0)
+                    .map(|(q, t)| 0.5 * k * (q - t).powi(2))
+                    .sum::<f64>()
+        };
+        let e0 = spring(&arm);
+        let mut lo = f64::INFINITY;
+        for _ in 0..2000 {
+            arm.step_drives(&hold).unwrap();
+            lo = lo.min(spring(&arm) / e0);
+        }
+        // Over 2 s of ringing at tens of Hz (hundreds of periods): the energy stays
+        // within 1 % (the nonlinear chain's O(h²) error), where backward Euler at ωh ≈ 0.3
+        // would have lost all but e^-180 of it.
+        eprintln!("energy kept: at least {lo} of its start");
+        assert!(lo > 0.99, "energy fell to {lo} of its start");
+    }
+}
