@@ -12,7 +12,7 @@
 //!   rotor inertia reflected through its gear) on the diagonal;
 //! - the drives `k (q_t − q) + d (q̇_t − q̇) + τ` ([`JointDrive`]) and the joint damping
 //!   β taken implicitly by the linearised trapezoidal rule, with `K = diag k`,
-//!   `D = diag (d + β)`, `f₀` the net generalised force at the step's start:
+//!   `D = diag (d + β)`, `f₀` the net generalised force at a (sub-)step's start:
 //!
 //!   ```text
 //!   (M + h/2 D + h²/4 K) Δv = h f₀ − h²/2 K v₀ + λ,   v₁ = v₀ + Δv,   q₁ = q₀ + h (v₀ + v₁)/2
@@ -22,6 +22,12 @@
 //!   (its amplification factor has modulus 1 at every `ω h`), a frequency error of
 //!   `(ω h)²/12`, second-order accurate. A drive's 40–90 Hz mode rings as long as its
 //!   physical damping lets it, where a backward-Euler step damps it;
+//! - `M` and `b` once per physics step, at its ends: a predictor step with those of the
+//!   start places the end, then the step is flown again in sub-steps with `M` and `b`
+//!   interpolated linearly between the start and the predicted end (second order overall,
+//!   [`ReducedArm::step_with`]); the drive law (the stepper's sine law, the controller's
+//!   step count) is evaluated at every sub-step (`[twin] drive_hz`), so the stiff drive is
+//!   resolved at the sub-step while the chain is solved at the physics step;
 //! - dry (Coulomb) friction as step impulses `λ_j ∈ [−h F_j, h F_j]`, found by projected
 //!   Gauss–Seidel on `A⁻¹` (the chain's coupling included), so that a joint whose friction
 //!   can hold it ends the step at rest.
@@ -299,8 +305,8 @@ impl ReducedArm {
     /// (one linearised trapezoidal step with those of the start) places the end, the
     /// corrector pass interpolates them linearly between the start and the predicted end,
     /// which keeps the step second-order accurate; each of its sub-steps is the linearised
-    /// trapezoidal rule of the module docs, with friction. The stiff drive law is thus resolved at `substeps / dt_s` while the chain
-    /// is solved at `1 / dt_s`.
+    /// trapezoidal rule of the module docs, with friction. The stiff drive law is thus
+    /// resolved at `substeps / dt_s` while the chain is solved at `1 / dt_s`.
     pub fn step_with(&mut self, substeps: usize, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
         let (q0, v0) = (self.q.clone(), self.qdot.clone());
         let M0 = self.mass_matrix();
