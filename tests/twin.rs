@@ -1,13 +1,13 @@
-//! Pins the physics twin end to end: `twin run scenes/suitcase.toml` runs the R17 in rapier
+//! Pins the physics twin end to end: `twin run scenes/suitcase.toml` flies the R17's twin
 //! (the default rig when the scene has a [robot]), still resolves every object with the
 //! default sensor noise, reports a non-zero pose error and the tracking error, and gives
 //! bit-identical outputs with 1 and 2 rayon threads; the pose error is the encoders'
-//! quantisation and the tracking error the drives' lag and steps (theory within 20 %); the sensors sample on their own
-//! clocks whatever the physics rate, and the pose error hardly depends on that rate;
-//! `twin bench twin` splits its time into the arm and the replay over its recording and
-//! tabulates the figures against the physics rate; with the reduced solver they converge
-//! (second order in the step); a payload beyond pull-out loses steps and the watchdog stops
-//! the scan.
+//! quantisation and the tracking error the drives' lag and steps (theory within 20 %); the
+//! sensors sample on their own clocks whatever the physics rate, and the pose error hardly
+//! depends on that rate; `twin bench twin` splits its time into the arm and the replay over
+//! its recording and tabulates the figures against the physics rate; with the reduced
+//! solver they converge (second order in the step); `twin bench arm` times the step alone;
+//! a payload beyond pull-out loses steps and the watchdog stops the scan.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -144,7 +144,7 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
     assert!(b["pulses"].as_u64().unwrap() > 0);
     assert_eq!(f("physics_hz"), 1000.0);
-    assert_eq!(b["solver"], "rapier");
+    assert_eq!(b["solver"], "rapier", "the default solver");
     // The convergence table: ascending rates, the finest the reference of the path change.
     let c = &b["convergence"];
     assert_eq!(c["reference_hz"].as_f64(), Some(1000.0));
@@ -181,6 +181,31 @@ fn bench_twin_splits_the_arm_from_the_replay() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--convergence-hz: 0"));
+}
+
+/// `twin bench arm --json` times the arm's step alone for either solver and reports each
+/// round (no speed is pinned: figures live in BENCHMARKS.md).
+#[test]
+fn bench_arm_times_each_solver() {
+    for solver in ["rapier", "reduced"] {
+        let out = twin()
+            .args([
+                "bench", "arm", "--solver", solver, "--steps", "200", "--json",
+            ])
+            .output()
+            .unwrap();
+        ok(&out);
+        let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(b["solver"], solver);
+        assert_eq!(b["steps"], 200);
+        let rounds: Vec<f64> = serde_json::from_value(b["rounds_us"].clone()).unwrap();
+        assert_eq!(rounds.len(), 5);
+        let median = b["us_per_step"].as_f64().unwrap();
+        assert!(
+            median > 0.0 && rounds.iter().filter(|r| **r <= median).count() == 3,
+            "{b}"
+        );
+    }
 }
 
 /// The reduced solver (`--solver reduced`) with its drives at 8 kHz whatever the physics

@@ -312,6 +312,85 @@ pub fn twin_convergence(
     })
 }
 
+/// Result of the arm-step benchmark.
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmBench {
+    /// The solver.
+    pub solver: sim_core::ArmSolver,
+    /// Steps timed.
+    pub steps: usize,
+    /// Wall time per step (µs), the median of 5 rounds.
+    pub us_per_step: f64,
+    /// Each round's time per step (µs).
+    pub rounds_us: Vec<f64>,
+    /// Physics rate (Hz).
+    pub physics_hz: f64,
+}
+
+/// Time the R17's physics step alone (`robots/r17/r17.urdf`, the twin's drive-train
+/// inertias, damping and friction), as MuJoCo would be timed: every joint held by a
+/// position servo (a spring of 2000 N·m/rad and a damper of 20 N·m·s/rad toward a target,
+/// the waist's swinging slowly), no contacts, at 1 kHz; no stepper law, sensors or
+/// recording. 5 rounds of `steps` steps.
+pub fn arm(
+    solver: sim_core::ArmSolver,
+    steps: usize,
+) -> Result<ArmBench, sim_physics::arm::ArmError> {
+    use sim_physics::arm::{ArmError, JointDrive};
+    let robot = planner::Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF).map_err(|e| {
+        ArmError::BadLink {
+            link: "r17".into(),
+            reason: e.to_string(),
+        }
+    })?;
+    let spec =
+        sim_physics::TwinSpec::r17_defaults(&robot, sim_core::sensors::imu::ImuSpec::adis16448());
+    let (model, _) = sim_physics::arm_model(
+        &robot,
+        &nalgebra::Isometry3::identity(),
+        &spec.steppers,
+        spec.joint_friction_fraction,
+    )
+    .map_err(|e| ArmError::BadLink {
+        link: "r17".into(),
+        reason: e.to_string(),
+    })?;
+    let q0 = [0.0, 0.3, 0.6, 0.0, 0.4, 0.0];
+    let physics_hz = 1000.0;
+    let gravity = nalgebra::Vector3::new(0.0, 0.0, -sim_core::sensors::imu::STANDARD_GRAVITY_MPS2);
+    let mut arm =
+        sim_physics::dynamics::build_arm(solver, model, &q0, 1.0 / physics_hz, gravity, 0.0)?;
+    let mut drives: Vec<JointDrive> = q0
+        .iter()
+        .map(|q| JointDrive {
+            stiffness_nm_per_rad: 2000.0,
+            target_q_rad: *q,
+            damping_nms: 20.0,
+            ..JointDrive::default()
+        })
+        .collect();
+    let mut rounds_us = Vec::new();
+    let mut k = 0usize;
+    for _ in 0..5 {
+        let t = Instant::now();
+        for _ in 0..steps {
+            drives[0].target_q_rad = 0.3 * (k as f64 * 1e-3).sin();
+            arm.step_drives(&drives)?;
+            k += 1;
+        }
+        rounds_us.push(t.elapsed().as_secs_f64() / steps.max(1) as f64 * 1e6);
+    }
+    let mut sorted = rounds_us.clone();
+    sorted.sort_by(f64::total_cmp);
+    Ok(ArmBench {
+        solver,
+        steps,
+        us_per_step: sorted[2],
+        rounds_us,
+        physics_hz,
+    })
+}
+
 /// Result of the range-migration benchmark.
 #[derive(Debug, Clone, Serialize)]
 pub struct RmaBench {

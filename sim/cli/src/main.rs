@@ -445,6 +445,19 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The R17's physics step alone, as MuJoCo is timed (position servos, no contacts,
+    /// 1 kHz): µs a step, median of 5 rounds.
+    Arm {
+        /// The multibody solver.
+        #[arg(long, value_enum, default_value_t = Solver::Rapier)]
+        solver: Solver,
+        /// Steps per round.
+        #[arg(long, default_value_t = 100_000)]
+        steps: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Cost of the visual log: a run of the scene, then its files and its `run.rrd`, timed.
     Visual {
         /// Scene file (TOML).
@@ -982,6 +995,29 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 if let Some(c) = &b.convergence {
                     print_convergence(c)?;
                 }
+            }
+            Ok(())
+        }
+        Command::Bench {
+            what:
+                BenchCommand::Arm {
+                    solver,
+                    steps,
+                    json,
+                },
+        } => {
+            let b = bench::arm(solver.into(), steps)?;
+            if json {
+                outln!("{}", sim_core::pretty(&b));
+            } else {
+                outln!(
+                    "arm step ({} solver, R17, position servos, {} Hz): {:.2} µs a step (median of 5 rounds of {} steps: {:.2?})",
+                    b.solver.name(),
+                    b.physics_hz,
+                    b.us_per_step,
+                    b.steps,
+                    b.rounds_us
+                );
             }
             Ok(())
         }

@@ -28,9 +28,9 @@
 //!   [`ReducedArm::step_with`]); the drive law (the stepper's sine law, the controller's
 //!   step count) is evaluated at every sub-step (`[twin] drive_hz`), so the stiff drive is
 //!   resolved at the sub-step while the chain is solved at the physics step;
-//! - dry (Coulomb) friction as step impulses `λ_j ∈ [−h F_j, h F_j]`, found by projected
-//!   Gauss–Seidel on `A⁻¹` (the chain's coupling included), so that a joint whose friction
-//!   can hold it ends the step at rest.
+//! - dry (Coulomb) friction as step impulses `λ_j ∈ [−h F_j, h F_j]`, solved exactly on
+//!   `A⁻¹` (the chain's coupling included) by an active set, so that a joint whose
+//!   friction can hold it ends the step at rest.
 //!
 //! Frames as in [`crate::arm`]: `X_PC(q) = X_PJ · Rot(a_J, q)`; the link frame's origin is
 //! its joint's origin `o`.
@@ -38,9 +38,9 @@
 use crate::arm::{ArmError, ArmModel, JointDrive};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
-/// Gauss–Seidel sweeps of the friction impulses at most (they converge in a few for the
-/// R17's six joints; the loop stops when no impulse moves by more than 1e-14 of its bound).
-const FRICTION_SWEEPS: usize = 50;
+/// Rounds of the friction active set at most (each moves one joint to or from its bound;
+/// a few suffice for six joints).
+const FRICTION_ROUNDS: usize = 64;
 
 /// A drive law: `law(t, q, q̇, out)` fills one drive per joint for the (sub-)step that ends
 /// `t` (s) after the step's start, from that (sub-)step's starting state (rad, rad/s).
@@ -77,6 +77,8 @@ pub struct ReducedArm {
     kin: Vec<LinkKin>,
     /// Sub-steps of the drive law per step ([`ArmDynamics::step_law`](crate::dynamics::ArmDynamics::step_law)).
     substeps: usize,
+    /// The friction active set of the last sub-step (see `friction`).
+    friction_set: Vec<Option<f64>>,
 }
 
 /// `|d|² 1 − d dᵀ`: the parallel-axis shift of a unit mass by `d` (m²).
@@ -104,6 +106,7 @@ impl ReducedArm {
             qdot: vec![0.0; n],
             kin: Vec::with_capacity(n),
             substeps: 1,
+            friction_set: Vec::new(),
         };
         arm.update_kinematics();
         Ok(arm)
@@ -392,11 +395,13 @@ impl ReducedArm {
         }
     }
 
-    /// Dry friction: impulses `λ_j ∈ [−h F_j, h F_j]` added to `dv = W (rhs + λ)`, each
-    /// chosen in turn to bring its joint's end speed `v_j + dv_j` to zero or as near as its
-    /// bound allows (projected Gauss–Seidel on `W = A⁻¹`).
-    fn friction(&self, W: &DMatrix<f64>, h: f64, dv: &mut DVector<f64>) {
-        let v = &self.qdot;
+    /// Dry friction: impulses `λ_j ∈ [−h F_j, h F_j]` added to `dv = W (rhs + λ)`
+    /// (`W = A⁻¹`) so that each joint either ends the step at rest (`u_j + (W λ)_j = 0`, `u`
+    /// the end speeds without friction, its impulse inside the bound) or slides with its
+    /// impulse at the bound against its end speed. That is the optimum of the box-bounded
+    /// quadratic `½ λᵀ W λ + uᵀ λ`, unique as `W` is positive definite; found exactly by an
+    /// active set (the joints at a bound), one joint moved in or out per round.
+    fn friction(&mut self, W: &DMatrix<f64>, h: f64, dv: &mut DVector<f64>) {
         let bound: Vec<f64> = self
             .model
             .joints
@@ -407,25 +412,70 @@ impl ReducedArm {
             return;
         }
         let n = bound.len();
+        let u: Vec<f64> = (0..n).map(|j| self.qdot[j] + dv[j]).collect();
+        // Per joint: Some(±1) at the bound ±b_j, None held (solved); frictionless joints
+        // sit at a zero bound. The search starts from the last sub-step's set (joints keep
+        // sticking or sliding from one sub-step to the next), which changes only how fast
+        // it ends, not where: the optimum is unique.
+        let mut at: Vec<Option<f64>> = bound
+            .iter()
+            .zip(self.friction_set.iter().chain(std::iter::repeat(&None)))
+            .map(|(b, last)| if *b == 0.0 { Some(1.0) } else { *last })
+            .collect();
         let mut lambda = vec![0.0; n];
-        for _ in 0..FRICTION_SWEEPS {
-            let mut moved = 0.0f64;
-            for j in (0..n).filter(|&j| bound[j] > 0.0 && W[(j, j)] > 0.0) {
-                let v_end = v[j] + dv[j];
-                let new = (lambda[j] - v_end / W[(j, j)]).clamp(-bound[j], bound[j]);
-                let delta = new - lambda[j];
-                if delta != 0.0 {
-                    for i in 0..n {
-                        dv[i] += W[(i, j)] * delta;
-                    }
-                    lambda[j] = new;
+        // Round-off margins: an end speed or an impulse this close to its limit is at it.
+        let speed_tol = 1e-12 * u.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+        let impulse_tol = 1e-12 * bound.iter().fold(0.0f64, |m, b| m.max(*b));
+        for _ in 0..FRICTION_ROUNDS {
+            let held: Vec<usize> = (0..n).filter(|&j| at[j].is_none()).collect();
+            for j in 0..n {
+                if let Some(s) = at[j] {
+                    lambda[j] = s * bound[j];
                 }
-                moved = moved.max(delta.abs() / bound[j]);
             }
-            if moved < 1e-14 {
+            // The held joints' impulses: W_SS λ_S = −(u_S + W_SN λ_N).
+            let ws = DMatrix::from_fn(held.len(), held.len(), |a, b| W[(held[a], held[b])]);
+            let rhs = DVector::from_fn(held.len(), |a, _| {
+                let i = held[a];
+                -(u[i]
+                    + (0..n)
+                        .filter(|j| at[*j].is_some())
+                        .map(|j| W[(i, j)] * lambda[j])
+                        .sum::<f64>())
+            });
+            let Some(chol) = ws.cholesky() else {
                 break;
+            };
+            let x = chol.solve(&rhs);
+            for (a, &j) in held.iter().enumerate() {
+                lambda[j] = x[a];
+            }
+            // A held joint that needs more than its bound slides: the worst first.
+            let over = held
+                .iter()
+                .map(|&j| (j, lambda[j].abs() - bound[j]))
+                .filter(|(_, e)| *e > impulse_tol)
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((j, _)) = over {
+                at[j] = Some(lambda[j].signum());
+                continue;
+            }
+            // A sliding joint whose bound impulse would reverse it is held instead.
+            let end = |i: usize| u[i] + (0..n).map(|j| W[(i, j)] * lambda[j]).sum::<f64>();
+            let reversed = (0..n)
+                .filter(|&j| bound[j] > 0.0)
+                .filter_map(|j| at[j].map(|s| (j, s * end(j))))
+                .filter(|(_, e)| *e > speed_tol)
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            match reversed {
+                Some((j, _)) => at[j] = None,
+                None => break,
             }
         }
+        for i in 0..n {
+            dv[i] += (0..n).map(|j| W[(i, j)] * lambda[j]).sum::<f64>();
+        }
+        self.friction_set = at;
     }
 }
 
@@ -575,5 +625,44 @@ mod tests {
         // would have lost all but e^-180 of it.
         eprintln!("energy kept: at least {lo} of its start");
         assert!(lo > 0.99, "energy fell to {lo} of its start");
+    }
+
+    /// One joint about the vertical (gravity exerts no torque on it), inertia I, dry
+    /// friction F, a constant torque τ: below F it stays at rest exactly; above, it
+    /// accelerates at (τ − F)/I, which the trapezoidal step integrates exactly (constant
+    /// acceleration), so the speed after t is (τ − F) t / I to rounding.
+    #[test]
+    fn dry_friction_holds_below_its_bound_and_slides_above_it() {
+        use crate::arm::{ArmJoint, LinkInertia};
+        let (inertia, friction) = (0.2, 1.5);
+        let model = ArmModel {
+            X_WB: Isometry3::identity(),
+            joints: vec![ArmJoint {
+                name: "turntable".into(),
+                X_PJ: Isometry3::identity(),
+                axis_J: Vector3::z_axis(),
+                armature_kgm2: 0.0,
+                damping_nms: 0.0,
+                friction_nm: friction,
+                child: LinkInertia {
+                    name: "disc".into(),
+                    mass_kg: 1.0,
+                    com_L: Vector3::zeros(),
+                    inertia_L: Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, inertia)),
+                },
+            }],
+        };
+        let g = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
+        for (tau, want) in [(1.0, 0.0), (-1.4, 0.0), (2.5, (2.5 - friction) / inertia)] {
+            let mut arm = ReducedArm::new(model.clone(), &[0.0], 1e-3, g).unwrap();
+            for _ in 0..500 {
+                arm.step(&[tau]).unwrap();
+            }
+            let v = arm.qdot()[0];
+            assert!(
+                (v - want * 0.5).abs() <= 1e-12 * want.abs().max(1.0),
+                "τ {tau}: {v}"
+            );
+        }
     }
 }
