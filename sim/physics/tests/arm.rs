@@ -44,6 +44,23 @@ fn pendulum(l: f64) -> ArmModel {
     }
 }
 
+/// The mean period (s) of a free swing of joint 0 over `duration_s` (s) of 1 ms steps,
+/// from its downward zero crossings (each interpolated linearly within its step).
+fn swing_period(sim: &mut dyn ArmDynamics, duration_s: f64) -> f64 {
+    let mut crossings = Vec::new();
+    let mut prev = sim.q()[0];
+    while sim.time_s() < duration_s {
+        sim.step(&[0.0]).unwrap();
+        let q = sim.q()[0];
+        if prev > 0.0 && q <= 0.0 {
+            crossings.push(sim.time_s() - 1e-3 * q / (q - prev));
+        }
+        prev = q;
+    }
+    assert!(crossings.len() >= 6, "{crossings:?}");
+    (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+}
+
 #[test]
 fn pendulum_period_matches_theory() {
     for solver in SOLVERS {
@@ -57,19 +74,7 @@ fn pendulum_period_with(solver: ArmSolver) {
     let mut sim = arm(solver, pendulum(l), theta0, g);
     // Period of a simple pendulum with the finite-amplitude correction (1 + θ0²/16).
     let want = std::f64::consts::TAU * (l / g).sqrt() * (1.0 + theta0 * theta0 / 16.0);
-    let mut crossings = Vec::new();
-    let mut prev = sim.q()[0];
-    while sim.time_s() < 10.0 * want {
-        sim.step(&[0.0]).unwrap();
-        let q = sim.q()[0];
-        if prev > 0.0 && q <= 0.0 {
-            // Linear interpolation of the downward zero crossing.
-            crossings.push(sim.time_s() - 1e-3 * q / (q - prev));
-        }
-        prev = q;
-    }
-    assert!(crossings.len() >= 8, "{crossings:?}");
-    let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    let period = swing_period(sim.as_mut(), 10.0 * want);
     eprintln!("{solver:?}: period {period} s, theory {want} s");
     assert!(
         (period / want - 1.0).abs() < 0.01,
@@ -182,17 +187,7 @@ fn a_one_link_urdf_pendulum_swings_with_the_textbook_period() {
     let want = std::f64::consts::TAU * (l / g).sqrt() * (1.0 + theta0 * theta0 / 16.0);
     for solver in SOLVERS {
         let mut sim = arm(solver, model.clone(), theta0, g);
-        let mut crossings = Vec::new();
-        let mut prev = sim.q()[0];
-        while sim.time_s() < 8.0 * want {
-            sim.step(&[0.0]).unwrap();
-            let q = sim.q()[0];
-            if prev > 0.0 && q <= 0.0 {
-                crossings.push(sim.time_s() - 1e-3 * q / (q - prev));
-            }
-            prev = q;
-        }
-        let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let period = swing_period(sim.as_mut(), 8.0 * want);
         assert!(
             (period / want - 1.0).abs() < 0.01,
             "{solver:?}: period {period} s vs {want} s"
