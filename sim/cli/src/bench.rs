@@ -178,7 +178,7 @@ pub fn twin(
     let spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
     let (physics_hz, solver) = (spec.physics_hz, spec.solver);
     let simulated_s = plan.observation_time_s + spec.settle_s;
-    let (mut rig, arm_s) = timed_twin_rig(ideal, robot, spec, scene.seed(), &plan)?;
+    let (mut rig, arm_s) = timed_twin_rig(ideal, robot.clone(), spec, scene.seed(), &plan)?;
     let t_replay = Instant::now();
     let acq = sim_core::acquire(&mut rig, &plan, &|_, _| {})?;
     let replay_s = t_replay.elapsed().as_secs_f64();
@@ -197,7 +197,7 @@ pub fn twin(
         convergence: if convergence_hz.is_empty() {
             None
         } else {
-            Some(twin_convergence(scene, convergence_hz)?)
+            Some(twin_convergence(scene, &plan, &robot, convergence_hz)?)
         },
     })
 }
@@ -234,51 +234,41 @@ pub struct TwinConvergence {
 
 /// RMS over consecutive recorded pulses of the change of (truth − plan) per axis (m).
 fn pulse_jitter(acq: &sim_core::Acquisition, plan: &planner::Plan) -> [f64; 3] {
-    let Some(truth) = &acq.truth else {
-        return [f64::NAN; 3];
-    };
     // An acquisition's pulses are the plan's first ones, in order.
-    let d: Vec<Vec3> = truth
+    let d: Vec<Vec3> = acq
+        .truth
         .iter()
+        .flatten()
         .zip(&plan.pulse_list)
         .map(|(t, p)| t.p_WMid() - p.p_WH)
         .collect();
-    let (mut sum, mut n) = ([0.0; 3], 0usize);
-    for w in d.windows(2) {
-        let e = w[1] - w[0];
-        for k in 0..3 {
-            sum[k] += e[k] * e[k];
-        }
-        n += 1;
-    }
-    sum.map(|s| (s / n.max(1) as f64).sqrt())
+    let steps: Vec<Vec3> = d.windows(2).map(|w| w[1] - w[0]).collect();
+    sim_core::ErrorStats::of(&steps).map_or([f64::NAN; 3], |e| e.rms_m)
 }
 
-/// Fly `scene`'s scan through the twin at each of `rates_hz` (the same seed: only the
-/// physics rate differs) and tabulate jitter, pose and tracking error, and the path's
-/// change against the finest rate.
+/// Fly `plan` of `scene` (its arm `robot`) through the twin at each of `rates_hz` (the same
+/// seed: only the physics rate differs) and tabulate jitter, pose and tracking error, and
+/// the path's change against the finest rate.
 pub fn twin_convergence(
     scene: &sim_core::Scene,
+    plan: &planner::Plan,
+    robot: &sim_core::RobotPlan,
     rates_hz: &[f64],
 ) -> Result<TwinConvergence, sim_core::RunError> {
-    use sim_core::RunError;
-    let (plan, robot) = sim_core::plan_scene_with_robot(scene)?;
-    let Some(robot) = robot else {
-        return Err(RunError::Scene(
-            scene.error("robot", "the twin benchmark needs a [robot] section"),
-        ));
-    };
     let mut rates = rates_hz.to_vec();
     rates.sort_by(f64::total_cmp);
     let mut rows = Vec::new();
     let mut paths: Vec<Vec<Vec3>> = Vec::new();
+    let spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
     for &hz in &rates {
-        let mut spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
-        spec.physics_hz = hz;
-        let radar = sim_core::IdealRig::for_scene(scene, &plan, scene.seed())?;
-        let (mut rig, arm_s) = timed_twin_rig(radar, robot.clone(), spec, scene.seed(), &plan)?;
-        let acq = sim_core::acquire(&mut rig, &plan, &|_, _| {})?;
-        let pose = sim_core::pose_report(&acq, &plan);
+        let spec = sim_physics::TwinSpec {
+            physics_hz: hz,
+            ..spec.clone()
+        };
+        let radar = sim_core::IdealRig::for_scene(scene, plan, scene.seed())?;
+        let (mut rig, arm_s) = timed_twin_rig(radar, robot.clone(), spec, scene.seed(), plan)?;
+        let acq = sim_core::acquire(&mut rig, plan, &|_, _| {})?;
+        let pose = sim_core::pose_report(&acq, plan);
         paths.push(
             acq.truth
                 .iter()
@@ -289,7 +279,7 @@ pub fn twin_convergence(
         let rms = |e: Option<sim_core::ErrorStats>| e.map_or(f64::NAN, |e| e.rms_3d_m);
         rows.push(RateRow {
             physics_hz: hz,
-            jitter_rms_m: pulse_jitter(&acq, &plan),
+            jitter_rms_m: pulse_jitter(&acq, plan),
             pose_error_rms_m: rms(pose.pose_error),
             tracking_error_rms_m: rms(pose.tracking_error),
             path_change_rms_m: f64::NAN,
@@ -298,12 +288,8 @@ pub fn twin_convergence(
     }
     if let Some(reference) = paths.last() {
         for (row, path) in rows.iter_mut().zip(&paths) {
-            let d: Vec<f64> = path
-                .iter()
-                .zip(reference)
-                .map(|(a, b)| (a - b).norm_squared())
-                .collect();
-            row.path_change_rms_m = (d.iter().sum::<f64>() / d.len().max(1) as f64).sqrt();
+            let d: Vec<Vec3> = path.iter().zip(reference).map(|(a, b)| a - b).collect();
+            row.path_change_rms_m = sim_core::ErrorStats::of(&d).map_or(f64::NAN, |e| e.rms_3d_m);
         }
     }
     Ok(TwinConvergence {
@@ -332,17 +318,9 @@ pub struct ArmBench {
 /// position servo (a spring of 2000 N·m/rad and a damper of 20 N·m·s/rad toward a target,
 /// the waist's swinging slowly), no contacts, at 1 kHz; no stepper law, sensors or
 /// recording. 5 rounds of `steps` steps.
-pub fn arm(
-    solver: sim_core::ArmSolver,
-    steps: usize,
-) -> Result<ArmBench, sim_physics::arm::ArmError> {
-    use sim_physics::arm::{ArmError, JointDrive};
-    let robot = planner::Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF).map_err(|e| {
-        ArmError::BadLink {
-            link: "r17".into(),
-            reason: e.to_string(),
-        }
-    })?;
+pub fn arm(solver: sim_core::ArmSolver, steps: usize) -> anyhow::Result<ArmBench> {
+    use sim_physics::arm::JointDrive;
+    let robot = planner::Robot::from_urdf_str(sim_core::BUILTIN_R17_URDF)?;
     let spec =
         sim_physics::TwinSpec::r17_defaults(&robot, sim_core::sensors::imu::ImuSpec::adis16448());
     let (model, _) = sim_physics::arm_model(
@@ -350,11 +328,7 @@ pub fn arm(
         &nalgebra::Isometry3::identity(),
         &spec.steppers,
         spec.joint_friction_fraction,
-    )
-    .map_err(|e| ArmError::BadLink {
-        link: "r17".into(),
-        reason: e.to_string(),
-    })?;
+    )?;
     let q0 = [0.0, 0.3, 0.6, 0.0, 0.4, 0.0];
     let physics_hz = 1000.0;
     let gravity = nalgebra::Vector3::new(0.0, 0.0, -sim_core::sensors::imu::STANDARD_GRAVITY_MPS2);

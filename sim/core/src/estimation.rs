@@ -268,7 +268,11 @@ impl ArmKinematics<'_> {
         counts: &[Option<i64>],
     ) -> Result<(nalgebra::Isometry3<f64>, Matrix3<f64>), TrackError> {
         let kin = |reason: String| TrackError::Kinematics { t_s, reason };
-        let q = self.angles(counts);
+        let q: Vec<f64> = counts
+            .iter()
+            .enumerate()
+            .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
+            .collect();
         let X = self.robot.fk(&q).map_err(|e| kin(e.to_string()))?;
         let X_BI = X
             .get(self.imu_link)
@@ -290,34 +294,6 @@ impl ArmKinematics<'_> {
         let R_WB = self.X_WB.rotation.to_rotation_matrix().into_inner();
         let R_B = Matrix3::from_iterator(R_B.iter().copied());
         Ok((self.X_WB * X_BI, R_WB * R_B * R_WB.transpose()))
-    }
-
-    fn angles(&self, counts: &[Option<i64>]) -> Vec<f64> {
-        counts
-            .iter()
-            .enumerate()
-            .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
-            .collect()
-    }
-
-    /// The IMU point's pose X_WI for encoder `counts` read at `t_s` (forward kinematics).
-    pub fn X_WI_of(
-        &self,
-        t_s: f64,
-        counts: &[Option<i64>],
-    ) -> Result<nalgebra::Isometry3<f64>, TrackError> {
-        let q = self.angles(counts);
-        let fk = self.robot.fk(&q).map_err(|e| TrackError::Kinematics {
-            t_s,
-            reason: e.to_string(),
-        })?;
-        let X_BI = fk
-            .get(self.imu_link)
-            .ok_or_else(|| TrackError::Kinematics {
-                t_s,
-                reason: format!("no link {}", self.imu_link),
-            })?;
-        Ok(self.X_WB * X_BI)
     }
 }
 

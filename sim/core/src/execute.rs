@@ -256,7 +256,9 @@ pub struct ErrorStats {
 }
 
 impl ErrorStats {
-    fn of(errs: &[Vec3]) -> Option<Self> {
+    /// RMS per axis, largest magnitude per axis and 3-D RMS of `errs` (m); `None` when
+    /// empty.
+    pub fn of(errs: &[Vec3]) -> Option<Self> {
         if errs.is_empty() {
             return None;
         }

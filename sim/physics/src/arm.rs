@@ -182,6 +182,10 @@ impl JointDrive {
     }
 }
 
+/// A drive law: `law(t, q, q̇, out)` fills one drive per joint for the (sub-)step that ends
+/// `t` (s) after the step's start, from that (sub-)step's starting state (rad, rad/s).
+pub type DriveLaw<'a> = dyn FnMut(f64, &[f64], &[f64], &mut [JointDrive]) + 'a;
+
 /// The arm in simulation.
 pub struct ArmSim {
     world: PhysicsWorld,
@@ -391,6 +395,14 @@ impl ArmSim {
         }
         self.read_state();
         Ok(())
+    }
+
+    /// Advance one step, the drives from `law`, asked once for the whole step (rapier
+    /// solves its joint motors once per step).
+    pub fn step_law(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
+        let mut drives = vec![JointDrive::default(); self.len()];
+        law(self.dt_s(), self.q(), self.qdot(), &mut drives);
+        self.step_drives(&drives)
     }
 
     /// Advance one step with a drive per joint.

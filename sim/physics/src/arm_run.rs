@@ -304,12 +304,12 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
                 out[j] = d.drive(q[j], qd[j]);
             }
         })?;
-        let q_cmd = interp_q(&input.trajectory, t1.max(0.0));
         rec.q.extend_from_slice(arm.q());
         rec.imu.push(imu_state(arm.as_ref(), &input.imu)?);
         rec.head.push(head_state(arm.as_ref(), &input.head)?);
         if is_telemetry_step(k, tel_every) {
-            rec.tel_q_cmd.extend_from_slice(&q_cmd);
+            rec.tel_q_cmd
+                .extend_from_slice(&interp_q(&input.trajectory, t1.max(0.0)));
             rec.tel_steps.extend(drives.iter().map(Stepper::steps));
         }
         if k % report_every == 0 {

@@ -2,8 +2,8 @@
 //! ([`ArmSim`], rapier's multibody; [`ReducedArm`], reduced coordinates), chosen per scene
 //! by `[twin] solver` ([`ArmSolver`]).
 
+pub use crate::arm::DriveLaw;
 use crate::arm::{ArmError, ArmModel, ArmSim, JointDrive};
-pub use crate::reduced::DriveLaw;
 use crate::reduced::ReducedArm;
 use nalgebra::{Isometry3, Vector3};
 pub use sim_core::ArmSolver;
@@ -66,7 +66,7 @@ macro_rules! delegate {
                 <$t>::step_drives(self, drives)
             }
             fn step_law(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
-                StepLaw::step_law_impl(self, law)
+                <$t>::step_law(self, law)
             }
         }
     };
@@ -74,25 +74,6 @@ macro_rules! delegate {
 
 delegate!(ArmSim);
 delegate!(ReducedArm);
-
-impl StepLaw for ArmSim {
-    fn step_law_impl(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
-        let mut drives = vec![JointDrive::default(); self.len()];
-        law(self.dt_s(), self.q(), self.qdot(), &mut drives);
-        self.step_drives(&drives)
-    }
-}
-
-impl StepLaw for ReducedArm {
-    fn step_law_impl(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
-        self.step_with(self.substeps(), law)
-    }
-}
-
-/// The one method whose body differs between the solvers.
-trait StepLaw {
-    fn step_law_impl(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError>;
-}
 
 /// The arm `model` at joint angles `q0` (rad), at rest, stepping `dt_s` (s) under gravity
 /// `g_W` (m/s²), simulated by `solver`; the reduced arm evaluates its drives at `drive_hz`

@@ -35,16 +35,12 @@
 //! Frames as in [`crate::arm`]: `X_PC(q) = X_PJ · Rot(a_J, q)`; the link frame's origin is
 //! its joint's origin `o`.
 
-use crate::arm::{ArmError, ArmModel, JointDrive};
+use crate::arm::{ArmError, ArmModel, DriveLaw, JointDrive};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 /// Rounds of the friction active set at most (each moves one joint to or from its bound;
 /// a few suffice for six joints).
 const FRICTION_ROUNDS: usize = 64;
-
-/// A drive law: `law(t, q, q̇, out)` fills one drive per joint for the (sub-)step that ends
-/// `t` (s) after the step's start, from that (sub-)step's starting state (rad, rad/s).
-pub type DriveLaw<'a> = dyn FnMut(f64, &[f64], &[f64], &mut [JointDrive]) + 'a;
 
 /// One link's kinematics at the present `q`, in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -296,6 +292,12 @@ impl ReducedArm {
             });
         }
         self.step_with(1, &mut |_, _, _, out| out.copy_from_slice(drives))
+    }
+
+    /// Advance one step in [`Self::substeps`] sub-steps, the drives from `law`
+    /// ([`Self::step_with`]).
+    pub fn step_law(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
+        self.step_with(self.substeps, law)
     }
 
     /// Advance one step of `dt_s` in `substeps` equal sub-steps, the drives re-evaluated at

@@ -794,13 +794,17 @@ impl TwinRig {
             joint_sigma_rad: spec.encoders.iter().map(|e| e.angle_sigma_rad()).collect(),
         };
         // The estimator starts at the first encoder reading (all joints read).
-        let first = sensed.events.iter().position(|ev| {
-            matches!(ev, SensorEvent::Encoders { counts, .. } if counts.iter().all(Option::is_some))
-        });
-        let Some(first) = first else {
-            return Err(physics("no encoder reading before the first pulse".into()));
-        };
-        let SensorEvent::Encoders { t_s, counts, .. } = &sensed.events[first] else {
+        let first = sensed
+            .events
+            .iter()
+            .enumerate()
+            .find_map(|(i, ev)| match ev {
+                SensorEvent::Encoders { t_s, counts, .. } if counts.iter().all(Option::is_some) => {
+                    Some((i, t_s, counts))
+                }
+                _ => None,
+            });
+        let Some((first, t_s, counts)) = first else {
             return Err(physics("no encoder reading before the first pulse".into()));
         };
         let mut tracker = HeadTracker::start(spec.estimator, arm, *t_s, counts, 0.1)
