@@ -551,6 +551,33 @@ pub struct EncodersSection {
     pub latency_s: Option<f64>,
     /// Read-out rate into the estimator (Hz; default 100).
     pub rate_hz: Option<f64>,
+    /// Where the encoders sit on a two-mass drive train (`[twin] transmission =
+    /// "two-mass"`): `"motor"` (default, as on the R17: they read the rotor, not the link's
+    /// wind-up or play) or `"joint"`. Rigid drive trains read the same either way.
+    pub side: Option<EncoderSide>,
+}
+
+/// Which side of a transmission an encoder reads (`[sensors.encoders] side`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EncoderSide {
+    /// The rotor (in joint units: its angle over the gear ratio).
+    #[default]
+    Motor,
+    /// The link.
+    Joint,
+}
+
+/// The drive train between a stepper's rotor and its link (`[twin] transmission`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransmissionModel {
+    /// Rotor and link one body (the rotor's inertia reflected onto the joint).
+    #[default]
+    Rigid,
+    /// Rotor and link two bodies joined by the belt's stiffness and damping, with
+    /// backlash (robots/r17/ASSUMPTIONS.md); needs `[twin] solver = "reduced"`.
+    TwoMass,
 }
 
 /// `[sensors]`.
@@ -592,6 +619,15 @@ pub struct TwinSection {
     /// count are evaluated in sub-steps of each physics step at this rate or faster (Hz;
     /// default 8000, physics_hz..=1000000).
     pub drive_hz: Option<f64>,
+    /// The drive trains (default `"rigid"`): `"rigid"` or `"two-mass"`, each rotor its own
+    /// body on a compliant belt with backlash (needs `solver = "reduced"`).
+    pub transmission: Option<TransmissionModel>,
+    /// Backlash of every two-mass drive train: the whole play at the joint (rad; default
+    /// per joint, robots/r17/ASSUMPTIONS.md).
+    pub backlash_rad: Option<f64>,
+    /// Factor on every two-mass drive train's stiffness (and on its damping by its square
+    /// root, keeping the damping ratio; default 1).
+    pub transmission_stiffness_scale: Option<f64>,
 }
 
 /// The arm's multibody solver (`[twin] solver`).
@@ -1267,6 +1303,34 @@ impl Scene {
             nonneg_opt("twin.drive_hz", t.drive_hz, true)?;
             if t.drive_hz.is_some_and(|h| h > 1e6) {
                 return Err(self.error("twin.drive_hz", "must be at most 1000000 Hz"));
+            }
+            nonneg_opt("twin.backlash_rad", t.backlash_rad, false)?;
+            nonneg_opt(
+                "twin.transmission_stiffness_scale",
+                t.transmission_stiffness_scale,
+                true,
+            )?;
+            let two_mass = t.transmission == Some(TransmissionModel::TwoMass);
+            if two_mass && t.solver != Some(ArmSolver::Reduced) {
+                return Err(self.error(
+                    "twin.transmission",
+                    "a two-mass drive train needs `solver = \"reduced\"` in [twin] (rapier's \
+                     multibody simulates rigid drive trains only)",
+                ));
+            }
+            for (key, set) in [
+                ("twin.backlash_rad", t.backlash_rad.is_some()),
+                (
+                    "twin.transmission_stiffness_scale",
+                    t.transmission_stiffness_scale.is_some(),
+                ),
+            ] {
+                if set && !two_mass {
+                    return Err(self.error(
+                        key,
+                        "applies to a two-mass drive train only (set `transmission = \"two-mass\"`)",
+                    ));
+                }
             }
         }
         if let Some(e) = &s.errors {

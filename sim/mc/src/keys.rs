@@ -152,6 +152,12 @@ pub fn vary_keys() -> Vec<VaryKey> {
             "m",
         ),
         k("twin.payload_kg", tw(|t| t.payload_kg), "kg"),
+        k(
+            "twin.backlash_rad",
+            sim_physics::twin::R17_BACKLASH_RAD,
+            "rad",
+        ),
+        k("twin.transmission_stiffness_scale", 1.0, "1"),
         k("errors.phase_center_sigma_m", 0.0, "m"),
     ]
 }
@@ -278,12 +284,14 @@ mod tests {
     #[test]
     fn no_key_changes_what_the_plan_reads() {
         let p = Path::new("suitcase.toml");
-        let base = Scene::parse(p, SCENE).unwrap();
+        // Two-mass drive trains, so that their keys apply too.
+        let scene = format!("{SCENE}\n[twin]\nsolver = \"reduced\"\ntransmission = \"two-mass\"\n");
+        let base = Scene::parse(p, &scene).unwrap();
         let all: Vec<(String, f64)> = vary_keys()
             .iter()
             .map(|k| (k.key.to_string(), k.default * 1.5 + 1e-3))
             .collect();
-        let s = override_scene(p, SCENE, &all).unwrap();
+        let s = override_scene(p, &scene, &all).unwrap();
         let (a, b) = (&base.spec, &s.spec);
         assert_eq!(a.radar, b.radar);
         assert_eq!(a.acquisition, b.acquisition);

@@ -44,8 +44,61 @@ pub struct ArmJoint {
     pub damping_nms: f64,
     /// Dry (Coulomb) friction: the largest torque friction can exert (N·m).
     pub friction_nm: f64,
+    /// The drive train between the rotor and the link: `None` rigid (the rotor's inertia
+    /// is `armature_kgm2` on the joint), else a two-mass transmission (the rotor its own
+    /// coordinate, `armature_kgm2` its inertia; only the reduced solver simulates it).
+    pub transmission: Option<Transmission>,
     /// The child link.
     pub child: LinkInertia,
+}
+
+/// A compliant transmission between a drive's rotor and its link, in joint-side units
+/// (the rotor angle θ as the joint angle it commands, θ_rotor / G): the belt or gear
+/// torque on the link is `k φ(θ − q) + c (θ̇ − q̇)` while the teeth touch, with the
+/// dead-band `φ(δ) = δ − sign(δ) β/2` for `|δ| > β/2` and no torque at all inside it
+/// (backlash β: the whole play).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transmission {
+    /// Torsional stiffness at the joint, `k` (N·m/rad, > 0).
+    pub stiffness_nm_per_rad: f64,
+    /// Damping of the belt or gear mesh at the joint, `c` (N·m·s/rad, ≥ 0).
+    pub damping_nms: f64,
+    /// Backlash: the whole play at the joint, `β` (rad, ≥ 0).
+    pub backlash_rad: f64,
+}
+
+impl Transmission {
+    /// Half the play (rad).
+    pub fn half_play_rad(&self) -> f64 {
+        0.5 * self.backlash_rad
+    }
+
+    /// The transmitted deflection `φ(δ)` of a wind-up `δ = θ − q` (rad), and whether the
+    /// teeth touch.
+    pub fn engaged(&self, delta_rad: f64) -> (f64, bool) {
+        let e = self.half_play_rad();
+        if delta_rad > e {
+            (delta_rad - e, true)
+        } else if delta_rad < -e {
+            (delta_rad + e, true)
+        } else {
+            (0.0, false)
+        }
+    }
+
+    /// Why the figures are unusable, if they are.
+    pub fn invalid(&self) -> Option<&'static str> {
+        if !(self.stiffness_nm_per_rad.is_finite() && self.stiffness_nm_per_rad > 0.0) {
+            return Some("stiffness must be finite and > 0");
+        }
+        if !(self.damping_nms.is_finite() && self.damping_nms >= 0.0) {
+            return Some("damping must be finite and >= 0");
+        }
+        if !(self.backlash_rad.is_finite() && self.backlash_rad >= 0.0) {
+            return Some("backlash must be finite and >= 0");
+        }
+        None
+    }
 }
 
 /// A serial arm.
@@ -65,6 +118,27 @@ impl ArmModel {
             return Err(ArmError::Arity {
                 expected: self.joints.len(),
                 got: q0.len(),
+            });
+        }
+        if let Some((j, why)) = self
+            .joints
+            .iter()
+            .find_map(|j| Some((j, j.transmission?.invalid()?)))
+        {
+            return Err(ArmError::BadLink {
+                link: j.child.name.clone(),
+                reason: format!("the transmission of joint {}: {why}", j.name),
+            });
+        }
+        if let Some(j) = self.joints.iter().find(|j| {
+            j.transmission.is_some() && !(j.armature_kgm2.is_finite() && j.armature_kgm2 > 0.0)
+        }) {
+            return Err(ArmError::BadLink {
+                link: j.child.name.clone(),
+                reason: format!(
+                    "joint {}: a two-mass transmission needs a rotor inertia (armature) > 0",
+                    j.name
+                ),
             });
         }
         match self
@@ -217,6 +291,16 @@ impl ArmSim {
         g_W: Vector3<f64>,
     ) -> Result<Self, ArmError> {
         model.check(q0)?;
+        if let Some(j) = model.joints.iter().find(|j| j.transmission.is_some()) {
+            return Err(ArmError::BadLink {
+                link: j.child.name.clone(),
+                reason: format!(
+                    "joint {}: rapier's multibody simulates rigid drive trains only (a two-mass \
+                     transmission needs the reduced solver)",
+                    j.name
+                ),
+            });
+        }
         let mut world = PhysicsWorld::new();
         world.gravity = rv(&g_W);
         world.integration_parameters.dt = dt_s;

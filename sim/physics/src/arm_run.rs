@@ -149,6 +149,9 @@ pub struct ArmRecording {
     pub(crate) n: usize,
     /// Joint angles after each step (rad), `steps × n`, row-major.
     pub(crate) q: Vec<f64>,
+    /// The rotors' angles in joint units after each step (rad), like `q`; empty when every
+    /// drive train is rigid (the rotor is the joint).
+    pub(crate) motor_q: Vec<f64>,
     /// The IMU point, `steps + 1`.
     pub(crate) imu: Vec<ImuPointState>,
     /// The head, `steps + 1`.
@@ -166,6 +169,15 @@ impl ArmRecording {
     /// Joint angles after step `k` (rad).
     pub(crate) fn q(&self, k: usize) -> &[f64] {
         &self.q[k * self.n..(k + 1) * self.n]
+    }
+
+    /// The rotors' angles in joint units after step `k` (rad): where motor-side encoders
+    /// read.
+    pub(crate) fn motor_q(&self, k: usize) -> &[f64] {
+        match self.motor_q.is_empty() {
+            true => self.q(k),
+            false => &self.motor_q[k * self.n..(k + 1) * self.n],
+        }
     }
 
     /// Steps simulated.
@@ -280,9 +292,11 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
         .collect();
     let steps = input.steps();
     let tel_every = input.telemetry_every();
+    let two_mass = input.model.joints.iter().any(|j| j.transmission.is_some());
     let mut rec = ArmRecording {
         n,
         q: Vec::with_capacity(steps * n),
+        motor_q: Vec::with_capacity(if two_mass { steps * n } else { 0 }),
         imu: Vec::with_capacity(steps + 1),
         head: Vec::with_capacity(steps + 1),
         telemetry_every: tel_every,
@@ -305,6 +319,9 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
             }
         })?;
         rec.q.extend_from_slice(arm.q());
+        if two_mass {
+            rec.motor_q.extend_from_slice(arm.motor_q());
+        }
         rec.imu.push(imu_state(arm.as_ref(), &input.imu)?);
         rec.head.push(head_state(arm.as_ref(), &input.head)?);
         if is_telemetry_step(k, tel_every) {

@@ -16,6 +16,11 @@ pub trait ArmDynamics {
     fn q(&self) -> &[f64];
     /// Joint speeds (rad/s).
     fn qdot(&self) -> &[f64];
+    /// The drives' rotor angles in joint units (rad): the motor side of a two-mass
+    /// transmission, the joint angle on a rigid drive train.
+    fn motor_q(&self) -> &[f64] {
+        self.q()
+    }
     /// Pose of link `k` in W (0: the base; k ≥ 1: the child of joint k-1).
     fn X_WL(&self, k: usize) -> Option<Isometry3<f64>>;
     /// Linear velocity of link k's frame origin (m/s) and angular velocity (rad/s), in W.
@@ -42,7 +47,7 @@ pub trait ArmDynamics {
 pub const DRIVE_RATE_HZ: f64 = 8000.0;
 
 macro_rules! delegate {
-    ($t:ty) => {
+    ($t:ty $(, $extra:ident)*) => {
         impl ArmDynamics for $t {
             fn time_s(&self) -> f64 {
                 <$t>::time_s(self)
@@ -68,12 +73,15 @@ macro_rules! delegate {
             fn step_law(&mut self, law: &mut DriveLaw<'_>) -> Result<(), ArmError> {
                 <$t>::step_law(self, law)
             }
+            $(fn $extra(&self) -> &[f64] {
+                <$t>::$extra(self)
+            })*
         }
     };
 }
 
 delegate!(ArmSim);
-delegate!(ReducedArm);
+delegate!(ReducedArm, motor_q);
 
 /// The arm `model` at joint angles `q0` (rad), at rest, stepping `dt_s` (s) under gravity
 /// `g_W` (m/s²), simulated by `solver`; the reduced arm evaluates its drives at `drive_hz`

@@ -32,6 +32,25 @@
 //!   `A⁻¹` (the chain's coupling included) by an active set, so that a joint whose
 //!   friction can hold it ends the step at rest.
 //!
+//! # Two-mass drive trains
+//! A joint with a [`Transmission`](crate::arm::Transmission) has a rotor of its own, angle θ
+//! and speed w in joint units (the rotor's over the gear ratio), inertia `J_r` (the
+//! joint's armature, then left out of M), joined to the link by the belt or gear mesh:
+//!
+//! ```text
+//! J_r θ̈ = τ_drive(θ, w) − f_s        M q̈ + b = f_s − β q̇ + τ_friction
+//! f_s = k_t φ(θ − q) + c_t (w − q̇)    (φ: the wind-up beyond the play, 0 inside it)
+//! ```
+//!
+//! The drive law sees the rotor (the stepper's teeth turn with it) and a motor-side
+//! encoder reads θ. Each sub-step linearises the mesh at its start (`k_s = k_t`, `c_s =
+//! c_t` while the teeth touch, both 0 in the play) and takes the same trapezoidal rule on
+//! both masses; the rotor's row `a_r Δw − e Δq̇ = r_r` (`a_r = J_r + h/2 (d + c_s) + h²/4
+//! (k + k_s)`, `e = h/2 c_s + h²/4 k_s`) is diagonal, so it is eliminated into the link's
+//! system exactly (`A_jj −= e²/a_r`, `rhs_j += e r_r/a_r`, then `Δw = (r_r + e Δq̇)/a_r`):
+//! the chain's system stays n × n. A new arm with transmissions starts with its links at
+//! their static sag under gravity (`k_t φ = g(q)`), the rotors where they were placed.
+//!
 //! Frames as in [`crate::arm`]: `X_PC(q) = X_PJ · Rot(a_J, q)`; the link frame's origin is
 //! its joint's origin `o`.
 
@@ -69,6 +88,10 @@ pub struct ReducedArm {
     /// Joint angles (rad) and speeds (rad/s).
     q: Vec<f64>,
     qdot: Vec<f64>,
+    /// The drives' rotor angles and speeds in joint units (rad, rad/s): the motor side of
+    /// a two-mass transmission, `q` and `q̇` themselves on a rigid joint.
+    theta: Vec<f64>,
+    theta_dot: Vec<f64>,
     /// Per joint, its child link at `q`.
     kin: Vec<LinkKin>,
     /// Sub-steps of the drive law per step ([`ArmDynamics::step_law`](crate::dynamics::ArmDynamics::step_law)).
@@ -86,6 +109,11 @@ struct Scratch {
     /// The state at the step's start.
     q0: Vec<f64>,
     v0: Vec<f64>,
+    theta0: Vec<f64>,
+    w0: Vec<f64>,
+    /// Per joint with a transmission, the rotor's row after elimination: `a_r Δw − e Δv =
+    /// r_r` as `(r_r, e, a_r)` (see `sub_steps`).
+    rotor: Vec<(f64, f64, f64)>,
     /// A sub-step's drives.
     drives: Vec<JointDrive>,
     /// A sub-step's system matrix, right-hand side and `A⁻¹`.
@@ -115,6 +143,9 @@ impl Scratch {
         Self {
             q0: vec![0.0; n],
             v0: vec![0.0; n],
+            theta0: vec![0.0; n],
+            w0: vec![0.0; n],
+            rotor: vec![(0.0, 0.0, 1.0); n],
             drives: vec![JointDrive::default(); n],
             A: DMatrix::zeros(n, n),
             rhs: DVector::zeros(n),
@@ -174,6 +205,8 @@ impl ReducedArm {
             t_s: 0.0,
             q: q0.to_vec(),
             qdot: vec![0.0; n],
+            theta: q0.to_vec(),
+            theta_dot: vec![0.0; n],
             kin: Vec::with_capacity(n),
             substeps: 1,
             friction_set: Vec::new(),
@@ -181,7 +214,31 @@ impl ReducedArm {
             rigid: Rigid::new(n),
         };
         arm.update_kinematics();
+        arm.sag_to_rest();
         Ok(arm)
+    }
+
+    /// With transmissions, move the links (not the rotors) to their static equilibrium
+    /// under gravity: `k φ(θ − q) = g(q)`, i.e. `q = θ − g(q)/k − sign(g) β/2` (a few
+    /// fixed-point rounds: the sag is small beside the lever arms, so each round shrinks
+    /// the error by about the sag's relative size).
+    fn sag_to_rest(&mut self) {
+        if self.model.joints.iter().all(|j| j.transmission.is_none()) {
+            return;
+        }
+        let zeros = vec![0.0; self.q.len()];
+        for _ in 0..4 {
+            let g = self.inverse_dynamics(&zeros, &zeros);
+            for (j, jt) in self.model.joints.iter().enumerate() {
+                if let Some(t) = jt.transmission {
+                    // Unloaded, any place in the play is at rest: the middle.
+                    let side = if g[j] == 0.0 { 0.0 } else { g[j].signum() };
+                    let sag = g[j] / t.stiffness_nm_per_rad + side * t.half_play_rad();
+                    self.q[j] = self.theta[j] - sag;
+                }
+            }
+            self.update_kinematics();
+        }
     }
 
     /// Recompute every link's pose, axis, centre of mass and world inertia at `q`.
@@ -249,6 +306,17 @@ impl ReducedArm {
         &self.qdot
     }
 
+    /// The drives' rotor angles in joint units (rad): where a motor-side encoder reads
+    /// each joint (the joint angle itself on a rigid drive train).
+    pub fn motor_q(&self) -> &[f64] {
+        &self.theta
+    }
+
+    /// The rotors' speeds in joint units (rad/s).
+    pub fn motor_qdot(&self) -> &[f64] {
+        &self.theta_dot
+    }
+
     /// Pose of link `k` in W (0: the base; k ≥ 1: the child of joint k-1).
     pub fn X_WL(&self, k: usize) -> Option<Isometry3<f64>> {
         match k {
@@ -281,7 +349,18 @@ impl ReducedArm {
             });
         }
         self.qdot.copy_from_slice(qdot);
+        self.mirror_rigid();
         Ok(())
+    }
+
+    /// On the joints without a transmission the rotor is the joint.
+    fn mirror_rigid(&mut self) {
+        for (j, jt) in self.model.joints.iter().enumerate() {
+            if jt.transmission.is_none() {
+                self.theta[j] = self.q[j];
+                self.theta_dot[j] = self.qdot[j];
+            }
+        }
     }
 
     /// Inverse dynamics at the present `q`: the joint torques (N·m) that give the chain,
@@ -336,8 +415,8 @@ impl ReducedArm {
         }
     }
 
-    /// The joint-space mass matrix at the present `q` (kg·m²), armature included
-    /// (composite-rigid-body algorithm: `M_ij = a_i · L_i` for i ≤ j, `L_i` the angular
+    /// The joint-space mass matrix at the present `q` (kg·m²), the armature of the rigid
+    /// drive trains included (composite-rigid-body algorithm: `M_ij = a_i · L_i` for i ≤ j, `L_i` the angular
     /// momentum about joint i's origin of the links from j outward turning at unit rate
     /// about joint j).
     pub fn mass_matrix(&self) -> DMatrix<f64> {
@@ -365,17 +444,31 @@ impl ReducedArm {
                 M[(i, j)] = v;
                 M[(j, i)] = v;
             }
-            M[(j, j)] += self.model.joints[j].armature_kgm2;
+            let jt = &self.model.joints[j];
+            if jt.transmission.is_none() {
+                M[(j, j)] += jt.armature_kgm2;
+            }
         }
     }
 
     /// Kinetic plus gravitational potential energy (J, potential zero at the world
-    /// origin), armature included.
+    /// origin), armature included, with the rotors of the transmissions and the elastic
+    /// energy of their wind-up `½ k φ²`.
     pub fn energy_j(&self) -> f64 {
         let v = DVector::from_column_slice(&self.qdot);
         let kinetic = 0.5 * v.dot(&(self.mass_matrix() * &v));
         let potential: f64 = self.kin.iter().map(|l| -l.m * self.g_W.dot(&l.c_W)).sum();
-        kinetic + potential
+        let drive_trains: f64 = (self.model.joints.iter().enumerate())
+            .filter_map(|(j, jt)| {
+                let t = jt.transmission?;
+                let (phi, _) = t.engaged(self.theta[j] - self.q[j]);
+                Some(
+                    0.5 * jt.armature_kgm2 * self.theta_dot[j].powi(2)
+                        + 0.5 * t.stiffness_nm_per_rad * phi * phi,
+                )
+            })
+            .sum();
+        kinetic + potential + drive_trains
     }
 
     /// Advance one step with a drive per joint, held over the step.
@@ -425,6 +518,8 @@ impl ReducedArm {
     ) -> Result<(), ArmError> {
         sc.q0.copy_from_slice(&self.q);
         sc.v0.copy_from_slice(&self.qdot);
+        sc.theta0.copy_from_slice(&self.theta);
+        sc.w0.copy_from_slice(&self.theta_dot);
         self.mass_matrix_into(&mut rg.M0);
         self.bias_into(rg, false);
         // The predictor only places the step's end for M and b, which the drives' small
@@ -436,6 +531,8 @@ impl ReducedArm {
         self.bias_into(rg, true);
         self.q.copy_from_slice(&sc.q0);
         self.qdot.copy_from_slice(&sc.v0);
+        self.theta.copy_from_slice(&sc.theta0);
+        self.theta_dot.copy_from_slice(&sc.w0);
         self.sub_steps(substeps, rg, false, law, sc)?;
         self.t_s += self.dt_s;
         self.update_kinematics();
@@ -474,7 +571,7 @@ impl ReducedArm {
         for i in 0..m {
             rg.at(predictor, (i as f64 + 0.5) / m as f64, &mut sc.A, &mut sc.b);
             let drives = &mut sc.drives;
-            law((i + 1) as f64 * hs, &self.q, &self.qdot, drives);
+            law((i + 1) as f64 * hs, &self.theta, &self.theta_dot, drives);
             if let Some(j) = drives.iter().position(|d| !d.is_finite()) {
                 return Err(self.non_finite(j));
             }
@@ -483,12 +580,34 @@ impl ReducedArm {
                 let (q, v) = (self.q[j], self.qdot[j]);
                 let k = d.stiffness_nm_per_rad.max(0.0);
                 let c = d.damping_nms.max(0.0);
-                let f = k * (d.target_q_rad - q) + c * (d.target_qdot_radps - v)
-                    - jt.damping_nms * v
-                    + d.torque_nm
-                    - b[j];
-                A[(j, j)] += 0.5 * hs * (c + jt.damping_nms) + 0.25 * hs * hs * k;
-                rhs[j] = hs * f - 0.5 * hs * hs * k * v;
+                let beta = jt.damping_nms;
+                let Some(t) = jt.transmission else {
+                    let f = k * (d.target_q_rad - q) + c * (d.target_qdot_radps - v) - beta * v
+                        + d.torque_nm
+                        - b[j];
+                    A[(j, j)] += 0.5 * hs * (c + beta) + 0.25 * hs * hs * k;
+                    rhs[j] = hs * f - 0.5 * hs * hs * k * v;
+                    continue;
+                };
+                // Two masses: the drive on the rotor (θ, w), the transmission between it
+                // and the link, linearised at the sub-step's start (engaged or in the play).
+                let (th, w) = (self.theta[j], self.theta_dot[j]);
+                let (phi, touch) = t.engaged(th - q);
+                let (ks, cs) = match touch {
+                    true => (t.stiffness_nm_per_rad, t.damping_nms),
+                    false => (0.0, 0.0),
+                };
+                let f_s = t.stiffness_nm_per_rad * phi + cs * (w - v);
+                let f_r =
+                    k * (d.target_q_rad - th) + c * (d.target_qdot_radps - w) + d.torque_nm - f_s;
+                let a_r = jt.armature_kgm2 + 0.5 * hs * (c + cs) + 0.25 * hs * hs * (k + ks);
+                let e = 0.5 * hs * cs + 0.25 * hs * hs * ks;
+                let r_r = hs * f_r - 0.5 * hs * hs * ((k + ks) * w - ks * v);
+                sc.rotor[j] = (r_r, e, a_r);
+                // The rotor's row eliminated into the link's (Schur complement).
+                A[(j, j)] += 0.5 * hs * (cs + beta) + 0.25 * hs * hs * ks - e * e / a_r;
+                rhs[j] =
+                    hs * (f_s - beta * v - b[j]) - 0.5 * hs * hs * ks * (v - w) + e * r_r / a_r;
             }
             // The factor takes A's storage and gives it back (no allocation).
             let Some(chol) = nalgebra::Cholesky::new(std::mem::take(&mut sc.A)) else {
@@ -507,10 +626,23 @@ impl ReducedArm {
                 let v1 = self.qdot[j] + dv[j];
                 self.q[j] += 0.5 * hs * (self.qdot[j] + v1);
                 self.qdot[j] = v1;
+                if self.model.joints[j].transmission.is_some() {
+                    let (r_r, e, a_r) = sc.rotor[j];
+                    let w1 = self.theta_dot[j] + (r_r + e * dv[j]) / a_r;
+                    self.theta[j] += 0.5 * hs * (self.theta_dot[j] + w1);
+                    self.theta_dot[j] = w1;
+                } else {
+                    self.theta[j] = self.q[j];
+                    self.theta_dot[j] = v1;
+                }
             }
             sc.rhs = dv;
-            if let Some(j) = (0..n).find(|&j| !(self.q[j].is_finite() && self.qdot[j].is_finite()))
-            {
+            if let Some(j) = (0..n).find(|&j| {
+                !(self.q[j].is_finite()
+                    && self.qdot[j].is_finite()
+                    && self.theta[j].is_finite()
+                    && self.theta_dot[j].is_finite())
+            }) {
                 return Err(self.non_finite(j));
             }
         }
@@ -779,6 +911,7 @@ mod tests {
                 armature_kgm2: 0.0,
                 damping_nms: 0.0,
                 friction_nm: friction,
+                transmission: None,
                 child: LinkInertia {
                     name: "disc".into(),
                     mass_kg: 1.0,
@@ -799,5 +932,186 @@ mod tests {
                 "τ {tau}: {v}"
             );
         }
+    }
+
+    /// A turntable joint about the vertical (no gravity torque), link inertia `j_l`,
+    /// rotor `j_r` on a transmission `t`.
+    fn turntable(j_l: f64, j_r: f64, t: crate::arm::Transmission) -> ReducedArm {
+        use crate::arm::{ArmJoint, LinkInertia};
+        let model = ArmModel {
+            X_WB: Isometry3::identity(),
+            joints: vec![ArmJoint {
+                name: "turntable".into(),
+                X_PJ: Isometry3::identity(),
+                axis_J: Vector3::z_axis(),
+                armature_kgm2: j_r,
+                damping_nms: 0.0,
+                friction_nm: 0.0,
+                transmission: Some(t),
+                child: LinkInertia {
+                    name: "disc".into(),
+                    mass_kg: 1.0,
+                    com_L: Vector3::zeros(),
+                    inertia_L: Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, j_l)),
+                },
+            }],
+        };
+        let g = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
+        ReducedArm::new(model, &[0.0], 1e-3, g).unwrap()
+    }
+
+    fn spring_drive(k: f64) -> JointDrive {
+        JointDrive {
+            stiffness_nm_per_rad: k,
+            ..JointDrive::default()
+        }
+    }
+
+    #[test]
+    fn a_two_mass_drive_train_rings_in_its_two_modes() {
+        // Rotor J_r on a drive spring k_d, link J_l on the mesh k_t: M ẍ = −K x with
+        // M = diag(J_r, J_l), K = [[k_d + k_t, −k_t], [−k_t, k_t]]. Exact: the modes of
+        // M^-½ K M^-½. The trapezoidal rule's only error is its phase, ω t (ωh)²/12 per
+        // mode (no amplitude error on a linear system), which bounds the state error; and
+        // it is second order (the error falls 4x per halved sub-step).
+        let (j_l, j_r, k_t, k_d): (f64, f64, f64, f64) = (0.05, 0.02, 2000.0, 5000.0);
+        let t = crate::arm::Transmission {
+            stiffness_nm_per_rad: k_t,
+            damping_nms: 0.0,
+            backlash_rad: 0.0,
+        };
+        let (x0, t_end) = (1e-3, 0.2);
+        let m_half = nalgebra::Matrix2::new(j_r.sqrt(), 0.0, 0.0, j_l.sqrt());
+        let m_half_inv = m_half.try_inverse().unwrap();
+        let K = nalgebra::Matrix2::new(k_d + k_t, -k_t, -k_t, k_t);
+        let eig = (m_half_inv * K * m_half_inv).symmetric_eigen();
+        let y0 = m_half * nalgebra::Vector2::new(0.0, x0);
+        let modes: Vec<(f64, nalgebra::Vector2<f64>)> = (0..2)
+            .map(|i| {
+                let u = eig.eigenvectors.column(i).into_owned();
+                (eig.eigenvalues[i].sqrt(), m_half_inv * u * u.dot(&y0))
+            })
+            .collect();
+        let exact = |t: f64| {
+            modes.iter().fold(nalgebra::Vector2::zeros(), |x, (w, a)| {
+                x + a * (w * t).cos()
+            })
+        };
+        let run = |substeps: usize| {
+            let mut arm = turntable(j_l, j_r, t);
+            arm.q[0] = x0;
+            let steps = (t_end / arm.dt_s).round() as usize;
+            for _ in 0..steps {
+                arm.step_with(substeps, &mut |_, _, _, out| out[0] = spring_drive(k_d))
+                    .unwrap();
+            }
+            let h = arm.dt_s / substeps as f64;
+            let want = exact(arm.time_s());
+            let err = ((arm.theta[0] - want[0]).powi(2) + (arm.q[0] - want[1]).powi(2)).sqrt();
+            let bound: f64 = modes
+                .iter()
+                .map(|(w, a)| a.norm() * w * t_end * (w * h).powi(2) / 12.0)
+                .sum();
+            (err, bound)
+        };
+        let (e8, b8) = run(8);
+        let (e16, b16) = run(16);
+        eprintln!("two-mass error {e8:e} (bound {b8:e}) at 8, {e16:e} (bound {b16:e}) at 16");
+        assert!(e8 <= 1.2 * b8 && e16 <= 1.2 * b16);
+        assert!((3.2..4.8).contains(&(e8 / e16)), "{e8:e} / {e16:e}");
+    }
+
+    #[test]
+    fn in_the_play_the_link_flies_free_and_its_bounce_keeps_the_energy() {
+        // Backlash 2e-3 rad: a link started at 0.05 rad/s in the middle of the play feels
+        // nothing until it has crossed half of it (0.02 s): no force at all, so it moves
+        // at constant speed and the held rotor does not move. Then it meets the teeth and
+        // comes back. The mesh is linearised at each sub-step's start, so its entry and
+        // exit each change the energy by at most ½ k_t (v h)² (the penetration of one
+        // sub-step); in contact the trapezoidal rule keeps a linear system's energy.
+        let (j_l, j_r, k_t, k_d, v0) = (0.05, 0.02, 2000.0, 1e4, 0.05);
+        let t = crate::arm::Transmission {
+            stiffness_nm_per_rad: k_t,
+            damping_nms: 0.0,
+            backlash_rad: 2e-3,
+        };
+        let mut arm = turntable(j_l, j_r, t);
+        arm.set_qdot(&[v0]).unwrap();
+        let energy = |a: &ReducedArm| a.energy_j() + 0.5 * k_d * a.theta[0].powi(2);
+        let e0 = energy(&arm);
+        let substeps = 8;
+        let mut vmin = f64::INFINITY;
+        for k in 1..=100 {
+            arm.step_with(substeps, &mut |_, _, _, out| out[0] = spring_drive(k_d))
+                .unwrap();
+            if k == 15 {
+                let t = arm.time_s();
+                assert!(
+                    (arm.q[0] - v0 * t).abs() <= 1e-15,
+                    "{} vs {}",
+                    arm.q[0],
+                    v0 * t
+                );
+                assert_eq!(
+                    (arm.theta[0], arm.theta_dot[0], arm.qdot[0]),
+                    (0.0, 0.0, v0)
+                );
+            }
+            vmin = vmin.min(arm.qdot[0]);
+        }
+        let h = arm.dt_s / substeps as f64;
+        let drift = (energy(&arm) - e0).abs();
+        let bound = 2.0 * 0.5 * k_t * (v0 * h).powi(2);
+        eprintln!("bounce: slowest {vmin} rad/s, energy change {drift:e} J (bound {bound:e})");
+        assert!(vmin < -0.5 * v0, "the link did not come back: {vmin}");
+        assert!(drift <= 1.2 * bound, "{drift:e} J > {bound:e} J");
+    }
+
+    #[test]
+    fn an_arm_on_transmissions_starts_at_its_static_sag_and_stays_there() {
+        // Each link sits where its mesh carries its gravity torque, k φ(θ − q) = g(q); with
+        // each rotor given exactly that torque, nothing moves.
+        let mut arm = r17(&Q, 0.0);
+        for j in &mut arm.model.joints {
+            j.transmission = Some(crate::arm::Transmission {
+                stiffness_nm_per_rad: 2e4,
+                damping_nms: 5.0,
+                backlash_rad: 2e-4,
+            });
+        }
+        arm.q.copy_from_slice(&Q);
+        arm.theta.copy_from_slice(&Q);
+        arm.update_kinematics();
+        arm.sag_to_rest();
+        let g = arm.inverse_dynamics(&[0.0; 6], &[0.0; 6]);
+        for j in 0..6 {
+            let t = arm.model.joints[j].transmission.unwrap();
+            let (phi, _) = t.engaged(arm.theta[j] - arm.q[j]);
+            let carried = t.stiffness_nm_per_rad * phi;
+            assert!(
+                (carried - g[j]).abs() <= 1e-9 * g[j].abs().max(1e-3),
+                "joint {j}"
+            );
+            assert_eq!(arm.theta[j], Q[j]);
+        }
+        assert!(
+            (arm.q[1] - Q[1]).abs() > 1e-4,
+            "the shoulder sags: {}",
+            arm.q[1] - Q[1]
+        );
+        for _ in 0..200 {
+            arm.step_with(8, &mut |_, _, _, out| {
+                for (o, gj) in out.iter_mut().zip(&g) {
+                    *o = JointDrive::torque(*gj);
+                }
+            })
+            .unwrap();
+        }
+        let fastest = arm
+            .qdot
+            .iter()
+            .chain(&arm.theta_dot)
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(fastest < 1e-9, "{fastest} rad/s");
     }
 }

@@ -17,7 +17,12 @@
 //!    into the torque law, solved by rapier
 //!    ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives)) with gravity, rotor
 //!    inertia and damping.
-//! 3. Sensors: encoders record the true joint angles every step. Each sensor keeps its own
+//!    With `[twin] transmission = "two-mass"` (the reduced solver) each rotor is its own
+//!    body on a compliant belt with backlash ([`crate::arm::Transmission`],
+//!    [`r17_transmissions`]): the drive turns the rotor, the belt the link.
+//! 3. Sensors: encoders record the true joint angles every step (on a two-mass drive
+//!    train, the rotor's angle in joint units by default, `[sensors.encoders] side`, as the
+//!    R17's encoders sit on the motors). Each sensor keeps its own
 //!    clock, independent of the physics rate: IMU sample n at `t_n = −settle_s + n/rate`,
 //!    encoder read-outs likewise at the encoder rate, taken in time order at the end of the
 //!    physics step `t_n` falls in, from the true state interpolated to `t_n`. The IMU is an
@@ -43,7 +48,7 @@
 //! deterministic; echoes are synthesised afterwards in parallel, one noise stream per
 //! pulse.
 
-use crate::arm::{ArmJoint, ArmModel, LinkInertia};
+use crate::arm::{ArmJoint, ArmModel, LinkInertia, Transmission};
 use crate::arm_run::{self, ArmCache, ArmInput, ArmRecording, BodyFrame};
 use crate::stepper::StepperSpec;
 use nalgebra::{Isometry3, Matrix3, Vector3};
@@ -89,6 +94,10 @@ pub struct TwinSpec {
     pub link_length_error_sigma_m: f64,
     /// Point mass at the head link's origin in the simulated arm only (kg).
     pub payload_kg: f64,
+    /// One two-mass drive train per actuated joint; `None`: rigid drive trains.
+    pub transmissions: Option<Vec<Transmission>>,
+    /// Which side of a two-mass drive train the encoders read.
+    pub encoder_side: sim_core::EncoderSide,
 }
 
 impl TwinSpec {
@@ -107,6 +116,7 @@ impl TwinSpec {
                 enc.latency_s = e.latency_s.unwrap_or(enc.latency_s);
             }
             spec.encoder_hz = e.rate_hz.unwrap_or(spec.encoder_hz);
+            spec.encoder_side = e.side.unwrap_or(spec.encoder_side);
         }
         if let Some(t) = &scene.spec.twin {
             spec.physics_hz = t.physics_hz.unwrap_or(spec.physics_hz);
@@ -118,6 +128,15 @@ impl TwinSpec {
             spec.payload_kg = t.payload_kg.unwrap_or(spec.payload_kg);
             spec.solver = t.solver.unwrap_or(spec.solver);
             spec.drive_hz = t.drive_hz.unwrap_or(spec.drive_hz);
+            if t.transmission == Some(sim_core::TransmissionModel::TwoMass) {
+                let scale = t.transmission_stiffness_scale.unwrap_or(1.0);
+                let trains = r17_transmissions(robot).into_iter().map(|d| Transmission {
+                    stiffness_nm_per_rad: d.stiffness_nm_per_rad * scale,
+                    damping_nms: d.damping_nms * scale.sqrt(),
+                    backlash_rad: t.backlash_rad.unwrap_or(d.backlash_rad),
+                });
+                spec.transmissions = Some(trains.collect());
+            }
         }
         Ok(spec)
     }
@@ -151,8 +170,74 @@ impl TwinSpec {
             estimator,
             link_length_error_sigma_m: 0.0,
             payload_kg: 0.0,
+            transmissions: None,
+            encoder_side: sim_core::EncoderSide::default(),
         }
     }
+}
+
+/// The R17's belt drive trains, per actuated joint in the order of q (a joint past the
+/// sixth as the wrist): belt stiffness `EA`, joint pulley radius `r` and free span `L`
+/// give the torsional stiffness at the joint `k = 2 EA r² / L` (both spans of a
+/// pre-tensioned belt carry the load); damping ratio 0.05 on the link inertia `J_ref`
+/// (about the joint, the arm in a scan pose); backlash 0.1 mrad. Figures and their
+/// reasoning: robots/r17/ASSUMPTIONS.md, "the drive trains".
+pub const R17_BELTS: [Belt; 6] = [
+    Belt::new(2.0e5, 0.08, 0.15, 1.13),
+    Belt::new(4.0e5, 0.08, 0.12, 1.6),
+    Belt::new(2.0e5, 0.06, 0.10, 0.47),
+    Belt::new(8.0e4, 0.03, 0.10, 0.026),
+    Belt::new(8.0e4, 0.02, 0.08, 7.4e-3),
+    Belt::new(8.0e4, 0.015, 0.08, 1.8e-3),
+];
+
+/// Damping ratio of a belt drive train ([`R17_BELTS`]).
+pub const R17_BELT_DAMPING_RATIO: f64 = 0.05;
+
+/// Backlash of each R17 drive train (rad): the whole play at the joint.
+pub const R17_BACKLASH_RAD: f64 = 1.0e-4;
+
+/// One belt drive train's figures ([`R17_BELTS`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Belt {
+    /// Tensile stiffness of the belt, `EA` (N).
+    pub ea_n: f64,
+    /// Joint pulley radius (m).
+    pub pulley_radius_m: f64,
+    /// Free span of the belt (m).
+    pub span_m: f64,
+    /// Link inertia about the joint in a scan pose (kg·m²), for the damping.
+    pub link_inertia_kgm2: f64,
+}
+
+impl Belt {
+    /// The figures.
+    pub const fn new(ea_n: f64, pulley_radius_m: f64, span_m: f64, link_inertia_kgm2: f64) -> Self {
+        Self {
+            ea_n,
+            pulley_radius_m,
+            span_m,
+            link_inertia_kgm2,
+        }
+    }
+
+    /// The drive train at the joint: `k = 2 EA r² / L`, `c = 2 ζ √(k J_ref)`, the R17's
+    /// backlash.
+    pub fn transmission(&self) -> Transmission {
+        let k = 2.0 * self.ea_n * self.pulley_radius_m.powi(2) / self.span_m;
+        Transmission {
+            stiffness_nm_per_rad: k,
+            damping_nms: 2.0 * R17_BELT_DAMPING_RATIO * (k * self.link_inertia_kgm2).sqrt(),
+            backlash_rad: R17_BACKLASH_RAD,
+        }
+    }
+}
+
+/// The R17's drive trains for `robot`'s actuated joints ([`R17_BELTS`]).
+pub fn r17_transmissions(robot: &Robot) -> Vec<Transmission> {
+    (0..robot.dof())
+        .map(|i| R17_BELTS[i.min(R17_BELTS.len() - 1)].transmission())
+        .collect()
 }
 
 /// The estimator's settings for the IMU in force: its accelerometer's white noise density,
@@ -262,6 +347,7 @@ pub fn arm_model(
                     armature_kgm2: armature,
                     damping_nms: 0.0,
                     friction_nm: friction_fraction * j.limits.map_or(0.0, |l| l.effort),
+                    transmission: None,
                     child: LinkInertia {
                         name: robot.links[j.child].name.clone(),
                         mass_kg: 0.0,
@@ -413,6 +499,19 @@ pub fn arm_input_for(
         spec.joint_friction_fraction,
     )
     .map_err(|e| physics(e.to_string()))?;
+    let mut model = model;
+    if let Some(trains) = &spec.transmissions {
+        if trains.len() != model.joints.len() {
+            return Err(physics(format!(
+                "{} drive trains for {} joints",
+                trains.len(),
+                model.joints.len()
+            )));
+        }
+        for (j, t) in model.joints.iter_mut().zip(trains) {
+            j.transmission = Some(*t);
+        }
+    }
     let (head_link, imu_idx) = head_and_imu(&rp.robot, spec)?;
     let frame = |i: usize| {
         frames
@@ -645,7 +744,11 @@ pub fn sense(
     for k in 0..steps {
         let (t0, t1) = (input.t_start_of_step(k), input.t_end_of_step(k));
         let q = rec.q(k);
-        for (e, qj) in encoders.iter_mut().zip(q) {
+        let read = match spec.encoder_side {
+            sim_core::EncoderSide::Motor => rec.motor_q(k),
+            sim_core::EncoderSide::Joint => q,
+        };
+        for (e, qj) in encoders.iter_mut().zip(read) {
             e.record(t1, *qj);
         }
         let (imu_t0, imu_t1) = (&rec.imu[k], &rec.imu[k + 1]);

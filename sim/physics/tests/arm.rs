@@ -34,6 +34,7 @@ fn pendulum(l: f64) -> ArmModel {
             armature_kgm2: 0.0,
             damping_nms: 0.0,
             friction_nm: 0.0,
+            transmission: None,
             child: LinkInertia {
                 name: "bob".into(),
                 mass_kg: 1.0,
