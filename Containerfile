@@ -26,12 +26,14 @@ COPY sim sim
 COPY tests tests
 COPY robots robots
 COPY scenes scenes
-# The binary is copied out of the cached target dir (a cache mount is not part of the image).
+# The binary is copied out of the cached target dir (a cache mount is not part of the image),
+# its line tables stripped (299 MB -> 27 MB; the symbols stay, so backtraces name functions).
 RUN \
     --mount=type=cache,id=twin-cargo-registry,target=/usr/local/cargo/registry,sharing=locked \
     --mount=type=cache,id=twin-target,target=/src/target,sharing=locked \
     cargo build --release --locked --bin twin \
-    && install -D -m 0755 target/release/twin /out/twin
+    && install -D -m 0755 target/release/twin /out/twin \
+    && strip --strip-debug /out/twin
 
 # ---- runtime
 FROM docker.io/library/debian:bookworm-slim

@@ -8,7 +8,9 @@
 //! its recording and tabulates the figures against the physics rate; with the reduced
 //! solver they converge (second order in the step); `twin bench arm` times the step alone;
 //! a payload beyond pull-out loses steps and the watchdog stops the scan, and the planner,
-//! told of that payload, refuses the plan for its torque before the arm moves.
+//! told of that payload, refuses the plan for its torque before the arm moves; on two-mass
+//! drive trains the links sag by what their belts carry, unseen by motor-side encoders
+//! unless the estimator models the belts.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -577,4 +579,71 @@ fn a_known_payload_beyond_the_drives_is_refused_before_the_arm_moves() {
         acq["stop_reason"]
     );
     assert_eq!(acq["pulses"], 2298);
+}
+
+/// The suitcase on two-mass drive trains (`[twin] transmission = "two-mass"`): each link
+/// hangs on its belt, sagging by what the belt must carry, `s_j = b_j(q)/k_j + sign(b_j)
+/// β/2` below the rotor (b the holding torque, −τ_gravity; k, β the belt's stiffness and
+/// play, sim_physics::twin::R17_BELTS). Motor-side encoders (the R17's) read the rotor, so
+/// the estimate misses the head by the sag carried through the Jacobian, on average over
+/// the scan `mean_k J_v(q_k) s(q_k)` (the scan is slow: gravity is nearly all the belts
+/// carry). Joint-side encoders see the sag, and so does an estimator that knows the belts
+/// (`[sensors.encoders] compensate_sag`): the estimate's offset vanishes. Band ±20 %.
+#[test]
+fn on_belts_the_links_sag_where_motor_side_encoders_cannot_see() {
+    let path = repo().join("scenes/suitcase.toml");
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[twin]\nsolver = \"reduced\"\ntransmission = \"two-mass\"\n";
+    let mean_offset = |text: &str| {
+        let scene = sim_core::Scene::parse(&path, text).unwrap();
+        let p = sim_physics::execute(
+            &scene,
+            &sim_physics::SimOptions {
+                rig: sim_physics::RigKind::Twin,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let truth = p.acq.truth.as_ref().unwrap();
+        let sum = p
+            .acq
+            .pulses
+            .iter()
+            .zip(truth)
+            .fold(nalgebra::Vector3::zeros(), |s, (m, t)| {
+                s + (m.p_WMid() - t.p_WMid())
+            });
+        (sum / truth.len() as f64, p)
+    };
+    let (motor, p) = mean_offset(&text);
+    let rp = p.robot.as_ref().unwrap();
+    let belts = sim_physics::twin::r17_transmissions(&rp.robot);
+    let qs = &rp.trajectory.pulse_q;
+    let mut theory = nalgebra::Vector3::zeros();
+    for q in qs {
+        let hold: Vec<f64> = gravity_torques(&rp.robot, q).iter().map(|t| -t).collect();
+        let jac = rp.robot.jacobian(q).unwrap();
+        for (j, (b, t)) in hold.iter().zip(&belts).enumerate() {
+            let sag = b / t.stiffness_nm_per_rad + b.signum() * t.half_play_rad();
+            theory += jac.fixed_view::<3, 1>(0, j) * sag;
+        }
+    }
+    theory /= qs.len() as f64;
+    let (joint, _) = mean_offset(&(text.clone() + "\n[sensors.encoders]\nside = \"joint\"\n"));
+    // The estimator told of the belts (their elastostatic model) takes the sag out itself.
+    let (known, _) = mean_offset(&(text + "\n[sensors.encoders]\ncompensate_sag = true\n"));
+    eprintln!(
+        "mean estimate − truth: motor-side {:.3?} mm, joint-side {:.3?} mm, motor-side \
+         compensated {:.3?} mm; sag theory {:.3?} mm",
+        motor * 1e3,
+        joint * 1e3,
+        known * 1e3,
+        theory * 1e3
+    );
+    assert!(known.norm() <= 0.05 * theory.norm(), "{known:?}");
+    assert!(
+        (motor - theory).norm() <= 0.2 * theory.norm(),
+        "{motor:?} vs {theory:?}"
+    );
+    assert!(joint.norm() <= 0.05 * theory.norm(), "{joint:?}");
 }

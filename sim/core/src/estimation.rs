@@ -256,6 +256,54 @@ pub struct ArmKinematics<'a> {
     /// Standard deviation of each joint's encoder angle (rad): quantisation and noise of
     /// the encoders in force (e.g. [`crate::sensors::encoder::EncoderSpec::angle_sigma_rad`]).
     pub joint_sigma_rad: Vec<f64>,
+    /// The drive trains' sag under gravity, when the encoders read the motors and the
+    /// estimator knows the belts: `None` takes the encoders' angles as the links'.
+    pub sag: Option<SagModel>,
+}
+
+/// An elastostatic model of compliant drive trains read by motor-side encoders: each link
+/// hangs below its rotor by what its belt carries, `s_j = b_j(q)/k_j + sign(b_j) β_j/2`
+/// (b the holding torque of the rigid links, Newton–Euler at rest, [`planner::dynamics`]),
+/// so the links stand at `q = θ − s(q)`, found by fixed-point rounds from the encoders'
+/// θ (each shrinks the error by about the sag's relative size, ~10⁻³).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SagModel {
+    /// Each joint's drive-train stiffness at the joint, `k` (N·m/rad).
+    pub stiffness_nm_per_rad: Vec<f64>,
+    /// Each joint's half play, `β/2` (rad).
+    pub half_play_rad: Vec<f64>,
+    /// Gravity in the base frame B (m/s²).
+    pub gravity_B: Vector3<f64>,
+}
+
+impl SagModel {
+    /// Fixed-point rounds of [`SagModel::links`].
+    const ROUNDS: usize = 3;
+
+    /// The links' angles (rad) for the rotors' `theta` (rad) on `robot`.
+    pub fn links(&self, robot: &planner::Robot, theta: &[f64]) -> Result<Vec<f64>, String> {
+        let n = theta.len();
+        if self.stiffness_nm_per_rad.len() != n || self.half_play_rad.len() != n {
+            return Err(format!(
+                "a sag model of {} joints for {n}",
+                self.stiffness_nm_per_rad.len()
+            ));
+        }
+        let id = planner::dynamics::InverseDynamics::new(robot);
+        let zeros = vec![0.0; n];
+        let mut q = theta.to_vec();
+        for _ in 0..Self::ROUNDS {
+            let b = id
+                .torques(&q, &zeros, &zeros, &self.gravity_B)
+                .map_err(|e| e.to_string())?;
+            for j in 0..n {
+                let side = if b[j] == 0.0 { 0.0 } else { b[j].signum() };
+                q[j] =
+                    theta[j] - (b[j] / self.stiffness_nm_per_rad[j] + side * self.half_play_rad[j]);
+            }
+        }
+        Ok(q)
+    }
 }
 
 impl ArmKinematics<'_> {
@@ -273,6 +321,12 @@ impl ArmKinematics<'_> {
             .enumerate()
             .map(|(i, c)| c.map_or(f64::NAN, |c| (self.to_rad)(i, c)))
             .collect();
+        let q = match &self.sag {
+            Some(sag) if q.iter().all(|v| v.is_finite()) => {
+                sag.links(self.robot, &q).map_err(kin)?
+            }
+            _ => q,
+        };
         let X = self.robot.fk(&q).map_err(|e| kin(e.to_string()))?;
         let X_BI = X
             .get(self.imu_link)

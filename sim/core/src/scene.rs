@@ -555,6 +555,10 @@ pub struct EncodersSection {
     /// "two-mass"`): `"motor"` (default, as on the R17: they read the rotor, not the link's
     /// wind-up or play) or `"joint"`. Rigid drive trains read the same either way.
     pub side: Option<EncoderSide>,
+    /// The estimator corrects motor-side encoders' angles for the links' sag on their belts
+    /// under gravity, an elastostatic model of the nominal drive trains (default false;
+    /// needs `[twin] transmission = "two-mass"` and `side = "motor"`).
+    pub compensate_sag: Option<bool>,
 }
 
 /// Which side of a transmission an encoder reads (`[sensors.encoders] side`).
@@ -1331,6 +1335,23 @@ impl Scene {
                         "applies to a two-mass drive train only (set `transmission = \"two-mass\"`)",
                     ));
                 }
+            }
+        }
+        let enc = s.sensors.as_ref().and_then(|x| x.encoders.as_ref());
+        if enc.and_then(|e| e.compensate_sag) == Some(true) {
+            let two_mass =
+                s.twin.as_ref().and_then(|t| t.transmission) == Some(TransmissionModel::TwoMass);
+            let why = if !two_mass {
+                Some(
+                    "applies to a two-mass drive train only (set `[twin] transmission = \"two-mass\"`)",
+                )
+            } else if enc.and_then(|e| e.side) == Some(EncoderSide::Joint) {
+                Some("joint-side encoders read the links' sag themselves (set `side = \"motor\"`)")
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(self.error("sensors.encoders.compensate_sag", why));
             }
         }
         if let Some(e) = &s.errors {

@@ -194,6 +194,7 @@ fn a_tracker_starts_at_its_first_encoder_reading_with_the_jacobians_covariance()
         X_IH: nalgebra::Isometry3::identity(),
         to_rad: Box::new(move |_, c| enc.count_to_rad(c)),
         joint_sigma_rad: vec![enc.angle_sigma_rad(); n],
+        sag: None,
     };
     let counts: Vec<Option<i64>> = [3000, -2500, 4100, 1200, -800, 300][..n]
         .iter()

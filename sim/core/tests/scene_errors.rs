@@ -394,6 +394,65 @@ fn twin_and_encoder_settings_are_checked() {
     let t = s.spec.twin.as_ref().unwrap();
     assert_eq!(t.solver, Some(sim_core::ArmSolver::Reduced));
     assert_eq!(t.drive_hz, Some(16000.0));
+    // Two-mass drive trains: the reduced solver only; their figures only with them.
+    let text = format!("{GOOD}\n[twin]\ntransmission = \"two-mass\"\n");
+    expect_err(
+        &text,
+        Some("twin.transmission"),
+        None,
+        "needs `solver = \"reduced\"`",
+    );
+    let text = format!("{GOOD}\n[twin]\ntransmission = \"belt\"\n");
+    let line = line_of(&text, "belt");
+    expect_err(
+        &text,
+        Some("twin.transmission"),
+        Some(line),
+        "unknown variant `belt`, expected `rigid` or `two-mass`",
+    );
+    let text = format!("{GOOD}\n[twin]\nbacklash_rad = 1e-4\n");
+    expect_err(
+        &text,
+        Some("twin.backlash_rad"),
+        None,
+        "two-mass drive train only",
+    );
+    let two = format!("{GOOD}\n[twin]\nsolver = \"reduced\"\ntransmission = \"two-mass\"\n");
+    let text = format!("{two}backlash_rad = -1e-4\n");
+    expect_err(&text, Some("twin.backlash_rad"), None, ">= 0");
+    let text = format!("{two}transmission_stiffness_scale = 0.0\n");
+    expect_err(
+        &text,
+        Some("twin.transmission_stiffness_scale"),
+        None,
+        "> 0",
+    );
+    let text = format!("{two}backlash_rad = 2e-4\n\n[sensors.encoders]\nside = \"rotor\"\n");
+    let line = line_of(&text, "rotor");
+    expect_err(
+        &text,
+        Some("sensors.encoders.side"),
+        Some(line),
+        "unknown variant `rotor`, expected `motor` or `joint`",
+    );
+    check(&format!("{two}backlash_rad = 2e-4\n")).unwrap();
+    // The estimator's sag model: motor-side encoders on two-mass drive trains only.
+    let comp = "\n[sensors.encoders]\ncompensate_sag = true\n";
+    let text = format!("{GOOD}{comp}");
+    expect_err(
+        &text,
+        Some("sensors.encoders.compensate_sag"),
+        None,
+        "two-mass drive train only",
+    );
+    let text = format!("{two}{comp}side = \"joint\"\n");
+    expect_err(
+        &text,
+        Some("sensors.encoders.compensate_sag"),
+        None,
+        "read the links' sag",
+    );
+    check(&format!("{two}{comp}")).unwrap();
     // Sensor rates are capped at the fastest physics rate: each read-out costs work.
     let text = format!("{GOOD}\n[sensors.encoders]\nrate_hz = 1e9\n");
     expect_err(

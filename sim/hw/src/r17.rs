@@ -857,6 +857,7 @@ impl R17Stream<'_> {
             X_IH: self.X_IH,
             to_rad,
             joint_sigma_rad: rig.config.encoder_sigma_rad().to_vec(),
+            sag: None,
         };
         let tracker = HeadTracker::start(rig.estimator, arm, t, counts, 0.1).map_err(|e| {
             HwError::Device {

@@ -98,6 +98,31 @@ pub struct TwinSpec {
     pub transmissions: Option<Vec<Transmission>>,
     /// Which side of a two-mass drive train the encoders read.
     pub encoder_side: sim_core::EncoderSide,
+    /// The estimator corrects motor-side encoders for the links' sag on the nominal belts
+    /// ([`R17_BELTS`], whatever the simulated arm's figures).
+    pub compensate_sag: bool,
+}
+
+impl TwinSpec {
+    /// The estimator's sag model when it compensates (two-mass drive trains read on the
+    /// motor side, `compensate_sag`): the nominal belts of `robot` standing at `X_WB`.
+    pub fn sag_model(
+        &self,
+        robot: &Robot,
+        X_WB: &Isometry3<f64>,
+    ) -> Option<sim_core::estimation::SagModel> {
+        let on_motors = self.encoder_side == sim_core::EncoderSide::Motor;
+        if !(self.compensate_sag && on_motors && self.transmissions.is_some()) {
+            return None;
+        }
+        let belts = r17_transmissions(robot);
+        let g_W = Vector3::new(0.0, 0.0, -sim_core::sensors::imu::STANDARD_GRAVITY_MPS2);
+        Some(sim_core::estimation::SagModel {
+            stiffness_nm_per_rad: belts.iter().map(|t| t.stiffness_nm_per_rad).collect(),
+            half_play_rad: belts.iter().map(Transmission::half_play_rad).collect(),
+            gravity_B: X_WB.rotation.inverse() * g_W,
+        })
+    }
 }
 
 impl TwinSpec {
@@ -117,6 +142,7 @@ impl TwinSpec {
             }
             spec.encoder_hz = e.rate_hz.unwrap_or(spec.encoder_hz);
             spec.encoder_side = e.side.unwrap_or(spec.encoder_side);
+            spec.compensate_sag = e.compensate_sag.unwrap_or(spec.compensate_sag);
         }
         if let Some(t) = &scene.spec.twin {
             spec.physics_hz = t.physics_hz.unwrap_or(spec.physics_hz);
@@ -172,6 +198,7 @@ impl TwinSpec {
             payload_kg: 0.0,
             transmissions: None,
             encoder_side: sim_core::EncoderSide::default(),
+            compensate_sag: false,
         }
     }
 }
@@ -864,6 +891,7 @@ impl TwinRig {
             X_IH: sensed.X_IH,
             to_rad,
             joint_sigma_rad: spec.encoders.iter().map(|e| e.angle_sigma_rad()).collect(),
+            sag: spec.sag_model(&rp.robot, &rp.config.X_WB),
         };
         // The estimator starts at the first encoder reading (all joints read).
         let first = sensed

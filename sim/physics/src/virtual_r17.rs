@@ -13,7 +13,8 @@
 //!   The simulation runs before `RUN` is acknowledged; the scan's clock starts with the `OK`.
 //! - `WHERE`: the controller's own step counts (the route interpolated at the moment, the
 //!   differential wrist included) and the encoders (the simulated joint angles at the
-//!   moment, quantised to the configured encoder counts).
+//!   moment, the rotors' on two-mass drive trains with motor-side encoders, quantised to
+//!   the configured encoder counts).
 //! - `STOP`: the arm stops dead where it is (no deceleration is simulated); no sweep fires
 //!   after it.
 //! - Radar: sweeps at the armed trigger times (or at the PRF), synthesised from the true
@@ -137,6 +138,8 @@ struct Motion {
     route: sim_hw::Route,
     input: ArmInput,
     rec: Arc<ArmRecording>,
+    /// Which side of a two-mass drive train the encoders read.
+    encoder_side: sim_core::EncoderSide,
     sensed: Sensed,
     poses: Vec<PulsePose>,
     stamps: Vec<f64>,
@@ -194,14 +197,19 @@ impl Motion {
         self.rec.imu[j as usize].R_WI
     }
 
-    /// The simulated joint angles at scan time `t_s` (linear between physics steps; the
-    /// state after step j is at `−settle_s + (j + 1) dt`).
+    /// The simulated joint angles where the encoders read them (the rotors' on a two-mass
+    /// drive train with motor-side encoders) at scan time `t_s` (linear between physics
+    /// steps; the state after step j is at `−settle_s + (j + 1) dt`).
     fn q_at(&self, t_s: f64) -> [f64; JOINTS] {
         let last = self.rec.steps().saturating_sub(1);
         let x = ((t_s + self.input.settle_s) / self.input.dt_s() - 1.0).clamp(0.0, last as f64);
         let j = (x.floor() as usize).min(last);
         let f = x - j as f64;
-        let (a, b) = (self.rec.q(j), self.rec.q((j + 1).min(last)));
+        let read = |k: usize| match self.encoder_side {
+            sim_core::EncoderSide::Motor => self.rec.motor_q(k),
+            sim_core::EncoderSide::Joint => self.rec.q(k),
+        };
+        let (a, b) = (read(j), read((j + 1).min(last)));
         std::array::from_fn(|i| match (a.get(i), b.get(i)) {
             (Some(a), Some(b)) => a + f * (b - a),
             _ => 0.0,
@@ -699,6 +707,7 @@ impl VirtualR17 {
             route,
             input,
             rec: Arc::new(rec),
+            encoder_side: self.spec.encoder_side,
             sensed,
             poses,
             stamps,
