@@ -155,6 +155,42 @@ impl Scratch {
     }
 }
 
+impl Scratch {
+    /// Solve `A Δv = rhs` in place of `rhs` and, with `inverse`, put `A⁻¹` in `W` (the
+    /// friction's), by Cholesky. Six joints (the R17) take nalgebra's fixed-size 6 × 6
+    /// factor, on the stack and unrolled; any other chain the dynamic one. Both are the
+    /// same generic algorithm, so they give the same bits. False when `A` is not positive
+    /// definite.
+    fn solve(&mut self, inverse: bool) -> bool {
+        if self.A.shape() == (6, 6) {
+            let a = nalgebra::Matrix6::from_fn(|i, j| self.A[(i, j)]);
+            let Some(chol) = a.cholesky() else {
+                return false;
+            };
+            let mut x = nalgebra::Vector6::from_fn(|i, _| self.rhs[i]);
+            chol.solve_mut(&mut x);
+            self.rhs.copy_from(&x);
+            if inverse {
+                self.W.copy_from(&chol.inverse());
+            }
+            return true;
+        }
+        // The factor takes A's storage and gives it back (no allocation).
+        let n = self.A.nrows();
+        let Some(chol) = nalgebra::Cholesky::new(std::mem::take(&mut self.A)) else {
+            self.A = DMatrix::zeros(n, n);
+            return false;
+        };
+        chol.solve_mut(&mut self.rhs);
+        if inverse {
+            self.W.fill_with_identity();
+            chol.solve_mut(&mut self.W);
+        }
+        self.A = chol.unpack_dirty();
+        true
+    }
+}
+
 impl Rigid {
     fn new(n: usize) -> Self {
         Self {
@@ -609,19 +645,13 @@ impl ReducedArm {
                 rhs[j] =
                     hs * (f_s - beta * v - b[j]) - 0.5 * hs * hs * ks * (v - w) + e * r_r / a_r;
             }
-            // The factor takes A's storage and gives it back (no allocation).
-            let Some(chol) = nalgebra::Cholesky::new(std::mem::take(&mut sc.A)) else {
-                sc.A = DMatrix::zeros(n, n);
+            if !sc.solve(!predictor) {
                 return Err(self.non_finite(0));
-            };
+            }
             let mut dv = std::mem::take(&mut sc.rhs);
-            chol.solve_mut(&mut dv);
             if !predictor {
-                sc.W.fill_with_identity();
-                chol.solve_mut(&mut sc.W);
                 self.friction(&sc.W, hs, &mut dv);
             }
-            sc.A = chol.unpack_dirty();
             for j in 0..n {
                 let v1 = self.qdot[j] + dv[j];
                 self.q[j] += 0.5 * hs * (self.qdot[j] + v1);
