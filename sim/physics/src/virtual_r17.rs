@@ -937,7 +937,7 @@ mod tests {
     /// decisions.json of `twin run --adaptive` on `tests/common::sphere_and_link`, the one
     /// that lost steps when routes were flown without ramps): a fine stripmap at v_max,
     /// 0.24 m/s, 27 s, on the twin's `solver`.
-    fn local_scan(solver: &str) -> (sim_core::Scene, planner::Plan, RobotPlan) {
+    fn local_scan(twin: &str) -> (sim_core::Scene, planner::Plan, RobotPlan) {
         let t = include_str!("../../../scenes/field.toml");
         let head = &t[..t.find("[[objects]]").unwrap()];
         let imaging = &t[t.find("[imaging]").unwrap()..];
@@ -955,14 +955,14 @@ mod tests {
         let text = format!(
             "{head}[[objects]]\nkind = \"link\"\nname = \"link\"\nfrom_m = [0.864, 0.2, 0.3]\n\
              to_m = [0.864, 0.2, 0.4]\nradius_m = 0.006\nmaterial = \"metal\"\n\n{imaging}\n\
-             [twin]\nsolver = \"{solver}\"\n"
+             [twin]\n{twin}\n"
         );
         let scene = sim_core::Scene::parse(Path::new("scenes/local.toml"), &text).unwrap();
         let (plan, rp) = sim_core::plan_scene_with_robot(&scene).unwrap();
         (scene, plan, rp.unwrap())
     }
 
-    /// The largest lag of any drive behind its command over the plan (full steps).
+    /// The largest lag of any drive's rotor behind its command over the plan (full steps).
     fn worst_lag(
         rp: &RobotPlan,
         spec: &TwinSpec,
@@ -978,9 +978,10 @@ mod tests {
             let t = -input.settle_s + (k + 1) as f64 * input.dt_s();
             let cmd = arm_run::interp_q(&traj, t.max(0.0));
             for (j, st) in spec.steppers.iter().enumerate() {
-                let full =
-                    (cmd[j] - rec.q(k)[j]).abs() * st.gear_ratio * f64::from(st.full_steps_per_rev)
-                        / std::f64::consts::TAU;
+                let full = (cmd[j] - rec.motor_q(k)[j]).abs()
+                    * st.gear_ratio
+                    * f64::from(st.full_steps_per_rev)
+                    / std::f64::consts::TAU;
                 worst = worst.max(full);
             }
         }
@@ -992,13 +993,22 @@ mod tests {
     /// lost sync; with the reduced solver it lost sync at once). With the controller's
     /// step-rate ramps the drives lag about as under the plan's own 10 ms command (the twin
     /// rig's), at the default segment and at 0.1 s: rapier within 20 % of it (measured +4 %,
-    /// +1 %); the reduced solver, undamped but for the drives' own 2e-3 N·m·s/rad, rings
-    /// more and unevenly with the segment (measured +22 % and +40 %; 0.52-0.78 full steps
-    /// from 0.01 to 0.1 s), within 60 %; on both, below the pull-out at one full step.
+    /// +1 %); the reduced solver on rigid drive trains, undamped but for the drives' own
+    /// 2e-3 N·m·s/rad, rings more and unevenly with the segment (measured +22 % and +40 %;
+    /// 0.52-0.78 full steps from 0.01 to 0.1 s), within 60 %; on two-mass drive trains the
+    /// belts' damping and compliance keep the rotors as steady as rapier's (measured 0 and
+    /// −2 %; 0.39-0.44 full steps from 0.01 to 0.1 s against 0.40 under the plan), within
+    /// 20 %; on all, below the pull-out at one full step.
     #[test]
     fn routes_with_step_rate_ramps_fly_a_fast_local_scan_as_the_plan_does() {
-        for solver in ["rapier", "reduced"] {
-            let (scene, plan, rp) = local_scan(solver);
+        let cases = [
+            ("solver = \"rapier\"", 1.2),
+            ("solver = \"reduced\"", 1.6),
+            ("solver = \"reduced\"\ntransmission = \"two-mass\"", 1.2),
+        ];
+        for (twin, k) in cases {
+            let solver = twin.replace('\n', ", ");
+            let (scene, plan, rp) = local_scan(twin);
             let spec = TwinSpec::for_scene(&rp.robot, &scene).unwrap();
             let (vel, _) = planner::feasibility::joint_limits(&rp.robot, &rp.config).unwrap();
             let limits: Vec<(f64, f64)> = rp
@@ -1025,7 +1035,6 @@ mod tests {
             };
             let smooth = worst_lag(&rp, &spec, &plan, (*rp.trajectory).clone());
             assert!(smooth > 0.1 && smooth < 1.0, "{solver}: smooth {smooth}");
-            let k = if solver == "rapier" { 1.2 } else { 1.6 };
             for seg in [R17Config::default().segment_s, 0.1] {
                 let lag = flown(seg);
                 assert!(
