@@ -130,3 +130,17 @@ pub fn r17_drive_limits(robot: &Robot) -> Vec<DriveLimit> {
         .map(|(i, d)| d.limit(R17_FRICTION_FRACTION * effort_nm(robot, i)))
         .collect()
 }
+
+/// How far a link hangs below its rotor on a compliant drive train (rad): the wind-up that
+/// carries its holding torque `hold_nm` (N·m, what the drive must give to keep the link
+/// still) through the stiffness `k` (N·m/rad), beyond half the play `half_play_rad` on
+/// the loaded side; unloaded, the middle of the play. Both the twin's drive trains and the
+/// estimator's model of them ([`crate::estimation::SagModel`]) place links so.
+pub fn belt_sag_rad(hold_nm: f64, stiffness_nm_per_rad: f64, half_play_rad: f64) -> f64 {
+    let side = if hold_nm == 0.0 {
+        0.0
+    } else {
+        hold_nm.signum()
+    };
+    hold_nm / stiffness_nm_per_rad + side * half_play_rad
+}

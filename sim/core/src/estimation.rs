@@ -297,9 +297,12 @@ impl SagModel {
                 .torques(&q, &zeros, &zeros, &self.gravity_B)
                 .map_err(|e| e.to_string())?;
             for j in 0..n {
-                let side = if b[j] == 0.0 { 0.0 } else { b[j].signum() };
-                q[j] =
-                    theta[j] - (b[j] / self.stiffness_nm_per_rad[j] + side * self.half_play_rad[j]);
+                let sag = crate::drives::belt_sag_rad(
+                    b[j],
+                    self.stiffness_nm_per_rad[j],
+                    self.half_play_rad[j],
+                );
+                q[j] = theta[j] - sag;
             }
         }
         Ok(q)

@@ -267,9 +267,11 @@ impl ReducedArm {
             let g = self.inverse_dynamics(&zeros, &zeros);
             for (j, jt) in self.model.joints.iter().enumerate() {
                 if let Some(t) = jt.transmission {
-                    // Unloaded, any place in the play is at rest: the middle.
-                    let side = if g[j] == 0.0 { 0.0 } else { g[j].signum() };
-                    let sag = g[j] / t.stiffness_nm_per_rad + side * t.half_play_rad();
+                    let sag = sim_core::drives::belt_sag_rad(
+                        g[j],
+                        t.stiffness_nm_per_rad,
+                        t.half_play_rad(),
+                    );
                     self.q[j] = self.theta[j] - sag;
                 }
             }

@@ -66,7 +66,8 @@ use std::sync::Arc;
 /// Settings of the twin.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinSpec {
-    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step.
+    /// Physics rate (Hz). Memory: the run's [`ArmRecording`] holds (n + 17) f64 a step,
+    /// (2n + 17) with two-mass drive trains (the rotors too).
     pub physics_hz: f64,
     /// The arm's multibody solver.
     pub solver: sim_core::ArmSolver,
@@ -204,7 +205,7 @@ impl TwinSpec {
 }
 
 /// The R17's belt drive trains, per actuated joint in the order of q (a joint past the
-/// sixth as the wrist): belt stiffness `EA`, joint pulley radius `r` and free span `L`
+/// sixth as the head roll): belt stiffness `EA`, joint pulley radius `r` and free span `L`
 /// give the torsional stiffness at the joint `k = 2 EA r² / L` (both spans of a
 /// pre-tensioned belt carry the load); damping ratio 0.05 on the link inertia `J_ref`
 /// (about the joint, the arm in a scan pose); backlash 0.1 mrad. Figures and their
