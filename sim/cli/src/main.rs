@@ -197,6 +197,10 @@ enum Command {
         /// Serve one session, then exit.
         #[arg(long)]
         once: bool,
+        /// The controller's serial line (bit/s, 8N1): commands and replies take as long
+        /// as their bytes do over the R17's RS-232 (0: as fast as the host's pipes).
+        #[arg(long, value_name = "BAUD", default_value_t = 19200.0)]
+        baud: f64,
     },
     /// Export a recorded run in another format.
     Export {
@@ -782,6 +786,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             r17_config,
             seed,
             once,
+            baud,
         } => serve::serve_r17(&serve::ServeOptions {
             scene: Scene::load(&scene)?,
             tcp,
@@ -791,6 +796,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             r17_config,
             seed,
             once,
+            baud,
         }),
         Command::Mc {
             scene,

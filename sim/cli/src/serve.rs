@@ -26,6 +26,8 @@ pub struct ServeOptions {
     pub seed: Option<u64>,
     /// `--once`.
     pub once: bool,
+    /// `--baud` (0: unpaced).
+    pub baud: f64,
 }
 
 fn bad(msg: String) -> anyhow::Error {
@@ -68,6 +70,12 @@ fn bind_run(host: &str, port: u16, count: u16) -> anyhow::Result<(u16, Vec<TcpLi
 
 /// Serve the virtual R17 for a scene until killed (or one session with `--once`).
 pub fn serve_r17(o: &ServeOptions) -> anyhow::Result<()> {
+    if !(o.baud.is_finite() && o.baud >= 0.0) {
+        return Err(bad(format!(
+            "--baud {}: must be finite and >= 0 (0: unpaced)",
+            o.baud
+        )));
+    }
     let scene = &o.scene;
     let (plan, robot) = sim_core::plan_scene_with_robot(scene)?;
     let robot = robot
@@ -87,6 +95,7 @@ pub fn serve_r17(o: &ServeOptions) -> anyhow::Result<()> {
                 faults: o.faults.clone(),
                 config,
                 seed,
+                baud: (o.baud > 0.0).then_some(o.baud),
             },
         )
         .map_err(bad)?,

@@ -1,6 +1,8 @@
 //! The virtual R17 (`twin serve-r17`): the physics twin behind a controller that speaks the
 //! adapter's RoboForth subset ([`sim_hw::roboforth`]) with the same replies and the real
-//! timing, its radar and head IMU on the protocols of [`sim_hw::wire`].
+//! timing, its radar and head IMU on the protocols of [`sim_hw::wire`]. The serial line is
+//! paced as the R17's RS-232 is ([`VirtualOptions::baud`]: a command is acted on once its
+//! bytes have arrived, a reply arrives its bytes' time later).
 //!
 //! # What it does
 //! - Moves: `JMA` (the approach) is flown kinematically as the controller's synchronised
@@ -120,7 +122,14 @@ pub struct VirtualOptions {
     pub config: R17Config,
     /// Seed of the twin (arm, sensors, radar noise).
     pub seed: u64,
+    /// The controller's serial line (bit/s, 8N1: 10 bits a byte): each command is
+    /// answered once its bytes have arrived, and each reply arrives as long after as its
+    /// bytes take, as over the R17's RS-232 (scaled by `time_scale`); `None`: unpaced.
+    pub baud: Option<f64>,
 }
+
+/// Bits on the wire per byte with 8N1 framing: start, 8 data, stop.
+const BITS_PER_BYTE: f64 = 10.0;
 
 /// The virtual R17: the twin's arm, sensors and radar behind the three protocols.
 pub struct VirtualR17 {
@@ -423,11 +432,17 @@ impl VirtualR17 {
                     continue;
                 }
                 let cmd = String::from_utf8_lossy(&line).trim().to_string();
+                // The command's bytes and its CR on the wire before the controller acts.
+                self.wire(line.len() + 1);
                 line.clear();
                 let answer = self.answer(&mut st, &cmd);
+                let mut send = |bytes: &[u8]| {
+                    self.wire(bytes.len());
+                    writer.write_all(bytes).and_then(|_| writer.flush())
+                };
                 let ok = match answer {
-                    Answer::Text(t) => writer.write_all(t.as_bytes()).and_then(|_| writer.flush()),
-                    Answer::Bytes(t) => writer.write_all(&t).and_then(|_| writer.flush()),
+                    Answer::Text(t) => send(t.as_bytes()),
+                    Answer::Bytes(t) => send(&t),
                     Answer::Silence => Ok(()),
                     Answer::Close => break 'read,
                 };
@@ -720,6 +735,14 @@ impl VirtualR17 {
         drop(g);
         self.shared.notify();
         Ok(())
+    }
+
+    /// Wait while `bytes` cross the serial line ([`VirtualOptions::baud`]).
+    fn wire(&self, bytes: usize) {
+        if let Some(baud) = self.opts.baud.filter(|b| b.is_finite() && *b > 0.0) {
+            let s = bytes as f64 * BITS_PER_BYTE / baud / self.opts.time_scale;
+            std::thread::sleep(Duration::from_secs_f64(s));
+        }
     }
 
     fn where_now(&self, st: &mut Session) -> Where {
