@@ -143,6 +143,7 @@ use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
+use crate::receiver::ReceiverSpec;
 use crate::scene::{BoxMaterial, RadarScene, Scatterer};
 use crate::{Complex32, Complex64, RadarError, SPEED_OF_LIGHT_MPS, Vec3, Waveform};
 use rand_core::Rng;
@@ -614,6 +615,8 @@ pub struct EchoModel {
     pub scene: RadarScene,
     /// Thermal noise (`None`: noiseless).
     pub noise: Option<NoiseSpec>,
+    /// Tx–Rx coupling and the ADC ([`crate::receiver`]; the default: neither).
+    pub receiver: ReceiverSpec,
 }
 
 /// One pass through a wall, with what does not depend on frequency computed once: the
@@ -791,9 +794,22 @@ impl EchoModel {
         rng: &mut impl Rng,
     ) -> Result<Vec<Complex32>, RadarError> {
         let mut out = self.noiseless_echo(tx, rx);
+        if self.receiver.coupling > 0.0 {
+            // The leakage over the straight path between the phase centres (crate::receiver).
+            let k = -TAU * (tx.p_WA - rx.p_WA).norm() / SPEED_OF_LIGHT_MPS;
+            for (n, s) in out.iter_mut().enumerate() {
+                let f = self.waveform.frequency_hz(n);
+                *s += Complex64::from_polar(self.receiver.coupling, k * f);
+            }
+        }
         if let Some(noise) = self.noise {
             for s in &mut out {
                 *s += complex_gaussian(rng, noise.sigma);
+            }
+        }
+        if let Some(adc) = self.receiver.adc {
+            for s in &mut out {
+                *s = adc.convert_iq(*s);
             }
         }
         out.iter()
@@ -1354,6 +1370,7 @@ fn lone_backscatter(
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     };
     let antenna = Antenna {
         p_WA: Vec3::zeros(),
@@ -1668,6 +1685,7 @@ mod tests {
                 ..Default::default()
             },
             noise: None,
+            receiver: Default::default(),
         };
         let ant = Antenna {
             e_A: Vec3::z(),
@@ -1733,6 +1751,7 @@ mod tests {
                 ..Default::default()
             },
             noise: None,
+            receiver: Default::default(),
         };
         let tx = Antenna {
             e_A: Vec3::y(),
@@ -1778,6 +1797,7 @@ mod tests {
                 ..Default::default()
             },
             noise: None,
+            receiver: Default::default(),
         };
         let a = antenna(Vec3::zeros());
         let mut rng = ChaCha20Rng::seed_from_u64(0);
@@ -1807,6 +1827,7 @@ mod tests {
                 ..Default::default()
             },
             noise: None,
+            receiver: Default::default(),
         };
         let a = antenna(Vec3::zeros());
         let mut rng = ChaCha20Rng::seed_from_u64(0);
@@ -1829,6 +1850,7 @@ mod tests {
             rx_pattern: pattern(),
             scene: RadarScene::default(),
             noise: None,
+            receiver: Default::default(),
         };
         let a_ref = m.reference_amplitude(0.5);
         m.noise = Some(NoiseSpec::from_snr_db(20.0, a_ref, w.samples));

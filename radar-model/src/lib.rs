@@ -26,6 +26,7 @@ pub mod metrics;
 pub mod mie;
 mod noise;
 mod raycast;
+pub mod receiver;
 mod rma;
 mod scene;
 mod waveform;
@@ -45,6 +46,7 @@ pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};
 pub use noise::{complex_gaussian, standard_normal};
 pub use raycast::Occluders;
+pub use receiver::{Adc, ReceiverSpec};
 pub use rma::{
     ComplexImage, PlanarAperture, RmaOptions, motion_compensate, range_migration,
     range_migration_rows, resample_onto,

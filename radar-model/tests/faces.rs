@@ -34,6 +34,7 @@ fn echo(material: BoxMaterial, theta: f64, e_A: Vec3) -> Vec<Complex64> {
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     };
     let spec = Vec3::new(1.0, 0.0, 0.0);
     let antenna = |y: f64| {

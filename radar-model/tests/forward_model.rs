@@ -41,6 +41,7 @@ fn model(w: Waveform, objects: Vec<Scatterer>) -> EchoModel {
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     }
 }
 

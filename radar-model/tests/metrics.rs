@@ -351,6 +351,7 @@ fn chain() -> Chain {
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     };
     let step = C / 10e9 / 4.0;
     let n = (0.2 / step).floor() as usize + 1;

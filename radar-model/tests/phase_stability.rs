@@ -42,6 +42,7 @@ fn phase_track(scene: RadarScene) -> Vec<f64> {
         },
         scene,
         noise: None,
+        receiver: Default::default(),
     };
     let n = (0.12 / STEP_M) as usize + 1;
     let mut out: Vec<f64> = Vec::with_capacity(n);

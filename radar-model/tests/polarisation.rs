@@ -27,6 +27,7 @@ fn model(o: Scatterer) -> EchoModel {
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     }
 }
 

@@ -25,6 +25,7 @@ fn echo(objects: Vec<Scatterer>) -> Vec<f64> {
             ..Default::default()
         },
         noise: None,
+        receiver: Default::default(),
     };
     let a = Antenna {
         p_WA: Vec3::zeros(),

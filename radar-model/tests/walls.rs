@@ -49,6 +49,7 @@ fn echo(objects: Vec<Scatterer>, walls: Vec<Wall>) -> (Waveform, Vec<Complex64>)
         rx_pattern: pattern(),
         scene: RadarScene { objects, walls },
         noise: None,
+        receiver: Default::default(),
     };
     let a = Antenna {
         p_WA: Vec3::zeros(),

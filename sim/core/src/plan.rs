@@ -572,8 +572,19 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
             walls: scene.walls(),
         },
         noise: None,
+        receiver: Default::default(),
     };
     let a_ref = model.reference_amplitude(plan.standoff_m);
     model.noise = Some(NoiseSpec::from_snr_db(r.snr_db, a_ref, samples));
+    let db = |x: f64| 10f64.powf(x / 20.0);
+    model.receiver.coupling = r.coupling_db.map_or(0.0, db);
+    if let Some(bits) = r.adc_bits {
+        let fs = r
+            .adc_full_scale_db
+            .map_or(2.0 * a_ref.max(model.receiver.coupling), db);
+        let adc = radar_model::Adc::new(bits, fs)
+            .map_err(|e| scene.error("radar.adc_full_scale_db", e.to_string()))?;
+        model.receiver.adc = Some(adc);
+    }
     Ok(model)
 }

@@ -133,6 +133,16 @@ pub struct RadarSection {
     pub snr_db: f64,
     /// Dechirped samples per pulse; default: enough that the whole scene is unambiguous.
     pub samples: Option<usize>,
+    /// Direct Tx→Rx leakage between the horns, `20 log10 a_c` with `a_c` its amplitude as
+    /// a voltage ratio to the transmitted wave (dB, ≤ 0; e.g. −40; default: none), over the
+    /// straight path between the phase centres (radar_model::receiver).
+    pub coupling_db: Option<f64>,
+    /// ADC resolution on each of I and Q (bits, 1..=24; default: ideal).
+    pub adc_bits: Option<u32>,
+    /// ADC full scale per component, `20 log10 FS` in the same unit as `coupling_db` (dB;
+    /// default: 6 dB above the larger of a 1 m² target's echo at the standoff and the
+    /// coupling). Needs `adc_bits`.
+    pub adc_full_scale_db: Option<f64>,
 }
 
 /// Acquisition mode: where the boresight points while the head flies the aperture.
@@ -1105,6 +1115,31 @@ impl Scene {
             ));
         }
         fin("radar.snr_db", &[r.snr_db])?;
+        if let Some(c) = r.coupling_db {
+            if !(c.is_finite() && c <= 0.0) {
+                return Err(self.error(
+                    "radar.coupling_db",
+                    format!(
+                        "{c}: must be finite and <= 0 (a leak carries at most what the Tx sends)"
+                    ),
+                ));
+            }
+        }
+        if let Some(b) = r
+            .adc_bits
+            .filter(|b| !(1..=radar_model::receiver::MAX_ADC_BITS).contains(b))
+        {
+            return Err(self.error("radar.adc_bits", format!("{b}: must be 1..=24")));
+        }
+        match (r.adc_full_scale_db, r.adc_bits) {
+            (Some(f), _) if !f.is_finite() => {
+                return Err(self.error("radar.adc_full_scale_db", format!("{f}: must be finite")));
+            }
+            (Some(_), None) => {
+                return Err(self.error("radar.adc_full_scale_db", "needs `adc_bits`"));
+            }
+            _ => {}
+        }
         if let Some(n) = r.samples
             && !(16..=1 << 20).contains(&n)
         {

@@ -372,6 +372,41 @@ fn plans_the_arm_cannot_execute_are_refused() {
 }
 
 #[test]
+fn receiver_settings_are_checked() {
+    // The leak and the ADC (radar_model::receiver): a leak below the transmitted wave, an
+    // ADC of 1..=24 bits, a full scale only with its bits.
+    let radar = |extra: &str| GOOD.replacen("[radar]\n", &format!("[radar]\n{extra}\n"), 1);
+    expect_err(
+        &radar("coupling_db = 3.0"),
+        Some("radar.coupling_db"),
+        None,
+        "<= 0",
+    );
+    expect_err(
+        &radar("adc_bits = 0"),
+        Some("radar.adc_bits"),
+        None,
+        "1..=24",
+    );
+    expect_err(
+        &radar("adc_bits = 30"),
+        Some("radar.adc_bits"),
+        None,
+        "1..=24",
+    );
+    expect_err(
+        &radar("adc_full_scale_db = -10.0"),
+        Some("radar.adc_full_scale_db"),
+        None,
+        "needs `adc_bits`",
+    );
+    check(&radar(
+        "coupling_db = -40.0\nadc_bits = 12\nadc_full_scale_db = -10.0",
+    ))
+    .unwrap();
+}
+
+#[test]
 fn twin_and_encoder_settings_are_checked() {
     let text = format!("{GOOD}\n[twin]\nphysics_hz = 10.0\n");
     expect_err(&text, Some("twin.physics_hz"), None, "100..=100000");

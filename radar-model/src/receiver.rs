@@ -1,0 +1,102 @@
+//! The receiver behind the antennas: direct leakage from the Tx horn into the Rx horn, and
+//! the analogue-to-digital converter.
+//!
+//! Amplitudes are in the echo model's unit: the voltage ratio to the transmitted wave,
+//! `√(P_r / P_t)` (a 1 m² target at range R returns `√G_t G_r λ / ((4π)^1.5 R²)`,
+//! [`crate::EchoModel::reference_amplitude`]).
+//!
+//! # Tx–Rx coupling
+//! Two horns side by side leak into each other: a wave of amplitude `a_c` (the isolation
+//! `20 log10 a_c`, typically −30 to −50 dB for open horns a few centimetres apart) over
+//! the straight path between the two phase centres, `τ_c = |p_Tx − p_Rx| / c`, so each
+//! dechirped sample gains `a_c exp(−j 2π f_n τ_c)` (the same phase convention as every
+//! scatterer's). It moves with the head, not with the scene: it is the same at every pulse,
+//! so a background removed as the scan's mean echo (`[imaging] background = "mean"`) takes it
+//! out.
+//!
+//! # ADC
+//! An `N`-bit mid-rise converter on each of I and Q spanning `[−FS, FS]`: step
+//! `Δ = 2 FS / 2^N`, levels at `(k + ½) Δ`, inputs beyond the span clipped to the outer
+//! levels. On a signal that crosses many steps the error is uniform, variance `Δ²/12` per
+//! component (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4), so a full-scale tone on
+//! one component has `SQNR = 6.02 N + 1.76 dB`.
+
+use crate::{Complex64, RadarError};
+
+/// The receiver's impairments (module docs); the default has none.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ReceiverSpec {
+    /// Amplitude of the direct Tx→Rx leakage `a_c` (voltage ratio to the transmitted
+    /// wave, ≥ 0); 0: none.
+    pub coupling: f64,
+    /// The converter; `None`: ideal (f32 samples).
+    pub adc: Option<Adc>,
+}
+
+/// An `bits`-bit mid-rise ADC on I and Q (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Adc {
+    /// Resolution (bits, 1..=24).
+    pub bits: u32,
+    /// Full scale `FS` of each component (the echo's unit, > 0).
+    pub full_scale: f64,
+}
+
+/// Largest ADC resolution taken (bits): beyond it the f32 samples resolve less.
+pub const MAX_ADC_BITS: u32 = 24;
+
+impl Adc {
+    /// The converter, checked: 1..=24 bits, a finite full scale > 0.
+    pub fn new(bits: u32, full_scale: f64) -> Result<Self, RadarError> {
+        if !(1..=MAX_ADC_BITS).contains(&bits) {
+            return Err(RadarError::OutOfRange {
+                name: "adc_bits",
+                value: f64::from(bits),
+                reason: "must be 1..=24",
+            });
+        }
+        if !(full_scale.is_finite() && full_scale > 0.0) {
+            return Err(RadarError::OutOfRange {
+                name: "adc_full_scale",
+                value: full_scale,
+                reason: "must be finite and > 0",
+            });
+        }
+        Ok(Self { bits, full_scale })
+    }
+
+    /// The step `Δ = 2 FS / 2^N`.
+    pub fn step(&self) -> f64 {
+        2.0 * self.full_scale / f64::from(1u32 << self.bits.min(MAX_ADC_BITS))
+    }
+
+    /// One component converted: the nearest level `(k + ½) Δ`, clipped to the span.
+    pub fn convert(&self, x: f64) -> f64 {
+        let d = self.step();
+        let top = self.full_scale - 0.5 * d;
+        ((x / d).floor() * d + 0.5 * d).clamp(-top, top)
+    }
+
+    /// Both components of `z` converted.
+    pub fn convert_iq(&self, z: Complex64) -> Complex64 {
+        Complex64::new(self.convert(z.re), self.convert(z.im))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levels_sit_at_half_steps_and_the_span_clips() {
+        let a = Adc::new(3, 1.0).unwrap();
+        assert_eq!(a.step(), 0.25);
+        assert_eq!(a.convert(0.01), 0.125);
+        assert_eq!(a.convert(-0.01), -0.125);
+        assert_eq!(a.convert(0.3), 0.375);
+        assert_eq!(a.convert(5.0), 0.875);
+        assert_eq!(a.convert(-5.0), -0.875);
+        assert!(Adc::new(0, 1.0).is_err() && Adc::new(25, 1.0).is_err());
+        assert!(Adc::new(8, 0.0).is_err() && Adc::new(8, f64::NAN).is_err());
+    }
+}
