@@ -27,7 +27,7 @@ use crate::{Complex64, RadarError};
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReceiverSpec {
     /// Amplitude of the direct Tx→Rx leakage `a_c` (voltage ratio to the transmitted
-    /// wave, ≥ 0); 0: none.
+    /// wave, ≥ 0); 0 (or anything not > 0): none.
     pub coupling: f64,
     /// The converter; `None`: ideal (f32 samples).
     pub adc: Option<Adc>,
@@ -37,9 +37,9 @@ pub struct ReceiverSpec {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adc {
     /// Resolution (bits, 1..=24).
-    pub bits: u32,
+    bits: u32,
     /// Full scale `FS` of each component (the echo's unit, > 0).
-    pub full_scale: f64,
+    full_scale: f64,
 }
 
 /// Largest ADC resolution taken (bits): beyond it the f32 samples resolve less.
@@ -63,6 +63,16 @@ impl Adc {
             });
         }
         Ok(Self { bits, full_scale })
+    }
+
+    /// Resolution (bits).
+    pub fn bits(&self) -> u32 {
+        self.bits
+    }
+
+    /// Full scale of each component (the echo's unit).
+    pub fn full_scale(&self) -> f64 {
+        self.full_scale
     }
 
     /// The step `Δ = 2 FS / 2^N`.

@@ -114,6 +114,7 @@ pub fn make_r17_rig(
     })?;
     let config = R17Config::read_or_default(opts.config.as_deref())?;
     let spec = sim_physics::TwinSpec::for_scene(&robot.robot, scene)?;
+    let sag = spec.sag_model(&robot.robot, &robot.config.X_WB);
     Ok(R17Rig {
         port: port.clone(),
         config,
@@ -125,5 +126,6 @@ pub fn make_r17_rig(
         head: scene.head_geometry(),
         waveform: sim_core::echo_model(scene, plan)?.waveform,
         prf_hz: plan.prf_hz,
+        sag,
     })
 }

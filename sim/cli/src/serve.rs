@@ -70,9 +70,9 @@ fn bind_run(host: &str, port: u16, count: u16) -> anyhow::Result<(u16, Vec<TcpLi
 
 /// Serve the virtual R17 for a scene until killed (or one session with `--once`).
 pub fn serve_r17(o: &ServeOptions) -> anyhow::Result<()> {
-    if !(o.baud.is_finite() && o.baud >= 0.0) {
+    if !(o.baud.is_finite() && (o.baud == 0.0 || o.baud >= 50.0)) {
         return Err(bad(format!(
-            "--baud {}: must be finite and >= 0 (0: unpaced)",
+            "--baud {}: must be 0 (unpaced) or at least 50 bit/s",
             o.baud
         )));
     }

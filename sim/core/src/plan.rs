@@ -579,9 +579,11 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
     let db = |x: f64| 10f64.powf(x / 20.0);
     model.receiver.coupling = r.coupling_db.map_or(0.0, db);
     if let Some(bits) = r.adc_bits {
-        let fs = r
-            .adc_full_scale_db
-            .map_or(2.0 * a_ref.max(model.receiver.coupling), db);
+        // Default: 6 dB above the largest of a 1 m² target's echo, the leak and three
+        // times the noise's RMS (a component clips at 4.2 of its σ: 3e-5 of the samples).
+        let sigma = model.noise.map_or(0.0, |n| n.sigma);
+        let strongest = a_ref.max(model.receiver.coupling).max(3.0 * sigma);
+        let fs = r.adc_full_scale_db.map_or(2.0 * strongest, db);
         let adc = radar_model::Adc::new(bits, fs)
             .map_err(|e| scene.error("radar.adc_full_scale_db", e.to_string()))?;
         model.receiver.adc = Some(adc);

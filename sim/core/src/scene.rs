@@ -140,8 +140,8 @@ pub struct RadarSection {
     /// ADC resolution on each of I and Q (bits, 1..=24; default: ideal).
     pub adc_bits: Option<u32>,
     /// ADC full scale per component, `20 log10 FS` in the same unit as `coupling_db` (dB;
-    /// default: 6 dB above the larger of a 1 m² target's echo at the standoff and the
-    /// coupling). Needs `adc_bits`.
+    /// default: 6 dB above the largest of a 1 m² target's echo at the standoff, the
+    /// coupling and three times the thermal noise's RMS). Needs `adc_bits`.
     pub adc_full_scale_db: Option<f64>,
 }
 
@@ -609,7 +609,8 @@ pub struct SensorsSection {
 #[serde(deny_unknown_fields)]
 pub struct TwinSection {
     /// Physics rate (Hz; default 1000, 100..=100000). A run records the arm's true state
-    /// after every step, (6 + 17) f64 for the R17: 63 MB for the suitcase scan at 1 kHz.
+    /// after every step, (6 + 17) f64 for the R17: 63 MB for the suitcase scan at 1 kHz
+    /// ((12 + 17) with two-mass drive trains).
     pub physics_hz: Option<f64>,
     /// Standard deviation of the radar trigger time (s; default 50e-6).
     pub trigger_jitter_s: Option<f64>,
@@ -1115,15 +1116,11 @@ impl Scene {
             ));
         }
         fin("radar.snr_db", &[r.snr_db])?;
-        if let Some(c) = r.coupling_db {
-            if !(c.is_finite() && c <= 0.0) {
-                return Err(self.error(
-                    "radar.coupling_db",
-                    format!(
-                        "{c}: must be finite and <= 0 (a leak carries at most what the Tx sends)"
-                    ),
-                ));
-            }
+        if let Some(c) = r.coupling_db.filter(|c| !(c.is_finite() && *c <= 0.0)) {
+            return Err(self.error(
+                "radar.coupling_db",
+                format!("{c}: must be finite and <= 0 (a leak carries at most what the Tx sends)"),
+            ));
         }
         if let Some(b) = r
             .adc_bits
@@ -1344,11 +1341,25 @@ impl Scene {
                 return Err(self.error("twin.drive_hz", "must be at most 1000000 Hz"));
             }
             nonneg_opt("twin.backlash_rad", t.backlash_rad, false)?;
+            if t.backlash_rad.is_some_and(|b| b > 0.1) {
+                return Err(self.error(
+                    "twin.backlash_rad",
+                    "must be at most 0.1 rad (5.7°; the R17's is assumed 1e-4)",
+                ));
+            }
             nonneg_opt(
                 "twin.transmission_stiffness_scale",
                 t.transmission_stiffness_scale,
                 true,
             )?;
+            if t.transmission_stiffness_scale
+                .is_some_and(|k| !(0.01..=100.0).contains(&k))
+            {
+                return Err(self.error(
+                    "twin.transmission_stiffness_scale",
+                    "must be 0.01..=100 (a factor on the belts' stiffness)",
+                ));
+            }
             let two_mass = t.transmission == Some(TransmissionModel::TwoMass);
             if two_mass && t.solver != Some(ArmSolver::Reduced) {
                 return Err(self.error(

@@ -462,6 +462,15 @@ fn twin_and_encoder_settings_are_checked() {
         None,
         "> 0",
     );
+    let text = format!("{two}transmission_stiffness_scale = 1e-3\n");
+    expect_err(
+        &text,
+        Some("twin.transmission_stiffness_scale"),
+        None,
+        "0.01..=100",
+    );
+    let text = format!("{two}backlash_rad = 0.5\n");
+    expect_err(&text, Some("twin.backlash_rad"), None, "at most 0.1 rad");
     let text = format!("{two}backlash_rad = 2e-4\n\n[sensors.encoders]\nside = \"rotor\"\n");
     let line = line_of(&text, "rotor");
     expect_err(

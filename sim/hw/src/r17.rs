@@ -291,6 +291,9 @@ pub struct R17Rig {
     pub waveform: Waveform,
     /// The radar's PRF (Hz).
     pub prf_hz: f64,
+    /// The estimator's model of the drive trains' sag under gravity (motor-side encoders,
+    /// `[sensors.encoders] compensate_sag`); `None`: the encoders' angles are the links'.
+    pub sag: Option<sim_core::estimation::SagModel>,
 }
 
 fn hw(e: HwError) -> RigError {
@@ -857,7 +860,7 @@ impl R17Stream<'_> {
             X_IH: self.X_IH,
             to_rad,
             joint_sigma_rad: rig.config.encoder_sigma_rad().to_vec(),
-            sag: None,
+            sag: rig.sag.clone(),
         };
         let tracker = HeadTracker::start(rig.estimator, arm, t, counts, 0.1).map_err(|e| {
             HwError::Device {

@@ -142,7 +142,8 @@ impl HeadState {
 /// `−settle_s`, index `k + 1` the state after step `k`.
 ///
 /// Memory: `steps × (n + 17)` f64 plus the telemetry, about 63 MB for the suitcase scan
-/// (343.6 s at 1 kHz, 6 joints).
+/// (343.6 s at 1 kHz, 6 joints); `steps × (2n + 17)` with two-mass drive trains (the
+/// rotors' angles too).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArmRecording {
     /// Joints.
@@ -374,7 +375,8 @@ impl ArmCache {
     /// ask), also returning each run's group: the index of its distinct input, the same
     /// for runs that share a recording. Running a group's runs one after another keeps
     /// few recordings alive at once: a recording lives from its group's first run to its
-    /// last (about `steps × (n + 17) × 8` bytes, 63 MB for the suitcase at 1 kHz).
+    /// last (about `steps × (n + 17) × 8` bytes, 63 MB for the suitcase at 1 kHz; `2n + 17`
+    /// with two-mass drive trains).
     pub fn for_runs_grouped(
         inputs: impl IntoIterator<Item = Option<ArmInput>>,
     ) -> (Self, Vec<Option<usize>>) {

@@ -57,6 +57,12 @@
 use crate::arm::{ArmError, ArmModel, DriveLaw, JointDrive};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
+/// Fixed-point rounds of a new arm's sag onto its drive trains at most.
+const SAG_ROUNDS: usize = 50;
+
+/// A new arm's links are at rest on their drive trains when a round moves them less (rad).
+const SAG_TOLERANCE_RAD: f64 = 1e-13;
+
 /// Rounds of the friction active set at most (each moves one joint to or from its bound;
 /// a few suffice for six joints).
 const FRICTION_ROUNDS: usize = 64;
@@ -250,20 +256,22 @@ impl ReducedArm {
             rigid: Rigid::new(n),
         };
         arm.update_kinematics();
-        arm.sag_to_rest();
+        arm.sag_to_rest()?;
         Ok(arm)
     }
 
     /// With transmissions, move the links (not the rotors) to their static equilibrium
-    /// under gravity: `k φ(θ − q) = g(q)`, i.e. `q = θ − g(q)/k − sign(g) β/2` (a few
-    /// fixed-point rounds: the sag is small beside the lever arms, so each round shrinks
-    /// the error by about the sag's relative size).
-    fn sag_to_rest(&mut self) {
+    /// under gravity: `k φ(θ − q) = g(q)`, i.e. `q = θ − g(q)/k − sign(g) β/2`, by
+    /// fixed-point rounds (the sag is small beside the lever arms, so each round shrinks
+    /// the error by about the sag's relative size) until the links move less than
+    /// [`SAG_TOLERANCE_RAD`]; belts too soft to carry the arm so are refused.
+    fn sag_to_rest(&mut self) -> Result<(), ArmError> {
         if self.model.joints.iter().all(|j| j.transmission.is_none()) {
-            return;
+            return Ok(());
         }
         let zeros = vec![0.0; self.q.len()];
-        for _ in 0..4 {
+        for _ in 0..SAG_ROUNDS {
+            let before = self.q.clone();
             let g = self.inverse_dynamics(&zeros, &zeros);
             for (j, jt) in self.model.joints.iter().enumerate() {
                 if let Some(t) = jt.transmission {
@@ -276,7 +284,23 @@ impl ReducedArm {
                 }
             }
             self.update_kinematics();
+            let moved = self
+                .q
+                .iter()
+                .zip(&before)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            if moved < SAG_TOLERANCE_RAD {
+                return Ok(());
+            }
         }
+        let j = &self.model.joints[0];
+        Err(ArmError::BadLink {
+            link: j.child.name.clone(),
+            reason: format!(
+                "the links find no rest on their drive trains under gravity in {SAG_ROUNDS} \
+                 rounds: the belts are too soft to carry the arm"
+            ),
+        })
     }
 
     /// Recompute every link's pose, axis, centre of mass and world inertia at `q`.
@@ -378,7 +402,8 @@ impl ReducedArm {
         Some((v, w))
     }
 
-    /// Set the joint speeds (rad/s), one per joint.
+    /// Set the joint speeds (rad/s), one per joint (on a two-mass joint the link's; its
+    /// rotor keeps its own speed).
     pub fn set_qdot(&mut self, qdot: &[f64]) -> Result<(), ArmError> {
         if qdot.len() != self.q.len() {
             return Err(ArmError::Arity {
@@ -1114,7 +1139,7 @@ mod tests {
         arm.q.copy_from_slice(&Q);
         arm.theta.copy_from_slice(&Q);
         arm.update_kinematics();
-        arm.sag_to_rest();
+        arm.sag_to_rest().unwrap();
         let g = arm.inverse_dynamics(&[0.0; 6], &[0.0; 6]);
         for j in 0..6 {
             let t = arm.model.joints[j].transmission.unwrap();

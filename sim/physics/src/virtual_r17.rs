@@ -741,7 +741,7 @@ impl VirtualR17 {
     fn wire(&self, bytes: usize) {
         if let Some(baud) = self.opts.baud.filter(|b| b.is_finite() && *b > 0.0) {
             let s = bytes as f64 * BITS_PER_BYTE / baud / self.opts.time_scale;
-            std::thread::sleep(Duration::from_secs_f64(s));
+            std::thread::sleep(Duration::try_from_secs_f64(s).unwrap_or(Duration::ZERO));
         }
     }
 
