@@ -9,7 +9,8 @@
 mod common;
 
 use common::{
-    ok, plan_json, read_json as json, repo, small_robot_scene, sphere_and_link, twin_run, write,
+    ok, plan_json, read_json as json, repo, small_robot_scene, sphere_and_link, twin, twin_run,
+    write,
 };
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
@@ -378,6 +379,16 @@ fn bad_adapter_settings_are_bad_input_and_a_missing_controller_a_hardware_fault(
     // A bad port is a bad argument.
     let o = twin_run(&scene, &dir.path().join("c"), &["--rig", "r17:tcp://x"]);
     assert_eq!(o.status.code(), Some(2));
+    // So is a serial line too slow to pace (the virtual R17's --baud).
+    let o = twin()
+        .arg("serve-r17")
+        .arg(&scene)
+        .args(["--tcp", "127.0.0.1:0", "--baud", "10"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--baud 10"), "{err}");
 }
 
 #[test]
