@@ -7,10 +7,10 @@
 
 mod common;
 
-use common::{repo, twin};
+use common::{execute, repo, twin};
 use serde_json::Value;
 use sim_core::Scene;
-use sim_physics::{RigKind, SimOptions};
+use sim_physics::RigKind;
 
 fn suitcase(algorithm: &str) -> Scene {
     let path = repo().join("scenes/suitcase.toml");
@@ -27,17 +27,6 @@ fn suitcase(algorithm: &str) -> Scene {
             "accel_time_s = 2.0\nprofile = \"trapezoid\"",
         );
     Scene::parse(&path, &text).unwrap()
-}
-
-fn execute(scene: &Scene, rig: RigKind) -> sim_core::RunProducts {
-    sim_physics::execute(
-        scene,
-        &SimOptions {
-            rig,
-            ..Default::default()
-        },
-    )
-    .unwrap()
 }
 
 #[test]

@@ -15,7 +15,7 @@
 
 mod common;
 
-use common::{ok, repo, small_robot_scene, twin, write};
+use common::{execute, ok, repo, small_robot_scene, twin, write};
 use serde_json::Value;
 
 #[test]
@@ -80,14 +80,7 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     for hz in [700.0, 1000.0] {
         let text = format!("{}\n[twin]\nphysics_hz = {hz}\n", small_robot_scene());
         let scene = sim_core::Scene::parse(&repo().join("small_robot.toml"), &text).unwrap();
-        let p = sim_physics::execute(
-            &scene,
-            &sim_physics::SimOptions {
-                rig: sim_physics::RigKind::Twin,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let p = execute(&scene, sim_physics::RigKind::Twin);
         let robot = &p.robot.as_ref().unwrap().robot;
         let spec = sim_physics::TwinSpec::for_scene(robot, &scene).unwrap();
         let tel = p.acq.telemetry.as_ref().unwrap();
@@ -429,14 +422,7 @@ fn check_tracking_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
 fn suitcase_pose_and_tracking_errors_follow_from_the_sensors_and_drives() {
     let path = repo().join("scenes/suitcase.toml");
     let scene = sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
-    let p = sim_physics::execute(
-        &scene,
-        &sim_physics::SimOptions {
-            rig: sim_physics::RigKind::Twin,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let p = execute(&scene, sim_physics::RigKind::Twin);
     check_pose_error(&scene, &p);
     check_tracking_error(&scene, &p);
 }
@@ -596,14 +582,7 @@ fn on_belts_the_links_sag_where_motor_side_encoders_cannot_see() {
         + "\n[twin]\nsolver = \"reduced\"\ntransmission = \"two-mass\"\n";
     let mean_offset = |text: &str| {
         let scene = sim_core::Scene::parse(&path, text).unwrap();
-        let p = sim_physics::execute(
-            &scene,
-            &sim_physics::SimOptions {
-                rig: sim_physics::RigKind::Twin,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let p = execute(&scene, sim_physics::RigKind::Twin);
         let truth = p.acq.truth.as_ref().unwrap();
         let sum = p
             .acq

@@ -145,6 +145,18 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// Plan, acquire with `rig`, image and evaluate `scene`, in process.
+pub fn execute(scene: &sim_core::Scene, rig: sim_physics::RigKind) -> sim_core::RunProducts {
+    sim_physics::execute(
+        scene,
+        &sim_physics::SimOptions {
+            rig,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
 /// Plan, acquire with the ideal rig, image and evaluate a scene given as TOML.
 pub fn image_scene(
     toml: &str,
@@ -154,14 +166,7 @@ pub fn image_scene(
     sim_core::Scene,
 ) {
     let scene = sim_core::Scene::parse(std::path::Path::new("test.toml"), toml).unwrap();
-    let p = sim_physics::execute(
-        &scene,
-        &sim_physics::SimOptions {
-            rig: sim_physics::RigKind::Ideal,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let p = execute(&scene, sim_physics::RigKind::Ideal);
     (p.metrics, p.plan, scene)
 }
 

@@ -159,9 +159,7 @@ impl Scratch {
             b: DVector::zeros(n),
         }
     }
-}
 
-impl Scratch {
     /// Solve `A Δv = rhs` in place of `rhs` and, with `inverse`, put `A⁻¹` in `W` (the
     /// friction's), by Cholesky. Six joints (the R17) take nalgebra's fixed-size 6 × 6
     /// factor, on the stack and unrolled; any other chain the dynamic one. Both are the
@@ -957,26 +955,8 @@ mod tests {
     /// acceleration), so the speed after t is (τ − F) t / I to rounding.
     #[test]
     fn dry_friction_holds_below_its_bound_and_slides_above_it() {
-        use crate::arm::{ArmJoint, LinkInertia};
         let (inertia, friction) = (0.2, 1.5);
-        let model = ArmModel {
-            X_WB: Isometry3::identity(),
-            joints: vec![ArmJoint {
-                name: "turntable".into(),
-                X_PJ: Isometry3::identity(),
-                axis_J: Vector3::z_axis(),
-                armature_kgm2: 0.0,
-                damping_nms: 0.0,
-                friction_nm: friction,
-                transmission: None,
-                child: LinkInertia {
-                    name: "disc".into(),
-                    mass_kg: 1.0,
-                    com_L: Vector3::zeros(),
-                    inertia_L: Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, inertia)),
-                },
-            }],
-        };
+        let model = turntable_model(inertia, 0.0, friction, None);
         let g = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
         for (tau, want) in [(1.0, 0.0), (-1.4, 0.0), (2.5, (2.5 - friction) / inertia)] {
             let mut arm = ReducedArm::new(model.clone(), &[0.0], 1e-3, g).unwrap();
@@ -991,11 +971,17 @@ mod tests {
         }
     }
 
-    /// A turntable joint about the vertical (no gravity torque), link inertia `j_l`,
-    /// rotor `j_r` on a transmission `t`.
-    fn turntable(j_l: f64, j_r: f64, t: crate::arm::Transmission) -> ReducedArm {
+    /// A turntable joint about the vertical (gravity exerts no torque on it): a disc of
+    /// inertia `j_l` about the axis, armature (or rotor) `j_r`, dry friction `friction`,
+    /// and its drive train.
+    fn turntable_model(
+        j_l: f64,
+        j_r: f64,
+        friction: f64,
+        transmission: Option<crate::arm::Transmission>,
+    ) -> ArmModel {
         use crate::arm::{ArmJoint, LinkInertia};
-        let model = ArmModel {
+        ArmModel {
             X_WB: Isometry3::identity(),
             joints: vec![ArmJoint {
                 name: "turntable".into(),
@@ -1003,8 +989,8 @@ mod tests {
                 axis_J: Vector3::z_axis(),
                 armature_kgm2: j_r,
                 damping_nms: 0.0,
-                friction_nm: 0.0,
-                transmission: Some(t),
+                friction_nm: friction,
+                transmission,
                 child: LinkInertia {
                     name: "disc".into(),
                     mass_kg: 1.0,
@@ -1012,9 +998,13 @@ mod tests {
                     inertia_L: Matrix3::from_diagonal(&Vector3::new(0.1, 0.1, j_l)),
                 },
             }],
-        };
+        }
+    }
+
+    /// The turntable at rest at 0, link `j_l`, rotor `j_r` on the transmission `t`.
+    fn turntable(j_l: f64, j_r: f64, t: crate::arm::Transmission) -> ReducedArm {
         let g = Vector3::new(0.0, 0.0, -STANDARD_GRAVITY_MPS2);
-        ReducedArm::new(model, &[0.0], 1e-3, g).unwrap()
+        ReducedArm::new(turntable_model(j_l, j_r, 0.0, Some(t)), &[0.0], 1e-3, g).unwrap()
     }
 
     fn spring_drive(k: f64) -> JointDrive {
