@@ -31,15 +31,25 @@ pub struct BodyFrame {
 
 /// The joint trajectory's angles at time `t` (s), linear between its samples (rad).
 pub(crate) fn interp_q(traj: &planner::JointTrajectory, t: f64) -> Vec<f64> {
+    let mut q = vec![0.0; traj.samples.first().map_or(0, |s| s.q.len())];
+    interp_q_into(traj, t, &mut q);
+    q
+}
+
+/// [`interp_q`] into `out` (one entry per joint; no allocation, for the drive law's
+/// sub-steps).
+pub(crate) fn interp_q_into(traj: &planner::JointTrajectory, t: f64, out: &mut [f64]) {
     let s = &traj.samples;
     if s.is_empty() {
-        return Vec::new();
+        return;
     }
     let x = (t / traj.time_step_s).clamp(0.0, (s.len() - 1) as f64);
     let i = (x.floor() as usize).min(s.len().saturating_sub(2));
     let a = x - i as f64;
     let (q0, q1) = (&s[i].q, &s[(i + 1).min(s.len() - 1)].q);
-    q0.iter().zip(q1).map(|(u, v)| u + a * (v - u)).collect()
+    for ((o, u), v) in out.iter_mut().zip(q0).zip(q1) {
+        *o = u + a * (v - u);
+    }
 }
 
 /// Everything the arm's simulation depends on.
@@ -307,13 +317,14 @@ pub fn simulate(input: &ArmInput, progress: &dyn Fn(f64)) -> Result<ArmRecording
     rec.imu.push(imu_state(arm.as_ref(), &input.imu)?);
     rec.head.push(head_state(arm.as_ref(), &input.head)?);
     let report_every = (input.physics_hz.round() as usize).max(1);
+    let mut q_cmd = vec![0.0; n];
     for k in 0..steps {
         let t1 = input.t_end_of_step(k);
         let t0 = input.t_start_of_step(k);
         // The controller's step generator: at each (sub-)step the count of the command
         // at its end; the drives' torque law at the (sub-)step's state.
         arm.step_law(&mut |t, q, qd, out| {
-            let q_cmd = interp_q(&input.trajectory, (t0 + t).max(0.0));
+            interp_q_into(&input.trajectory, (t0 + t).max(0.0), &mut q_cmd);
             for (j, d) in drives.iter_mut().enumerate() {
                 d.pulse_toward(q_cmd[j], 1_000_000);
                 out[j] = d.drive(q[j], qd[j]);

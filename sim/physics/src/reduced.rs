@@ -102,8 +102,8 @@ pub struct ReducedArm {
     kin: Vec<LinkKin>,
     /// Sub-steps of the drive law per step ([`ArmDynamics::step_law`](crate::dynamics::ArmDynamics::step_law)).
     substeps: usize,
-    /// The friction active set of the last sub-step (see `friction`).
-    friction_set: Vec<Option<f64>>,
+    /// The friction's buffers and the active set of the last sub-step (see `friction`).
+    friction: FrictionScratch,
     /// Buffers the step reuses (no allocation per step).
     scratch: Scratch,
     rigid: Rigid,
@@ -161,26 +161,29 @@ impl Scratch {
     }
 
     /// Solve `A Δv = rhs` in place of `rhs` and, with `inverse`, put `A⁻¹` in `W` (the
-    /// friction's), by Cholesky. Six joints (the R17) take nalgebra's fixed-size 6 × 6
-    /// factor, on the stack and unrolled; any other chain the dynamic one. Both are the
-    /// same generic algorithm, so they give the same bits. False when `A` is not positive
-    /// definite.
+    /// friction's), by Cholesky. Chains of up to six joints (the R17) take [`Spd6`], on the
+    /// stack with fixed loop bounds; longer ones nalgebra's dynamic factor. False when `A`
+    /// is not positive definite.
     fn solve(&mut self, inverse: bool) -> bool {
-        if self.A.shape() == (6, 6) {
-            let a = nalgebra::Matrix6::from_fn(|i, j| self.A[(i, j)]);
-            let Some(chol) = a.cholesky() else {
+        let n = self.A.nrows();
+        if n <= 6 {
+            let Some(f) = Spd6::factor(|i, j| self.A[(i, j)], n) else {
                 return false;
             };
-            let mut x = nalgebra::Vector6::from_fn(|i, _| self.rhs[i]);
-            chol.solve_mut(&mut x);
-            self.rhs.copy_from(&x);
+            let mut x = [0.0; 6];
+            x[..n].copy_from_slice(self.rhs.as_slice());
+            f.solve(&mut x);
+            self.rhs.as_mut_slice().copy_from_slice(&x[..n]);
             if inverse {
-                self.W.copy_from(&chol.inverse());
+                let w = f.inverse();
+                for (k, x) in self.W.iter_mut().enumerate() {
+                    // Column-major storage: entry k is (k mod n, k div n).
+                    *x = w[k % n][k / n];
+                }
             }
             return true;
         }
         // The factor takes A's storage and gives it back (no allocation).
-        let n = self.A.nrows();
         let Some(chol) = nalgebra::Cholesky::new(std::mem::take(&mut self.A)) else {
             self.A = DMatrix::zeros(n, n);
             return false;
@@ -192,6 +195,105 @@ impl Scratch {
         }
         self.A = chol.unpack_dirty();
         true
+    }
+}
+
+/// The Cholesky factor `A = L Lᵀ` of a symmetric positive definite matrix of order
+/// `n ≤ 6`, padded to 6 × 6 with the identity: the padding's rows and columns are exact
+/// zeros off the diagonal, so they add exact zeros to every sum and the real block's
+/// factor, solutions and inverse are the bits they would be unpadded. Fixed bounds let the
+/// compiler unroll the loops (the sub-step's solve and friction inverse, ~1.7 million a
+/// suitcase scan).
+#[derive(Debug, Clone, Copy)]
+struct Spd6 {
+    /// `L`, lower triangle (row, column).
+    l: [[f64; 6]; 6],
+    /// `1 / L_ii`.
+    inv_diag: [f64; 6],
+}
+
+impl Spd6 {
+    /// Factor the matrix whose entry (i, j) is `a(i, j)` for i, j < n (the lower triangle
+    /// is read); `None` when a pivot is not above 0.
+    fn factor(a: impl Fn(usize, usize) -> f64, n: usize) -> Option<Self> {
+        let mut l = [[0.0; 6]; 6];
+        let mut inv_diag = [0.0; 6];
+        for i in 0..6 {
+            for j in 0..=i {
+                l[i][j] = match (i < n, i == j) {
+                    (true, _) => a(i, j),
+                    (false, true) => 1.0,
+                    (false, false) => 0.0,
+                };
+            }
+        }
+        for j in 0..6 {
+            let mut d = l[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let d = d.sqrt();
+            l[j][j] = d;
+            inv_diag[j] = 1.0 / d;
+            for i in j + 1..6 {
+                let mut s = l[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv_diag[j];
+            }
+        }
+        Some(Self { l, inv_diag })
+    }
+
+    /// Solve `A x = b` in place of `b` (`L y = b`, then `Lᵀ x = y`).
+    fn solve(&self, b: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * b[k];
+            }
+            b[i] = s * self.inv_diag[i];
+        }
+        for i in (0..6).rev() {
+            let mut s = b[i];
+            for k in i + 1..6 {
+                s -= l[k][i] * b[k];
+            }
+            b[i] = s * self.inv_diag[i];
+        }
+    }
+
+    /// `A⁻¹ = L⁻ᵀ L⁻¹`, from `L⁻¹` by forward substitution.
+    fn inverse(&self) -> [[f64; 6]; 6] {
+        let l = &self.l;
+        let mut li = [[0.0; 6]; 6];
+        for j in 0..6 {
+            li[j][j] = self.inv_diag[j];
+            for i in j + 1..6 {
+                let mut s = 0.0;
+                for k in j..i {
+                    s -= l[i][k] * li[k][j];
+                }
+                li[i][j] = s * self.inv_diag[i];
+            }
+        }
+        let mut w = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..=i {
+                let mut s = 0.0;
+                for k in i..6 {
+                    s += li[k][i] * li[k][j];
+                }
+                w[i][j] = s;
+                w[j][i] = s;
+            }
+        }
+        w
     }
 }
 
@@ -249,7 +351,7 @@ impl ReducedArm {
             theta_dot: vec![0.0; n],
             kin: Vec::with_capacity(n),
             substeps: 1,
-            friction_set: Vec::new(),
+            friction: FrictionScratch::default(),
             scratch: Scratch::new(n),
             rigid: Rigid::new(n),
         };
@@ -675,7 +777,7 @@ impl ReducedArm {
             }
             let mut dv = std::mem::take(&mut sc.rhs);
             if !predictor {
-                self.friction(&sc.W, hs, &mut dv);
+                self.friction(sc.W.as_slice(), hs, &mut dv);
             }
             for j in 0..n {
                 let v1 = self.qdot[j] + dv[j];
@@ -722,55 +824,71 @@ impl ReducedArm {
     /// the end speeds without friction, its impulse inside the bound) or slides with its
     /// impulse at the bound against its end speed. That is the optimum of the box-bounded
     /// quadratic `½ λᵀ W λ + uᵀ λ`, unique as `W` is positive definite; found exactly by an
-    /// active set (the joints at a bound), one joint moved in or out per round.
-    fn friction(&mut self, W: &DMatrix<f64>, h: f64, dv: &mut DVector<f64>) {
-        let bound: Vec<f64> = self
-            .model
-            .joints
-            .iter()
-            .map(|j| h * j.friction_nm.max(0.0))
-            .collect();
-        if bound.iter().all(|b| *b == 0.0) {
+    /// active set (the joints at a bound), one joint moved in or out per round. `W` is
+    /// symmetric, n × n in either order.
+    fn friction(&mut self, W: &[f64], h: f64, dv: &mut DVector<f64>) {
+        let n = self.q.len();
+        let mut fs = std::mem::take(&mut self.friction);
+        fs.bound.clear();
+        fs.bound
+            .extend(self.model.joints.iter().map(|j| h * j.friction_nm.max(0.0)));
+        if fs.bound.iter().all(|b| *b == 0.0) {
+            self.friction = fs;
             return;
         }
-        let n = bound.len();
-        let u: Vec<f64> = (0..n).map(|j| self.qdot[j] + dv[j]).collect();
+        let FrictionScratch {
+            bound,
+            u,
+            at,
+            lambda,
+            held,
+            ws,
+            rhs,
+        } = &mut fs;
+        u.clear();
+        u.extend((0..n).map(|j| self.qdot[j] + dv[j]));
         // Per joint: Some(±1) at the bound ±b_j, None held (solved); frictionless joints
         // sit at a zero bound. The search starts from the last sub-step's set (joints keep
         // sticking or sliding from one sub-step to the next), which changes only how fast
         // it ends, not where: the optimum is unique.
-        let mut at: Vec<Option<f64>> = bound
-            .iter()
-            .zip(self.friction_set.iter().chain(std::iter::repeat(&None)))
-            .map(|(b, last)| if *b == 0.0 { Some(1.0) } else { *last })
-            .collect();
-        let mut lambda = vec![0.0; n];
+        at.resize(n, None);
+        for (a, b) in at.iter_mut().zip(bound.iter()) {
+            if *b == 0.0 {
+                *a = Some(1.0);
+            }
+        }
+        lambda.clear();
+        lambda.resize(n, 0.0);
         // Round-off margins: an end speed or an impulse this close to its limit is at it.
         let speed_tol = 1e-12 * u.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
         let impulse_tol = 1e-12 * bound.iter().fold(0.0f64, |m, b| m.max(*b));
         for _ in 0..FRICTION_ROUNDS {
-            let held: Vec<usize> = (0..n).filter(|&j| at[j].is_none()).collect();
+            held.clear();
+            held.extend((0..n).filter(|&j| at[j].is_none()));
             for j in 0..n {
                 if let Some(s) = at[j] {
                     lambda[j] = s * bound[j];
                 }
             }
             // The held joints' impulses: W_SS λ_S = −(u_S + W_SN λ_N).
-            let ws = DMatrix::from_fn(held.len(), held.len(), |a, b| W[(held[a], held[b])]);
-            let rhs = DVector::from_fn(held.len(), |a, _| {
-                let i = held[a];
+            let m = held.len();
+            ws.clear();
+            for &i in held.iter() {
+                ws.extend(held.iter().map(|&j| W[i * n + j]));
+            }
+            rhs.clear();
+            rhs.extend(held.iter().map(|&i| {
                 -(u[i]
                     + (0..n)
                         .filter(|j| at[*j].is_some())
-                        .map(|j| W[(i, j)] * lambda[j])
+                        .map(|j| W[i * n + j] * lambda[j])
                         .sum::<f64>())
-            });
-            let Some(chol) = ws.cholesky() else {
+            }));
+            if !cholesky_solve(ws, m, rhs) {
                 break;
-            };
-            let x = chol.solve(&rhs);
+            }
             for (a, &j) in held.iter().enumerate() {
-                lambda[j] = x[a];
+                lambda[j] = rhs[a];
             }
             // A held joint that needs more than its bound slides: the worst first.
             let over = held
@@ -783,7 +901,7 @@ impl ReducedArm {
                 continue;
             }
             // A sliding joint whose bound impulse would reverse it is held instead.
-            let end = |i: usize| u[i] + (0..n).map(|j| W[(i, j)] * lambda[j]).sum::<f64>();
+            let end = |i: usize| u[i] + (0..n).map(|j| W[i * n + j] * lambda[j]).sum::<f64>();
             let reversed = (0..n)
                 .filter(|&j| bound[j] > 0.0)
                 .filter_map(|j| at[j].map(|s| (j, s * end(j))))
@@ -795,10 +913,53 @@ impl ReducedArm {
             }
         }
         for i in 0..n {
-            dv[i] += (0..n).map(|j| W[(i, j)] * lambda[j]).sum::<f64>();
+            dv[i] += (0..n).map(|j| W[i * n + j] * lambda[j]).sum::<f64>();
         }
-        self.friction_set = at;
+        self.friction = fs;
     }
+}
+
+/// The friction's working storage (see `ReducedArm::friction`), kept between sub-steps:
+/// `at` is the last sub-step's active set, where the next search starts.
+#[derive(Debug, Clone, Default)]
+struct FrictionScratch {
+    /// Per joint, the impulse bound `h F_j` (N·m·s).
+    bound: Vec<f64>,
+    /// Per joint, the end speed without friction (rad/s).
+    u: Vec<f64>,
+    /// Per joint, `Some(±1)` at the bound, `None` held.
+    at: Vec<Option<f64>>,
+    /// Per joint, the impulse (N·m·s).
+    lambda: Vec<f64>,
+    /// The held joints, and their system `W_SS` (row-major) and right-hand side.
+    held: Vec<usize>,
+    ws: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+/// Solve `a x = b` in place of `b` for a symmetric positive definite `m × m` matrix `a`
+/// (row-major; overwritten by its Cholesky factor `L`, `a = L Lᵀ`, in the lower triangle).
+/// False when `a` is not positive definite (a pivot not above 0).
+fn cholesky_solve(a: &mut [f64], m: usize, b: &mut [f64]) -> bool {
+    for j in 0..m {
+        let d = a[j * m + j] - (0..j).map(|k| a[j * m + k] * a[j * m + k]).sum::<f64>();
+        if !(d > 0.0) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * m + j] = d;
+        for i in j + 1..m {
+            let s = a[i * m + j] - (0..j).map(|k| a[i * m + k] * a[j * m + k]).sum::<f64>();
+            a[i * m + j] = s / d;
+        }
+    }
+    for i in 0..m {
+        b[i] = (b[i] - (0..i).map(|k| a[i * m + k] * b[k]).sum::<f64>()) / a[i * m + i];
+    }
+    for i in (0..m).rev() {
+        b[i] = (b[i] - (i + 1..m).map(|k| a[k * m + i] * b[k]).sum::<f64>()) / a[i * m + i];
+    }
+    true
 }
 
 #[cfg(test)]
@@ -1160,5 +1321,45 @@ mod tests {
             .chain(&arm.theta_dot)
             .fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(fastest < 1e-9, "{fastest} rad/s");
+    }
+
+    #[test]
+    fn the_padded_six_by_six_factor_solves_and_inverts_every_order_up_to_six() {
+        // A = B Bᵀ + n·1 (symmetric positive definite), orders 1..=6: A x = b and A A⁻¹ = 1
+        // to a few ulps of the entries' scale (Higham, *Accuracy and Stability of Numerical
+        // Algorithms*, 2002, §10.1: backward error O(n ε) |L||Lᵀ|), and the same answers
+        // as nalgebra's dynamic Cholesky to that tolerance.
+        for n in 1..=6 {
+            let b = DMatrix::from_fn(n, n, |i, j| ((3 * i + 7 * j + 1) as f64 * 0.37).sin());
+            let a = &b * b.transpose() + DMatrix::identity(n, n) * n as f64;
+            let rhs = DVector::from_fn(n, |i, _| (i as f64 + 0.5).cos());
+            let f = Spd6::factor(|i, j| a[(i, j)], n).unwrap();
+            let mut x = [0.0; 6];
+            x[..n].copy_from_slice(rhs.as_slice());
+            f.solve(&mut x);
+            let x = DVector::from_column_slice(&x[..n]);
+            let scale = a.amax() * x.amax();
+            let tol = 16.0 * n as f64 * f64::EPSILON;
+            assert!(
+                (&a * &x - &rhs).amax() <= tol * scale,
+                "order {n}: residual"
+            );
+            let want = a.clone().cholesky().unwrap().solve(&rhs);
+            assert!(
+                (&x - want).amax() <= tol * x.amax() * 10.0,
+                "order {n}: vs nalgebra"
+            );
+            let w = f.inverse();
+            let w = DMatrix::from_fn(n, n, |i, j| w[i][j]);
+            let eye = &a * &w;
+            let wscale = a.amax() * w.amax();
+            assert!(
+                (eye - DMatrix::identity(n, n)).amax() <= tol * wscale,
+                "order {n}: A A⁻¹"
+            );
+        }
+        // Not positive definite: a zero pivot and a negative one.
+        assert!(Spd6::factor(|_, _| 0.0, 3).is_none());
+        assert!(Spd6::factor(|i, j| if i == j { -1.0 } else { 0.0 }, 2).is_none());
     }
 }

@@ -134,10 +134,11 @@ impl Stepper {
         let t_po = s.pull_out_torque_nm(self.omega);
         let detent = -g * s.detent_torque_nm * (4.0 * nr * self.theta).sin();
         let damping = s.damping_nms * g * g;
+        let (sin_e, cos_e) = e.sin_cos();
         if e.abs() < 0.5 * std::f64::consts::PI {
             crate::arm::JointDrive {
-                stiffness_nm_per_rad: g * g * nr * t_po * e.cos(),
-                target_q_rad: q_rad - e.tan() / (nr * g),
+                stiffness_nm_per_rad: g * g * nr * t_po * cos_e,
+                target_q_rad: q_rad - sin_e / cos_e / (nr * g),
                 damping_nms: damping,
                 target_qdot_radps: 0.0,
                 torque_nm: detent,
@@ -148,7 +149,7 @@ impl Stepper {
                 target_q_rad: q_rad,
                 damping_nms: damping,
                 target_qdot_radps: 0.0,
-                torque_nm: detent - g * t_po * e.sin(),
+                torque_nm: detent - g * t_po * sin_e,
             }
         }
     }
