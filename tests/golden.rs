@@ -19,7 +19,10 @@
 //! then changed the suitcase and through-wall cases, as did the backprojection's
 //! demodulation to the centre frequency; the AVX-512 set, which could
 //! not be re-taken on the AVX2-only machine of that change, was dropped, to be taken again on
-//! an AVX-512 machine (it then says there are no fingerprints for its instruction set). A change that *means* to change outputs
+//! an AVX-512 machine (it then says there are no fingerprints for its instruction set). The
+//! twin's default becoming the reduced solver on two-mass drive trains (issue 15) changed
+//! the twin's run and study only (`suitcase-twin` but its plan and acquisition summary,
+//! `suitcase-mc`'s rows and summary). A change that *means* to change outputs
 //! (new physics, a new radar model) re-takes them on purpose:
 //! `TWIN_BLESS=1 cargo test --release --test golden`, once natively and once
 //! with `TWIN_SIMD=avx2` on an AVX-512 machine (the imager's AVX-512 and AVX2 paths differ

@@ -320,8 +320,10 @@ print("ok", len(rows))
 }
 
 /// The twin's new error sources act where they should: a 2 mm (σ) link-length calibration
-/// error is unknown to the estimator, so it shows in the pose error (estimate − truth);
-/// a 3 kg payload loads the steppers, so the arm tracks the plan worse (truth − plan).
+/// error is unknown to the estimator, so it shows in the pose error (estimate − truth),
+/// adding to the links' sag on their belts that motor-side encoders do not see (~0.6 mm,
+/// tests/twin.rs) in quadrature; a 3 kg payload loads the steppers and the belts, so the
+/// arm tracks the plan worse (truth − plan).
 #[test]
 fn link_calibration_raises_pose_error_and_payload_raises_tracking_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -349,15 +351,12 @@ fn link_calibration_raises_pose_error_and_payload_raises_tracking_error() {
     );
     let v = |i: usize, k: usize| -> f64 { r[i][k].parse().unwrap() };
     assert!(r.iter().all(|x| x[ks] == "ok"));
+    let added = (v(2, kp).powi(2) - v(0, kp).powi(2)).max(0.0).sqrt();
     assert!(
-        v(2, kp) > 5.0 * v(0, kp),
-        "pose error {} vs {}",
+        v(2, kp) > 2.0 * v(0, kp) && added > 5e-4,
+        "pose error {} vs {}: a 2 mm calibration error adds > 0.5 mm",
         v(2, kp),
         v(0, kp)
-    );
-    assert!(
-        v(2, kp) > 5e-4,
-        "a 2 mm calibration error shows as > 0.5 mm"
     );
     assert!(
         v(1, kt) > 1.5 * v(0, kt),

@@ -14,7 +14,10 @@ use std::path::Path;
 /// the default rig (the twin: the scene has a robot); metrics.json and plan.json.
 fn run_pair(dir: &Path, mode: &str) -> (serde_json::Value, serde_json::Value) {
     let text = std::fs::read_to_string(repo().join("scenes/spotlight_pair.toml")).unwrap();
-    let edited = text.replace("mode = \"spotlight\"", mode);
+    // Joint-side encoders: the pose error is then the encoders' quantisation, not the
+    // links' sag on their belts (which motor-side encoders do not see, tests/twin.rs).
+    let edited =
+        text.replace("mode = \"spotlight\"", mode) + "\n[sensors.encoders]\nside = \"joint\"\n";
     assert!(
         text.contains("mode = \"spotlight\""),
         "the scene's mode line moved"
@@ -39,7 +42,7 @@ fn dip(metrics: &serde_json::Value) -> (f64, bool) {
 // The figures: stripmap's beam limit λ_c / 2Θ = 5.37 cm, spotlight's λ_c / (4 sin(Δθ/2))
 // with Δθ = 2 atan(0.25 / 0.5): 2.10 cm (facts.md: "about 2 cm"), sliding (ρ = 2R)
 // Δθ = 2Θ: 2.74 cm; arcs spanning 1 rad: 1.96 cm. Measured dips on the twin: 0.9, 17.9,
-// 23.0, 28.5 (arc) and 19.3 dB (cylinder). The pose error is
+// 23.0, 28.5 (arc) and 19.3 dB (cylinder). The pose error, with joint-side encoders, is
 // the twin's as in stripmap: encoder quantisation through the head Jacobian (tests/twin.rs),
 // about 0.05 mm RMS; a turning head must not add to it.
 #[test]

@@ -1,16 +1,18 @@
 //! Pins the physics twin end to end: `twin run scenes/suitcase.toml` flies the R17's twin
-//! (the default rig when the scene has a [robot]), still resolves every object with the
-//! default sensor noise, reports a non-zero pose error and the tracking error, and gives
-//! bit-identical outputs with 1 and 2 rayon threads; the pose error is the encoders'
-//! quantisation and the tracking error the drives' lag and steps (theory within 20 %); the
-//! sensors sample on their own clocks whatever the physics rate, and the pose error hardly
-//! depends on that rate; `twin bench twin` splits its time into the arm and the replay over
-//! its recording and tabulates the figures against the physics rate; with the reduced
-//! solver they converge (second order in the step); `twin bench arm` times the step alone;
-//! a payload beyond pull-out loses steps and the watchdog stops the scan, and the planner,
-//! told of that payload, refuses the plan for its torque before the arm moves; on two-mass
-//! drive trains the links sag by what their belts carry, unseen by motor-side encoders
-//! unless the estimator models the belts.
+//! (the default rig when the scene has a [robot]; by default the reduced solver on two-mass
+//! drive trains), still resolves every object with the default sensor noise, reports a
+//! non-zero pose error and the tracking error, and gives bit-identical outputs with 1 and 2
+//! rayon threads; on rigid drive trains the pose error is the encoders' quantisation and the
+//! tracking error the drives' lag and steps, on belts the tracking error adds their wind-up
+//! (theory within 20 %); the sensors sample on their own clocks whatever the physics rate,
+//! and the pose error hardly depends on that rate; `twin bench twin` splits its time into
+//! the arm and the replay over its recording and tabulates the figures against the physics
+//! rate; the reduced solver converges in the step (second order on rigid drive trains,
+//! first at the belts' play); `twin bench arm` times the step alone; a payload beyond
+//! pull-out loses steps and the watchdog stops the scan, and the planner, told of that
+//! payload, refuses the plan for its torque before the arm moves; on two-mass drive trains
+//! the links sag by what their belts carry, unseen by motor-side encoders unless the
+//! estimator models the belts.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -97,9 +99,11 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
             assert!(imu.t_s <= s.t_s + 1e-9);
             imu_times.insert(((imu.t_s + spec.settle_s) * spec.imu.rate_hz).round() as i64);
             // Telemetry (100 Hz) and encoder read-outs (100 Hz) share instants: the count
-            // is that of the true angle then (no noise or latency by default).
+            // is that of the true rotor angle then (motor-side encoders on the default
+            // two-mass drive trains; no noise or latency by default).
             for (j, c) in s.encoder_counts.iter().enumerate() {
-                let want = s.q_rad[j] * spec.encoders[j].counts_per_rev / std::f64::consts::TAU;
+                let want =
+                    s.motor_q_rad[j] * spec.encoders[j].counts_per_rev / std::f64::consts::TAU;
                 let n = c.expect("read by the first telemetry sample") as f64;
                 assert!(
                     (n - want).abs() <= 0.5 + 1e-9 * want.abs().max(1.0),
@@ -140,7 +144,7 @@ fn bench_twin_splits_the_arm_from_the_replay() {
     assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
     assert!(b["pulses"].as_u64().unwrap() > 0);
     assert_eq!(f("physics_hz"), 1000.0);
-    assert_eq!(b["solver"], "rapier", "the default solver");
+    assert_eq!(b["solver"], "reduced", "the default solver");
     // The convergence table: ascending rates, the finest the reference of the path change.
     let c = &b["convergence"];
     assert_eq!(c["reference_hz"].as_f64(), Some(1000.0));
@@ -204,44 +208,64 @@ fn bench_arm_times_each_solver() {
     }
 }
 
-/// The reduced solver (`--solver reduced`) with its drives at 8 kHz whatever the physics
-/// rate: the simulated path converges in the physics step at second order (the trapezoidal
-/// predictor–corrector), so against 8 kHz the path moves 4x less at 1 kHz than at 500 Hz
-/// ((2² − 0.25²)/(1² − 0.25²) = 4.2, within 20 %), and the head's pulse-to-pulse jitter,
-/// a vibration measure, agrees across the rates within 1 %. The pose error is the issue's
-/// goal: at the default 1 kHz within 10 % of the finest rate.
+/// The reduced solver (the default) with its drives at 8 kHz whatever the physics rate,
+/// against 8 kHz (h = 1/8 ms). On rigid drive trains the simulated path converges in the
+/// physics step at second order (the trapezoidal predictor–corrector): the path moves
+/// (2² − 1/8²)/(1² − 1/8²) = 4.05 times more at 500 Hz than at 1 kHz, within 20 %. On the
+/// default two-mass drive trains the belts' play is a dead-band whose switch is taken at
+/// sub-step starts, not located within them; a time-stepping scheme without event location
+/// is first-order accurate at such switches (Acary & Brogliato, *Numerical Methods for
+/// Nonsmooth Dynamical Systems*, 2008, ch. 10), so the ratio is (2 − 1/8)/(1 − 1/8) = 2.14,
+/// within 20 % (the path changes by a few µm). Either way the head's pulse-to-pulse jitter,
+/// a vibration measure, agrees across the rates within 1 %, and the pose error, the issue's
+/// goal, at the default 1 kHz within 10 % of the finest rate.
 #[test]
-fn the_reduced_solver_converges_in_the_physics_step_at_second_order() {
+fn the_reduced_solver_converges_in_the_physics_step() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = write(dir.path(), "small_robot.toml", &small_robot_scene());
-    let out = twin()
-        .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
-        .args(["--solver", "reduced", "--convergence-hz", "500,1000,8000"])
-        .output()
-        .unwrap();
-    ok(&out);
-    let b: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(b["solver"], "reduced");
-    let rows = b["convergence"]["rows"].as_array().unwrap();
-    let g = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
-    let ratio = g(0, "path_change_rms_m") / g(1, "path_change_rms_m");
-    eprintln!(
-        "path change {:.3e} m at 500 Hz, {:.3e} m at 1 kHz: ratio {ratio:.2}",
-        g(0, "path_change_rms_m"),
-        g(1, "path_change_rms_m")
-    );
-    let want = (4.0 - 0.0625) / (1.0 - 0.0625);
-    assert!((0.8 * want..1.2 * want).contains(&ratio), "{ratio}");
-    let jitter =
-        |i: usize| -> Vec<f64> { serde_json::from_value(rows[i]["jitter_rms_m"].clone()).unwrap() };
-    for (coarse, fine) in jitter(0).iter().zip(jitter(2)) {
-        assert!((coarse / fine - 1.0).abs() < 0.01, "{coarse} vs {fine}");
+    for (drive_trains, want) in [
+        ("rigid", (4.0 - 1.0 / 64.0) / (1.0 - 1.0 / 64.0)),
+        ("two-mass", (2.0 - 0.125) / (1.0 - 0.125)),
+    ] {
+        let text = format!(
+            "{}\n[twin]\ntransmission = \"{drive_trains}\"\n",
+            small_robot_scene()
+        );
+        let scene = write(dir.path(), "small_robot.toml", &text);
+        let out = twin()
+            .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
+            .args(["--convergence-hz", "500,1000,8000"])
+            .output()
+            .unwrap();
+        ok(&out);
+        let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(b["solver"], "reduced");
+        let rows = b["convergence"]["rows"].as_array().unwrap();
+        let g = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
+        let ratio = g(0, "path_change_rms_m") / g(1, "path_change_rms_m");
+        eprintln!(
+            "{drive_trains}: path change {:.3e} m at 500 Hz, {:.3e} m at 1 kHz: ratio {ratio:.2}",
+            g(0, "path_change_rms_m"),
+            g(1, "path_change_rms_m")
+        );
+        assert!(
+            (0.8 * want..1.2 * want).contains(&ratio),
+            "{drive_trains}: {ratio} vs {want}"
+        );
+        let jitter = |i: usize| -> Vec<f64> {
+            serde_json::from_value(rows[i]["jitter_rms_m"].clone()).unwrap()
+        };
+        for (coarse, fine) in jitter(0).iter().zip(jitter(2)) {
+            assert!(
+                (coarse / fine - 1.0).abs() < 0.01,
+                "{drive_trains}: {coarse} vs {fine}"
+            );
+        }
+        let pose = g(1, "pose_error_rms_m") / g(2, "pose_error_rms_m");
+        assert!(
+            (pose - 1.0).abs() < 0.1,
+            "{drive_trains}: pose error at 1 kHz / 8 kHz: {pose}"
+        );
     }
-    let pose = g(1, "pose_error_rms_m") / g(2, "pose_error_rms_m");
-    assert!(
-        (pose - 1.0).abs() < 0.1,
-        "pose error at 1 kHz / 8 kHz: {pose}"
-    );
 }
 
 /// The suitcase's pose error lies between what the encoders' quantisation carried to the
@@ -363,7 +387,9 @@ fn gravity_torques(robot: &planner::Robot, q: &[f64]) -> Vec<f64> {
 /// holds the arm against gravity and pushes through dry friction and the rotor's damping),
 /// so the joint lags by δq = asin(τ / (G T_po)) / (N_r G), with T_po = T_h / (1 + G|q̇|/ω_c).
 /// The head then misses the plan by −J_v δq, and by the microstep rounding (variance Δ²/12
-/// a joint, Δ the joint angle of one microstep). Band ±20 %.
+/// a joint, Δ the joint angle of one microstep). On two-mass drive trains that lag is the
+/// rotor's, and the link trails its rotor further by the belt's wind-up under what it
+/// carries, τ/k + sign(τ) β/2 (k, β the belt's stiffness and play). Band ±20 %.
 fn check_tracking_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
     let rp = p.robot.as_ref().unwrap();
     let spec = sim_physics::TwinSpec::for_scene(&rp.robot, scene).unwrap();
@@ -395,7 +421,11 @@ fn check_tracking_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
             };
             let tau = -tau_g[i] + friction + s.damping_nms * g * g * qd;
             let t_po = s.pull_out_torque_nm(g * qd);
-            let dq = (tau / (g * t_po)).clamp(-1.0, 1.0).asin() / (s.rotor_teeth() * g);
+            let mut dq = (tau / (g * t_po)).clamp(-1.0, 1.0).asin() / (s.rotor_teeth() * g);
+            if let Some(belt) = spec.transmissions.as_ref().map(|t| t[i]) {
+                let carried = -tau_g[i] + friction;
+                dq += carried / belt.stiffness_nm_per_rad + carried.signum() * belt.half_play_rad();
+            }
             let jv = jac.fixed_view::<3, 1>(0, i);
             e -= jv * dq;
             let step = s.step_angle_joint_rad();
@@ -416,40 +446,60 @@ fn check_tracking_error(scene: &sim_core::Scene, p: &sim_core::RunProducts) {
     );
 }
 
-/// The suitcase through the twin, in process: its pose and tracking errors are what the
-/// encoders' quantisation and the drives' lag and steps predict (the two checks above).
+/// The suitcase through the twin, in process. On rigid drive trains its pose and tracking
+/// errors are what the encoders' quantisation and the drives' lag and steps predict (the
+/// two checks above); on the default two-mass ones the tracking error adds the belts'
+/// wind-up (the pose error's sag is `on_belts_the_links_sag_where_motor_side_encoders_cannot_see`).
 #[test]
 fn suitcase_pose_and_tracking_errors_follow_from_the_sensors_and_drives() {
     let path = repo().join("scenes/suitcase.toml");
-    let scene = sim_core::Scene::parse(&path, &std::fs::read_to_string(&path).unwrap()).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let rigid = sim_core::Scene::parse(
+        &path,
+        &(text.clone() + "\n[twin]\ntransmission = \"rigid\"\n"),
+    )
+    .unwrap();
+    let p = execute(&rigid, sim_physics::RigKind::Twin);
+    check_pose_error(&rigid, &p);
+    check_tracking_error(&rigid, &p);
+    let scene = sim_core::Scene::parse(&path, &text).unwrap();
     let p = execute(&scene, sim_physics::RigKind::Twin);
-    check_pose_error(&scene, &p);
     check_tracking_error(&scene, &p);
 }
 
 /// A payload beyond the elbow's pull-out torque: the suitcase's scan, flown with 3 kg at the
-/// head, loses steps late in the scan (the elbow's load peaks as the head comes down). The
-/// loss is not injected: the stepper's sine torque law slips a whole electrical cycle (4
-/// full steps, `stepper.rs`) where load and inertia exceed it, the joint-side encoder reads
-/// the slipped angle, and the twin's watchdog sees the drive's step count and its encoder
-/// disagree by more than 2 full steps. The run stops as the real arm's would: exit code 3,
-/// the pulses before the fault imaged and written with `"complete": false`.
+/// head on rigid drive trains, loses steps late in the scan (the elbow's load peaks as the
+/// head comes down); on the default two-mass drive trains, whose belts spare the rotor the
+/// link's inertia, it takes 3.5 kg (measured: 3 kg flies to the end). The loss is not
+/// injected: the stepper's sine torque law slips a whole electrical cycle (4 full steps,
+/// `stepper.rs`) where load and inertia exceed it, the encoder reads the slipped angle
+/// (the rotor's, on the motor side), and the twin's watchdog sees the drive's step count and
+/// its encoder disagree by more than 2 full steps. The run stops as the real arm's would:
+/// exit code 3, the pulses before the fault imaged and written with `"complete": false`.
 #[test]
 fn a_payload_beyond_pull_out_loses_steps_and_the_watchdog_stops_the_scan() {
-    // Both solvers: the slip is the drives' law, not a solver's artefact (measured: rapier
-    // at t = 186.74 s, 3.8 full steps; reduced at 186.69 s, 3.6 full steps).
-    for solver in ["rapier", "reduced"] {
-        loses_steps_with(solver);
+    // Both solvers and both drive trains: the slip is the drives' law, not a solver's
+    // artefact (measured: rapier at t = 186.74 s, 3.8 full steps; reduced at 186.69 s, 3.6
+    // full steps; two-mass with 3.5 kg at 143.71 s, 4.7 full steps).
+    for (solver, drive_trains, kg) in [
+        ("rapier", "rigid", 3.0),
+        ("reduced", "rigid", 3.0),
+        ("reduced", "two-mass", 3.5),
+    ] {
+        loses_steps_with(solver, drive_trains, kg);
     }
 }
 
-fn loses_steps_with(solver: &str) {
+fn loses_steps_with(solver: &str, drive_trains: &str, kg: f64) {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo().join("scenes/suitcase.toml"))
         .unwrap()
         .replace(
             "[robot]",
-            &format!("[twin]\npayload_kg = 3.0\nsolver = \"{solver}\"\n\n[robot]"),
+            &format!(
+                "[twin]\npayload_kg = {kg}\nsolver = \"{solver}\"\n\
+                 transmission = \"{drive_trains}\"\n\n[robot]"
+            ),
         );
     let scene = write(dir.path(), "heavy.toml", &text);
     let out_dir = dir.path().join("out");
@@ -567,7 +617,7 @@ fn a_known_payload_beyond_the_drives_is_refused_before_the_arm_moves() {
     assert_eq!(acq["pulses"], 2298);
 }
 
-/// The suitcase on two-mass drive trains (`[twin] transmission = "two-mass"`): each link
+/// The suitcase on two-mass drive trains (the default, `[twin] transmission = "two-mass"`): each link
 /// hangs on its belt, sagging by what the belt must carry, `s_j = b_j(q)/k_j + sign(b_j)
 /// β/2` below the rotor (b the holding torque, −τ_gravity; k, β the belt's stiffness and
 /// play, sim_physics::twin::R17_BELTS). Motor-side encoders (the R17's) read the rotor, so

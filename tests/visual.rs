@@ -107,6 +107,7 @@ fn run_rrd_verifies_and_holds_every_view() {
         "/world/image",
         "/world/objects",
         "/telemetry/q",
+        "/telemetry/belt_windup",
         "/telemetry/q_cmd",
         "/telemetry/tracking_error",
         "/telemetry/steps",
@@ -289,10 +290,11 @@ fn twin_telemetry_samples_the_sensor_models() {
             assert!(e.abs() <= 0.5 * step * (1.0 + 1e-9), "joint {j}: {e} rad");
             // Encoders read at the same instant (their 100 Hz clock starts with the
             // settle too), with no noise or latency by default: the count is
-            // round(q CPR / 2π) of the true angle (sim_core::sensors::encoder).
+            // round(θ CPR / 2π) of the true rotor angle θ in joint units (motor-side
+            // encoders on the default two-mass drive trains; sim_core::sensors::encoder).
             let cpr = spec.encoders[j].counts_per_rev;
             // (The encoder interpolates its history, exact to a few ulps.)
-            let c = s.q_rad[j] * cpr / std::f64::consts::TAU;
+            let c = s.motor_q_rad[j] * cpr / std::f64::consts::TAU;
             let n = s.encoder_counts[j].expect("read at every sample") as f64;
             assert!(
                 (n - c).abs() <= 0.5 + 1e-9 * c.abs().max(1.0),

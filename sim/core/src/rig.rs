@@ -185,6 +185,9 @@ pub struct TelemetrySample {
     pub t_s: f64,
     /// True joint angles (rad).
     pub q_rad: Vec<f64>,
+    /// True rotor angles in joint units (rad): the drive side of each two-mass drive
+    /// train, where motor-side encoders read; `q_rad` itself on rigid drive trains.
+    pub motor_q_rad: Vec<f64>,
     /// Commanded joint angles, the trajectory interpolated at `t_s` (rad).
     pub q_cmd_rad: Vec<f64>,
     /// Step count of each drive (microsteps since start, signed).

@@ -561,13 +561,13 @@ pub struct EncodersSection {
     pub latency_s: Option<f64>,
     /// Read-out rate into the estimator (Hz; default 100).
     pub rate_hz: Option<f64>,
-    /// Where the encoders sit on a two-mass drive train (`[twin] transmission =
-    /// "two-mass"`): `"motor"` (default, as on the R17: they read the rotor, not the link's
-    /// wind-up or play) or `"joint"`. Rigid drive trains read the same either way.
+    /// Where the encoders sit on a two-mass drive train (the default, `[twin] transmission
+    /// = "two-mass"`): `"motor"` (default, as on the R17: they read the rotor, not the
+    /// link's wind-up or play) or `"joint"`. Rigid drive trains read the same either way.
     pub side: Option<EncoderSide>,
     /// The estimator corrects motor-side encoders' angles for the links' sag on their belts
     /// under gravity, an elastostatic model of the nominal drive trains (default false;
-    /// needs `[twin] transmission = "two-mass"` and `side = "motor"`).
+    /// needs two-mass drive trains, the default, and `side = "motor"`).
     pub compensate_sag: Option<bool>,
 }
 
@@ -582,12 +582,12 @@ pub enum EncoderSide {
     Joint,
 }
 
-/// The drive train between a stepper's rotor and its link (`[twin] transmission`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
+/// The drive train between a stepper's rotor and its link (`[twin] transmission`; the
+/// default per solver is [`TwinSection::transmission_in_force`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TransmissionModel {
     /// Rotor and link one body (the rotor's inertia reflected onto the joint).
-    #[default]
     Rigid,
     /// Rotor and link two bodies joined by the belt's stiffness and damping, with
     /// backlash (robots/r17/ASSUMPTIONS.md); needs `[twin] solver = "reduced"`.
@@ -625,17 +625,19 @@ pub struct TwinSection {
     /// link's origin in the simulated arm only (kg; default 0). It loads the steppers; the
     /// plan's torque check does not see it (a known payload is `[robot] payload_kg`).
     pub payload_kg: Option<f64>,
-    /// The arm's multibody solver (default `"rapier"`): `"rapier"`, rapier's multibody with
-    /// the drives as its joint motors, or `"reduced"`, twin's own reduced-coordinate solver
-    /// (Newton–Euler, composite inertia, the drives coupled through the mass matrix, a
-    /// trapezoidal step that adds no damping).
+    /// The arm's multibody solver (default `"reduced"`): `"reduced"`, twin's own
+    /// reduced-coordinate solver (Newton–Euler, composite inertia, the drives coupled
+    /// through the mass matrix, a trapezoidal step that adds no damping), or `"rapier"`,
+    /// rapier's multibody with the drives as its joint motors (one backward-Euler step,
+    /// which damps the drives' modes; rigid drive trains only).
     pub solver: Option<ArmSolver>,
     /// The reduced solver's drive rate: its stepper torque law and the controller's step
     /// count are evaluated in sub-steps of each physics step at this rate or faster (Hz;
     /// default 8000, physics_hz..=1000000).
     pub drive_hz: Option<f64>,
-    /// The drive trains (default `"rigid"`): `"rigid"` or `"two-mass"`, each rotor its own
-    /// body on a compliant belt with backlash (needs `solver = "reduced"`).
+    /// The drive trains: `"two-mass"` (the default on the reduced solver), each rotor its
+    /// own body on a compliant belt with backlash, or `"rigid"` (the only one, and the
+    /// default, on rapier), rotor and link one body.
     pub transmission: Option<TransmissionModel>,
     /// Backlash of every two-mass drive train: the whole play at the joint (rad; default
     /// per joint, robots/r17/ASSUMPTIONS.md).
@@ -650,9 +652,9 @@ pub struct TwinSection {
 #[serde(rename_all = "lowercase")]
 pub enum ArmSolver {
     /// rapier's multibody, the drives as implicit joint motors, one backward-Euler step.
-    #[default]
     Rapier,
     /// Reduced coordinates: Newton–Euler and composite inertia, trapezoidal steps.
+    #[default]
     Reduced,
 }
 
@@ -663,6 +665,24 @@ impl ArmSolver {
             Self::Rapier => "rapier",
             Self::Reduced => "reduced",
         }
+    }
+}
+
+impl TwinSection {
+    /// The solver a scene with this section (or none: `None`) runs: `solver`, else
+    /// [`ArmSolver::Reduced`].
+    pub fn solver_in_force(twin: Option<&Self>) -> ArmSolver {
+        twin.and_then(|t| t.solver).unwrap_or_default()
+    }
+
+    /// The drive trains a scene with this section (or none) runs: `transmission`, else
+    /// two-mass on the reduced solver and rigid on rapier (which simulates no other).
+    pub fn transmission_in_force(twin: Option<&Self>) -> TransmissionModel {
+        twin.and_then(|t| t.transmission)
+            .unwrap_or(match Self::solver_in_force(twin) {
+                ArmSolver::Reduced => TransmissionModel::TwoMass,
+                ArmSolver::Rapier => TransmissionModel::Rigid,
+            })
     }
 }
 
@@ -1360,12 +1380,14 @@ impl Scene {
                     "must be 0.01..=100 (a factor on the belts' stiffness)",
                 ));
             }
-            let two_mass = t.transmission == Some(TransmissionModel::TwoMass);
-            if two_mass && t.solver != Some(ArmSolver::Reduced) {
+            let two_mass =
+                TwinSection::transmission_in_force(Some(t)) == TransmissionModel::TwoMass;
+            if two_mass && TwinSection::solver_in_force(Some(t)) != ArmSolver::Reduced {
                 return Err(self.error(
                     "twin.transmission",
-                    "a two-mass drive train needs `solver = \"reduced\"` in [twin] (rapier's \
-                     multibody simulates rigid drive trains only)",
+                    "a two-mass drive train needs the reduced solver (rapier's multibody \
+                     simulates rigid drive trains only: set `solver = \"reduced\"` or \
+                     `transmission = \"rigid\"`)",
                 ));
             }
             for (key, set) in [
@@ -1378,7 +1400,8 @@ impl Scene {
                 if set && !two_mass {
                     return Err(self.error(
                         key,
-                        "applies to a two-mass drive train only (set `transmission = \"two-mass\"`)",
+                        "applies to a two-mass drive train only (the default on the reduced \
+                         solver; `transmission = \"rigid\"` or `solver = \"rapier\"` here)",
                     ));
                 }
             }
@@ -1386,10 +1409,11 @@ impl Scene {
         let enc = s.sensors.as_ref().and_then(|x| x.encoders.as_ref());
         if enc.and_then(|e| e.compensate_sag) == Some(true) {
             let two_mass =
-                s.twin.as_ref().and_then(|t| t.transmission) == Some(TransmissionModel::TwoMass);
+                TwinSection::transmission_in_force(s.twin.as_ref()) == TransmissionModel::TwoMass;
             let why = if !two_mass {
                 Some(
-                    "applies to a two-mass drive train only (set `[twin] transmission = \"two-mass\"`)",
+                    "applies to a two-mass drive train only (`[twin] transmission = \"rigid\"` \
+                     or `solver = \"rapier\"` here)",
                 )
             } else if enc.and_then(|e| e.side) == Some(EncoderSide::Joint) {
                 Some("joint-side encoders read the links' sag themselves (set `side = \"motor\"`)")

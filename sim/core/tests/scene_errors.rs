@@ -429,13 +429,31 @@ fn twin_and_encoder_settings_are_checked() {
     let t = s.spec.twin.as_ref().unwrap();
     assert_eq!(t.solver, Some(sim_core::ArmSolver::Reduced));
     assert_eq!(t.drive_hz, Some(16000.0));
-    // Two-mass drive trains: the reduced solver only; their figures only with them.
-    let text = format!("{GOOD}\n[twin]\ntransmission = \"two-mass\"\n");
+    // Two-mass drive trains: the default, on the reduced solver only; their figures only
+    // with them.
+    let s = parse(&format!("{GOOD}\n")).unwrap();
+    let t = s.spec.twin.as_ref();
+    assert_eq!(
+        sim_core::TwinSection::solver_in_force(t),
+        sim_core::ArmSolver::Reduced
+    );
+    assert_eq!(
+        sim_core::TwinSection::transmission_in_force(t),
+        sim_core::TransmissionModel::TwoMass
+    );
+    let rapier = format!("{GOOD}\n[twin]\nsolver = \"rapier\"\n");
+    let s = parse(&rapier).unwrap();
+    assert_eq!(
+        sim_core::TwinSection::transmission_in_force(s.spec.twin.as_ref()),
+        sim_core::TransmissionModel::Rigid,
+        "rapier's drive trains are rigid by default"
+    );
+    let text = format!("{rapier}transmission = \"two-mass\"\n");
     expect_err(
         &text,
         Some("twin.transmission"),
         None,
-        "needs `solver = \"reduced\"`",
+        "needs the reduced solver",
     );
     let text = format!("{GOOD}\n[twin]\ntransmission = \"belt\"\n");
     let line = line_of(&text, "belt");
@@ -445,7 +463,7 @@ fn twin_and_encoder_settings_are_checked() {
         Some(line),
         "unknown variant `belt`, expected `rigid` or `two-mass`",
     );
-    let text = format!("{GOOD}\n[twin]\nbacklash_rad = 1e-4\n");
+    let text = format!("{rapier}backlash_rad = 1e-4\n");
     expect_err(
         &text,
         Some("twin.backlash_rad"),
@@ -482,7 +500,7 @@ fn twin_and_encoder_settings_are_checked() {
     check(&format!("{two}backlash_rad = 2e-4\n")).unwrap();
     // The estimator's sag model: motor-side encoders on two-mass drive trains only.
     let comp = "\n[sensors.encoders]\ncompensate_sag = true\n";
-    let text = format!("{GOOD}{comp}");
+    let text = format!("{GOOD}\n[twin]\ntransmission = \"rigid\"\n{comp}");
     expect_err(
         &text,
         Some("sensors.encoders.compensate_sag"),

@@ -212,6 +212,8 @@ struct Spd6 {
     inv_diag: [f64; 6],
 }
 
+// Index loops: the triangular algorithms read rows and columns of the same matrix at once.
+#[allow(clippy::needless_range_loop)]
 impl Spd6 {
     /// Factor the matrix whose entry (i, j) is `a(i, j)` for i, j < n (the lower triangle
     /// is read); `None` when a pivot is not above 0.
@@ -232,7 +234,7 @@ impl Spd6 {
             for k in 0..j {
                 d -= l[j][k] * l[j][k];
             }
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 return None;
             }
             let d = d.sqrt();
@@ -940,10 +942,11 @@ struct FrictionScratch {
 /// Solve `a x = b` in place of `b` for a symmetric positive definite `m × m` matrix `a`
 /// (row-major; overwritten by its Cholesky factor `L`, `a = L Lᵀ`, in the lower triangle).
 /// False when `a` is not positive definite (a pivot not above 0).
+#[allow(clippy::needless_range_loop)] // the triangular algorithm's rows and columns
 fn cholesky_solve(a: &mut [f64], m: usize, b: &mut [f64]) -> bool {
     for j in 0..m {
         let d = a[j * m + j] - (0..j).map(|k| a[j * m + k] * a[j * m + k]).sum::<f64>();
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return false;
         }
         let d = d.sqrt();

@@ -14,12 +14,14 @@
 //!    drive gets the step pulses that bring its count to `q_cmd` (the R17 controller ramps
 //!    Cartesian moves and turns them into pulses the same way).
 //! 2. Drives: [`Stepper::drive`](crate::stepper::Stepper::drive) turns (count, q, q̇)
-//!    into the torque law, solved by rapier
-//!    ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives)) with gravity, rotor
-//!    inertia and damping.
-//!    With `[twin] transmission = "two-mass"` (the reduced solver) each rotor is its own
-//!    body on a compliant belt with backlash ([`crate::arm::Transmission`],
-//!    [`r17_transmissions`]): the drive turns the rotor, the belt the link.
+//!    into the torque law, solved with gravity, rotor inertia, damping and friction by the
+//!    reduced solver ([`crate::reduced`], the default: the law in sub-steps at
+//!    `[twin] drive_hz`) or rapier
+//!    ([`ArmSim::step_drives`](crate::arm::ArmSim::step_drives), `[twin] solver =
+//!    "rapier"`). On the reduced solver each rotor is by default its own body on a
+//!    compliant belt with backlash (`[twin] transmission = "two-mass"`,
+//!    [`crate::arm::Transmission`], [`r17_transmissions`]): the drive turns the rotor, the
+//!    belt the link; `"rigid"` (rapier's only kind) makes them one body.
 //! 3. Sensors: encoders record the true joint angles every step (on a two-mass drive
 //!    train, the rotor's angle in joint units by default, `[sensors.encoders] side`, as the
 //!    R17's encoders sit on the motors). Each sensor keeps its own
@@ -153,24 +155,33 @@ impl TwinSpec {
                 .link_length_error_sigma_m
                 .unwrap_or(spec.link_length_error_sigma_m);
             spec.payload_kg = t.payload_kg.unwrap_or(spec.payload_kg);
-            spec.solver = t.solver.unwrap_or(spec.solver);
             spec.drive_hz = t.drive_hz.unwrap_or(spec.drive_hz);
-            if t.transmission == Some(sim_core::TransmissionModel::TwoMass) {
-                let scale = t.transmission_stiffness_scale.unwrap_or(1.0);
+        }
+        let twin = scene.spec.twin.as_ref();
+        spec.solver = sim_core::TwinSection::solver_in_force(twin);
+        spec.transmissions = match sim_core::TwinSection::transmission_in_force(twin) {
+            sim_core::TransmissionModel::Rigid => None,
+            sim_core::TransmissionModel::TwoMass => {
+                let scale = twin
+                    .and_then(|t| t.transmission_stiffness_scale)
+                    .unwrap_or(1.0);
+                let backlash = twin.and_then(|t| t.backlash_rad);
                 let trains = r17_transmissions(robot).into_iter().map(|d| Transmission {
                     stiffness_nm_per_rad: d.stiffness_nm_per_rad * scale,
                     damping_nms: d.damping_nms * scale.sqrt(),
-                    backlash_rad: t.backlash_rad.unwrap_or(d.backlash_rad),
+                    backlash_rad: backlash.unwrap_or(d.backlash_rad),
                 });
-                spec.transmissions = Some(trains.collect());
+                Some(trains.collect())
             }
-        }
+        };
         Ok(spec)
     }
 
-    /// Defaults for `robot` (the R17 URDF of this repository): drives from the R17's step
-    /// counts, encoders of 40 000 counts per joint revolution without noise or latency, the
-    /// given IMU, 50 µs trigger jitter.
+    /// Defaults for `robot` (the R17 URDF of this repository): the reduced solver, drives
+    /// from the R17's step counts on two-mass drive trains ([`r17_transmissions`]),
+    /// motor-side encoders of 40 000 counts per joint revolution without noise or latency,
+    /// the given IMU, 50 µs trigger jitter: what a scene without `[twin]` or `[sensors]`
+    /// runs.
     pub fn r17_defaults(robot: &Robot, imu: ImuSpec) -> Self {
         let steppers = sim_core::drives::r17_drives(robot);
         let encoders = robot
@@ -197,7 +208,7 @@ impl TwinSpec {
             estimator,
             link_length_error_sigma_m: 0.0,
             payload_kg: 0.0,
-            transmissions: None,
+            transmissions: Some(r17_transmissions(robot)),
             encoder_side: sim_core::EncoderSide::default(),
             compensate_sag: false,
         }
@@ -831,6 +842,7 @@ pub fn sense(
             telemetry.samples.push(TelemetrySample {
                 t_s: t1,
                 q_rad: q.to_vec(),
+                motor_q_rad: rec.motor_q(k).to_vec(),
                 q_cmd_rad: q_cmd.to_vec(),
                 steps: drive_steps.to_vec(),
                 encoder_counts: last_counts.clone(),

@@ -605,6 +605,23 @@ fn log_telemetry(
         pulse_times,
         flat(&|s| s.q_rad.clone()),
     )?;
+    // The belts' wind-up (rotor − link), where the drive trains are two-mass.
+    if tel.samples.iter().any(|s| s.motor_q_rad != s.q_rad) {
+        send_series(
+            rec,
+            "telemetry/belt_windup",
+            names,
+            &t,
+            pulse_times,
+            flat(&|s| {
+                s.motor_q_rad
+                    .iter()
+                    .zip(&s.q_rad)
+                    .map(|(m, q)| m - q)
+                    .collect()
+            }),
+        )?;
+    }
     let cmd_names: Vec<String> = names.iter().map(|n| format!("{n} cmd")).collect();
     send_series(
         rec,
