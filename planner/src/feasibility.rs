@@ -30,12 +30,13 @@
 //! its time, head position, the joint or the pair, and the value. The pulses themselves
 //! are also solved and must be reachable inside the limits.
 
-use crate::collision::{BuildError, CollisionModel, Obstacle};
+use crate::collision::{BuildError, CollisionModel, Hit, Obstacle};
 use crate::dynamics::{DriveLimit, InverseDynamics, STANDARD_GRAVITY_MPS2};
 use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
 use crate::robot::Robot;
 use crate::{KinematicsError, Plan};
 use nalgebra::{Isometry3, Vector3};
+use rayon::prelude::*;
 
 /// Default time for a joint to reach its velocity limit from rest (s): the acceleration
 /// limit is `velocity / DEFAULT_ACCEL_RAMP_S` (an assumption, see robots/r17/ASSUMPTIONS.md).
@@ -459,6 +460,16 @@ pub fn check_plan(
         };
         (qd, qdd)
     };
+    // The collision queries of every grid pose (the check's largest cost) on all cores;
+    // each pose's answer is its own, and they are read below in time order, so the first
+    // failure reported is the same whatever the thread count.
+    let mut clearances: Vec<Result<Clearance, FeasibilityError>> = qs
+        .par_iter()
+        .map(|q| {
+            let X_WL = world_links(robot, q, cfg)?;
+            Ok(model.check(robot, &X_WL, cfg.safety_margin_m))
+        })
+        .collect();
     let mut torque = TorqueCheck::new(robot, cfg)?;
     let mut samples = Vec::with_capacity(m);
     let mut peak_v: f64 = 0.0;
@@ -497,8 +508,8 @@ pub fn check_plan(
         if let Some(tc) = &mut torque {
             tc.check(q, &qd, &qdd, t, p, &names)?;
         }
-        let X_WL = world_links(robot, q, cfg)?;
-        clear_of_collisions(&model, robot, &X_WL, cfg, t, p, &mut min_clear)?;
+        let clearance = std::mem::replace(&mut clearances[k], Ok((None, None)))?;
+        clear_of_collisions(clearance, cfg, t, p, &mut min_clear)?;
         samples.push(JointSample {
             t_s: t,
             q: q.clone(),
@@ -659,7 +670,8 @@ pub fn check_joint_path(
         let X_WL = world_links(robot, q, cfg)?;
         let p = arr(&X_WL[head].translation.vector);
         within_limits(robot, q, t, p)?;
-        clear_of_collisions(&model, robot, &X_WL, cfg, t, p, &mut min_clear)?;
+        let clearance = model.check(robot, &X_WL, cfg.safety_margin_m);
+        clear_of_collisions(clearance, cfg, t, p, &mut min_clear)?;
     }
     Ok(min_clear)
 }
@@ -699,18 +711,20 @@ fn within_limits(robot: &Robot, q: &[f64], t: f64, p: [f64; 3]) -> Result<(), Fe
     }
 }
 
-/// The arm at `X_WL` clear of the scene and itself by the margin; else the pair, at time
-/// `t` (s) with the head at `p` (m). Keeps the smallest clearance seen in `min_clear`.
+/// A pose's collision query: the pair closer than the margin, if any, and the closest
+/// pair measured ([`CollisionModel::check`]).
+type Clearance = (Option<Hit>, Option<(f64, String, String)>);
+
+/// The arm clear of the scene and itself by the margin (`clearance`, its pose's query);
+/// else the pair, at time `t` (s) with the head at `p` (m). Keeps the smallest clearance
+/// seen in `min_clear`.
 fn clear_of_collisions(
-    model: &CollisionModel,
-    robot: &Robot,
-    X_WL: &[Isometry3<f64>],
+    (hit, closest): Clearance,
     cfg: &FeasibilityConfig,
     t: f64,
     p: [f64; 3],
     min_clear: &mut Option<(f64, String, String)>,
 ) -> Result<(), FeasibilityError> {
-    let (hit, closest) = model.check(robot, X_WL, cfg.safety_margin_m);
     if let Some(h) = hit {
         return Err(FeasibilityError::Collision {
             t_s: t,

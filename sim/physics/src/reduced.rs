@@ -176,9 +176,10 @@ impl Scratch {
             self.rhs.as_mut_slice().copy_from_slice(&x[..n]);
             if inverse {
                 let w = f.inverse();
-                for (k, x) in self.W.iter_mut().enumerate() {
-                    // Column-major storage: entry k is (k mod n, k div n).
-                    *x = w[k % n][k / n];
+                for (j, mut col) in self.W.column_iter_mut().enumerate() {
+                    for (i, x) in col.iter_mut().enumerate() {
+                        *x = w[i][j];
+                    }
                 }
             }
             return true;
@@ -831,93 +832,112 @@ impl ReducedArm {
     fn friction(&mut self, W: &[f64], h: f64, dv: &mut DVector<f64>) {
         let n = self.q.len();
         let mut fs = std::mem::take(&mut self.friction);
-        fs.bound.clear();
-        fs.bound
-            .extend(self.model.joints.iter().map(|j| h * j.friction_nm.max(0.0)));
-        if fs.bound.iter().all(|b| *b == 0.0) {
-            self.friction = fs;
-            return;
-        }
+        fs.resize(n);
         let FrictionScratch {
             bound,
             u,
             at,
             lambda,
+            w_lambda,
             held,
             ws,
             rhs,
         } = &mut fs;
-        u.clear();
-        u.extend((0..n).map(|j| self.qdot[j] + dv[j]));
-        // Per joint: Some(±1) at the bound ±b_j, None held (solved); frictionless joints
-        // sit at a zero bound. The search starts from the last sub-step's set (joints keep
-        // sticking or sliding from one sub-step to the next), which changes only how fast
-        // it ends, not where: the optimum is unique.
-        at.resize(n, None);
-        for (a, b) in at.iter_mut().zip(bound.iter()) {
-            if *b == 0.0 {
-                *a = Some(1.0);
+        let mut any = false;
+        for (b, j) in bound.iter_mut().zip(&self.model.joints) {
+            *b = h * j.friction_nm.max(0.0);
+            any |= *b > 0.0;
+        }
+        if !any {
+            self.friction = fs;
+            return;
+        }
+        for j in 0..n {
+            u[j] = self.qdot[j] + dv[j];
+            // Frictionless joints sit at a zero bound.
+            if bound[j] == 0.0 {
+                at[j] = 1;
             }
         }
-        lambda.clear();
-        lambda.resize(n, 0.0);
         // Round-off margins: an end speed or an impulse this close to its limit is at it.
         let speed_tol = 1e-12 * u.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
         let impulse_tol = 1e-12 * bound.iter().fold(0.0f64, |m, b| m.max(*b));
+        // `at[j]`: ±1 at the bound ±b_j, 0 held (solved). The search starts from the last
+        // sub-step's set (joints keep sticking or sliding from one sub-step to the next),
+        // which changes only how fast it ends, not where: the optimum is unique.
+        let mut solved = false;
         for _ in 0..FRICTION_ROUNDS {
-            held.clear();
-            held.extend((0..n).filter(|&j| at[j].is_none()));
+            let mut m = 0;
             for j in 0..n {
-                if let Some(s) = at[j] {
-                    lambda[j] = s * bound[j];
+                lambda[j] = f64::from(at[j]) * bound[j];
+                if at[j] == 0 {
+                    held[m] = j;
+                    m += 1;
                 }
             }
-            // The held joints' impulses: W_SS λ_S = −(u_S + W_SN λ_N).
-            let m = held.len();
-            ws.clear();
-            for &i in held.iter() {
-                ws.extend(held.iter().map(|&j| W[i * n + j]));
+            // The held joints' impulses: W_SS λ_S = −(u_S + W_SN λ_N) (λ_S is 0 here).
+            for a in 0..m {
+                let i = held[a];
+                let row = &W[i * n..(i + 1) * n];
+                let pushed: f64 = row.iter().zip(lambda.iter()).map(|(w, l)| w * l).sum();
+                rhs[a] = -(u[i] + pushed);
+                for c in 0..m {
+                    ws[a * m + c] = row[held[c]];
+                }
             }
-            rhs.clear();
-            rhs.extend(held.iter().map(|&i| {
-                -(u[i]
-                    + (0..n)
-                        .filter(|j| at[*j].is_some())
-                        .map(|j| W[i * n + j] * lambda[j])
-                        .sum::<f64>())
-            }));
-            if !cholesky_solve(ws, m, rhs) {
+            if !cholesky_solve(&mut ws[..m * m], m, &mut rhs[..m]) {
                 break;
             }
-            for (a, &j) in held.iter().enumerate() {
-                lambda[j] = rhs[a];
+            for a in 0..m {
+                lambda[held[a]] = rhs[a];
             }
-            // A held joint that needs more than its bound slides: the worst first.
-            let over = held
-                .iter()
-                .map(|&j| (j, lambda[j].abs() - bound[j]))
-                .filter(|(_, e)| *e > impulse_tol)
-                .max_by(|a, b| a.1.total_cmp(&b.1));
+            // A held joint that needs more than its bound slides: the worst first (the
+            // last of equals).
+            let mut over: Option<(usize, f64)> = None;
+            for &j in &held[..m] {
+                let e = lambda[j].abs() - bound[j];
+                if e > impulse_tol && over.is_none_or(|(_, w)| e >= w) {
+                    over = Some((j, e));
+                }
+            }
             if let Some((j, _)) = over {
-                at[j] = Some(lambda[j].signum());
+                at[j] = if lambda[j].is_sign_negative() { -1 } else { 1 };
                 continue;
             }
             // A sliding joint whose bound impulse would reverse it is held instead.
-            let end = |i: usize| u[i] + (0..n).map(|j| W[i * n + j] * lambda[j]).sum::<f64>();
-            let reversed = (0..n)
-                .filter(|&j| bound[j] > 0.0)
-                .filter_map(|j| at[j].map(|s| (j, s * end(j))))
-                .filter(|(_, e)| *e > speed_tol)
-                .max_by(|a, b| a.1.total_cmp(&b.1));
+            mat_vec(W, lambda, w_lambda);
+            let mut reversed: Option<(usize, f64)> = None;
+            for j in 0..n {
+                if bound[j] > 0.0 && at[j] != 0 {
+                    let e = f64::from(at[j]) * (u[j] + w_lambda[j]);
+                    if e > speed_tol && reversed.is_none_or(|(_, w)| e >= w) {
+                        reversed = Some((j, e));
+                    }
+                }
+            }
             match reversed {
-                Some((j, _)) => at[j] = None,
-                None => break,
+                Some((j, _)) => at[j] = 0,
+                None => {
+                    solved = true;
+                    break;
+                }
             }
         }
+        if !solved {
+            mat_vec(W, lambda, w_lambda);
+        }
         for i in 0..n {
-            dv[i] += (0..n).map(|j| W[i * n + j] * lambda[j]).sum::<f64>();
+            dv[i] += w_lambda[i];
         }
         self.friction = fs;
+    }
+}
+
+/// `out = W x` for a square row-major `W`.
+fn mat_vec(W: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    for (o, row) in out.iter_mut().zip(W.chunks_exact(n)) {
+        *o = row.iter().zip(x).map(|(w, v)| w * v).sum();
     }
 }
 
@@ -929,14 +949,34 @@ struct FrictionScratch {
     bound: Vec<f64>,
     /// Per joint, the end speed without friction (rad/s).
     u: Vec<f64>,
-    /// Per joint, `Some(±1)` at the bound, `None` held.
-    at: Vec<Option<f64>>,
-    /// Per joint, the impulse (N·m·s).
+    /// Per joint, ±1 at the bound, 0 held.
+    at: Vec<i8>,
+    /// Per joint, the impulse (N·m·s), and `W λ` (rad/s).
     lambda: Vec<f64>,
+    w_lambda: Vec<f64>,
     /// The held joints, and their system `W_SS` (row-major) and right-hand side.
     held: Vec<usize>,
     ws: Vec<f64>,
     rhs: Vec<f64>,
+}
+
+impl FrictionScratch {
+    /// Sized for `n` joints (a new arm's joints start held).
+    fn resize(&mut self, n: usize) {
+        if self.bound.len() == n {
+            return;
+        }
+        *self = Self {
+            bound: vec![0.0; n],
+            u: vec![0.0; n],
+            at: vec![0; n],
+            lambda: vec![0.0; n],
+            w_lambda: vec![0.0; n],
+            held: vec![0; n],
+            ws: vec![0.0; n * n],
+            rhs: vec![0.0; n],
+        };
+    }
 }
 
 /// Solve `a x = b` in place of `b` for a symmetric positive definite `m × m` matrix `a`
