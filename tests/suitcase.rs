@@ -1,7 +1,8 @@
 //! Pins the reference experiment: `twin run scenes/suitcase.toml` resolves every object of
 //! the source paper's suitcase (each neighbouring pair, 5 cm apart at the closest) and
-//! writes an image a person can read; and how the 5 cm sphere pair's separation depends on
-//! the spheres' depths (honest physics, not a tuned point).
+//! writes an image a person can read, with the Gaussian beam and through pyramidal horns
+//! (`[radar] horn`, whose beam narrows across the band); and how the 5 cm sphere pair's
+//! separation depends on the spheres' depths (honest physics, not a tuned point).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -53,6 +54,45 @@ fn suitcase_resolves_every_object() {
     }
     let png = image::open(out_dir.join("image.png")).unwrap();
     assert!(png.width() >= 400 && png.height() >= 300);
+}
+
+/// The suitcase on the ideal rig through pyramidal horns of the same 20° at 8 GHz
+/// (26° at 6 GHz, 16° at 10 GHz; radar-model/tests/horn.rs pins the pattern): every
+/// object still lands within a quarter cell and every pair is resolved.
+#[test]
+fn suitcase_resolves_every_object_through_pyramidal_horns() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo().join("scenes/suitcase.toml"))
+        .unwrap()
+        .replacen("[radar]\n", "[radar]\nhorn = \"pyramidal\"\n", 1);
+    let scene = common::write(dir.path(), "horns.toml", &text);
+    let out_dir = dir.path().join("out");
+    let out = twin()
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--rig",
+            "ideal",
+            "--no-rrd",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    common::ok(&out);
+    let m: Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("metrics.json")).unwrap()).unwrap();
+    let cell = m["resolution_cell_m"].as_f64().unwrap();
+    let objects = m["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 5);
+    for o in objects {
+        let e = o["position_error_m"].as_f64().unwrap();
+        assert!(e <= 0.25 * cell, "{}: peak {e} m off", o["name"]);
+    }
+    for p in m["pairs"].as_array().unwrap() {
+        assert_eq!(p["resolved"], Value::Bool(true), "{p}");
+    }
 }
 
 #[test]

@@ -6,7 +6,11 @@
 //! lies in the aperture plane (`y_A`–`z_A`).
 //!
 //! # Gain pattern
-//! A Gaussian main beam with half-power (one-way, -3 dB) beamwidths `Θ_h`, `Θ_v` (rad):
+//! Two models ([`HornPattern::gaussian`], [`HornPattern::pyramidal`]); both take the
+//! half-power (one-way, −3 dB) beamwidths `Θ_h`, `Θ_v` (rad) in the horizontal (`x_A`–`y_A`)
+//! and vertical (`x_A`–`z_A`) planes of the upright horn at the centre frequency.
+//!
+//! **Gaussian** (the default): a main beam only, the same at every frequency,
 //!
 //! ```text
 //! G(θ_h, θ_v) = G_0 · exp(-4 ln 2 · (θ_h²/Θ_h² + θ_v²/Θ_v²)),   θ_h = atan2(d_y, d_x),
@@ -14,31 +18,163 @@
 //! ```
 //!
 //! for a unit direction `d` in A with `d_x > 0`; zero behind the aperture. `G_0` makes the
-//! pattern radiate 4π sr in the small-angle limit (20° × 20° → 19.6 dBi). The pattern does
-//! not change with frequency: the beamwidth is the one given at the centre frequency, as
-//! the source paper's resolution formulas assume. A real horn narrows as frequency rises
-//! (Θ ∝ λ), and its sidelobes are not modelled.
-
+//! pattern radiate 4π sr in the small-angle limit (20° × 20° → 19.6 dBi), as the source
+//! paper's resolution formulas assume.
+//!
+//! **Pyramidal**: the far field of a pyramidal horn's aperture, `a` wide across the E-field
+//! (H-plane, the TE₁₀ mode's cosine distribution) and `b` along it (E-plane, uniform), in
+//! phase (a horn long against its aperture: the flare's quadratic phase error neglected),
+//! each aperture element a Huygens source (Balanis, *Antenna Theory*, 3rd ed., 2005,
+//! §12.5.2 and §13.4). With `k = 2π f / c`, `u_E = d·e_A` and `u_H = d·(x_A × e_A)` the
+//! direction cosines along the E-field and across it:
+//!
+//! ```text
+//! F(d, f) = (1 + d_x)/2 · sinc(k b u_E / 2) · cos(k a u_H / 2) / (1 − (k a u_H / π)²)
+//! G(d, f) = G_0(f) F²,   G_0(f) = 4π ε_ap a b / λ²,   ε_ap = 8/π² (0.81)
+//! ```
+//!
+//! The beam narrows as the frequency rises (`Θ ∝ λ`), the peak gain grows as `f²`, and the
+//! sidelobes are the apertures' (−13.3 dB in the E-plane, −23.0 dB in the H-plane). `a` and
+//! `b` are chosen so that at the centre frequency the half-power beamwidths are the given
+//! ones, the E-plane in the vertical plane (the Tx horn's E-field is `z_A`): for small
+//! angles `b ≈ 0.886 λ_c / Θ_v`, `a ≈ 1.189 λ_c / Θ_h`. A horn turned for the other
+//! polarisation (its `e_A = y_A`) turns its planes with it. Cross-polar radiation is not
+//! modelled (an in-phase aperture of Huygens sources radiates none in its principal planes).
 use crate::Vec3;
 use nalgebra::UnitQuaternion;
 
 /// A horn's power pattern (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HornPattern {
-    /// Half-power beamwidth in the horizontal plane `x_A`–`y_A`, Θ_h (rad).
+    /// Half-power beamwidth in the horizontal plane `x_A`–`y_A`, Θ_h (rad), at the centre
+    /// frequency.
     pub beamwidth_h_rad: f64,
-    /// Half-power beamwidth in the vertical plane `x_A`–`z_A`, Θ_v (rad).
+    /// Half-power beamwidth in the vertical plane `x_A`–`z_A`, Θ_v (rad), at the centre
+    /// frequency.
     pub beamwidth_v_rad: f64,
+    /// The aperture behind the pattern: `None` for the Gaussian beam.
+    pub aperture: Option<Aperture>,
+}
+
+/// A pyramidal horn's in-phase aperture (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aperture {
+    /// Width across the E-field, `a` (m): the H-plane's.
+    pub h_plane_m: f64,
+    /// Width along the E-field, `b` (m): the E-plane's.
+    pub e_plane_m: f64,
+    /// The frequency at which the beamwidths are given (Hz).
+    pub design_frequency_hz: f64,
+}
+
+/// Aperture efficiency of a uniform (E-plane) by cosine (H-plane) aperture, 8/π².
+const APERTURE_EFFICIENCY: f64 = 8.0 / (std::f64::consts::PI * std::f64::consts::PI);
+
+/// Why a pyramidal horn cannot have the asked beamwidths.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "a pyramidal horn has half-power beamwidths of 1-120 degrees at its design frequency \
+     (got {beamwidth_deg} degrees in the {plane} plane)"
+)]
+pub struct ApertureError {
+    /// "horizontal" or "vertical".
+    pub plane: &'static str,
+    /// The asked beamwidth (deg).
+    pub beamwidth_deg: f64,
 }
 
 impl HornPattern {
-    /// Peak gain G_0 = 16 ln 2 / (Θ_h Θ_v) (dimensionless power ratio).
-    pub fn peak_gain(&self) -> f64 {
-        16.0 * std::f64::consts::LN_2 / (self.beamwidth_h_rad * self.beamwidth_v_rad)
+    /// The Gaussian beam of half-power beamwidths `Θ_h`, `Θ_v` (rad).
+    pub fn gaussian(beamwidth_h_rad: f64, beamwidth_v_rad: f64) -> Self {
+        Self {
+            beamwidth_h_rad,
+            beamwidth_v_rad,
+            aperture: None,
+        }
     }
 
-    /// Power gain toward the unit direction `d_A` (expressed in the antenna frame).
+    /// The pyramidal horn whose half-power beamwidths at `design_frequency_hz` are `Θ_h`
+    /// (H-plane, horizontal) and `Θ_v` (E-plane, vertical), each 1-120°: the aperture widths
+    /// solved from the exact one-way power pattern (bisection to 1e-12 relative).
+    pub fn pyramidal(
+        beamwidth_h_rad: f64,
+        beamwidth_v_rad: f64,
+        design_frequency_hz: f64,
+    ) -> Result<Self, ApertureError> {
+        let k = std::f64::consts::TAU * design_frequency_hz / crate::SPEED_OF_LIGHT_MPS;
+        // The width w whose plane pattern is at half power at half the beamwidth: the
+        // pattern at a fixed angle falls as w grows over the main lobe.
+        let width = |theta: f64, plane: &'static str, f: fn(f64) -> f64| {
+            let deg = theta.to_degrees();
+            if !(1.0..=120.0).contains(&deg) {
+                return Err(ApertureError {
+                    plane,
+                    beamwidth_deg: deg,
+                });
+            }
+            let (s, c) = (0.5 * theta).sin_cos();
+            let power = |w: f64| (0.5 * (1.0 + c) * f(0.5 * k * w * s)).powi(2);
+            // At w = 0 only the obliquity remains (≥ 0.5 up to 120°, so 0.5 lies above).
+            let (mut lo, mut hi) = (0.0, 4.0 / (k * s));
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if power(mid) > 0.5 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+                if hi - lo <= 1e-12 * hi {
+                    break;
+                }
+            }
+            Ok(0.5 * (lo + hi))
+        };
+        let a = width(beamwidth_h_rad, "horizontal", h_plane)?;
+        let b = width(beamwidth_v_rad, "vertical", e_plane)?;
+        Ok(Self {
+            beamwidth_h_rad,
+            beamwidth_v_rad,
+            aperture: Some(Aperture {
+                h_plane_m: a,
+                e_plane_m: b,
+                design_frequency_hz,
+            }),
+        })
+    }
+
+    /// True when the pattern changes with frequency (the pyramidal horn).
+    pub fn varies_with_frequency(&self) -> bool {
+        self.aperture.is_some()
+    }
+
+    /// Peak gain G_0 (dimensionless power ratio): 16 ln 2 / (Θ_h Θ_v) for the Gaussian,
+    /// 4π ε_ap a b / λ² at the design frequency for the pyramidal horn.
+    pub fn peak_gain(&self) -> f64 {
+        match &self.aperture {
+            None => 16.0 * std::f64::consts::LN_2 / (self.beamwidth_h_rad * self.beamwidth_v_rad),
+            Some(ap) => ap.peak_gain(ap.design_frequency_hz),
+        }
+    }
+
+    /// Power gain toward the unit direction `d_A` (expressed in the antenna frame) of the
+    /// upright horn (E-field `z_A`) at the centre frequency.
     pub fn gain(&self, d_A: &Vec3) -> f64 {
+        match &self.aperture {
+            None => self.gaussian_gain(d_A),
+            Some(ap) => ap.gain(d_A, &Vec3::z(), ap.design_frequency_hz),
+        }
+    }
+
+    /// Power gain toward `d_A` of the horn whose E-field is `e_A` (a unit vector in the
+    /// aperture plane), at `frequency_hz`. The Gaussian beam ignores both.
+    pub fn gain_at(&self, d_A: &Vec3, e_A: &Vec3, frequency_hz: f64) -> f64 {
+        match &self.aperture {
+            None => self.gaussian_gain(d_A),
+            Some(ap) => ap.gain(d_A, e_A, frequency_hz),
+        }
+    }
+
+    fn gaussian_gain(&self, d_A: &Vec3) -> f64 {
         if d_A.x <= 0.0 {
             return 0.0;
         }
@@ -52,6 +188,45 @@ impl HornPattern {
         d_A.x > 0.0
             && d_A.y.atan2(d_A.x).abs() <= 0.5 * self.beamwidth_h_rad
             && d_A.z.atan2(d_A.x).abs() <= 0.5 * self.beamwidth_v_rad
+    }
+}
+
+impl Aperture {
+    /// Peak gain 4π ε_ap a b / λ² at `frequency_hz`.
+    pub fn peak_gain(&self, frequency_hz: f64) -> f64 {
+        let lambda = crate::SPEED_OF_LIGHT_MPS / frequency_hz;
+        2.0 * std::f64::consts::TAU * APERTURE_EFFICIENCY * self.h_plane_m * self.e_plane_m
+            / (lambda * lambda)
+    }
+
+    /// Power gain toward `d_A` with the E-field along `e_A`, at `frequency_hz`.
+    pub fn gain(&self, d_A: &Vec3, e_A: &Vec3, frequency_hz: f64) -> f64 {
+        if d_A.x <= 0.0 {
+            return 0.0;
+        }
+        let k = std::f64::consts::TAU * frequency_hz / crate::SPEED_OF_LIGHT_MPS;
+        let u_e = d_A.dot(e_A);
+        let u_h = d_A.dot(&Vec3::x().cross(e_A));
+        let f = 0.5
+            * (1.0 + d_A.x)
+            * e_plane(0.5 * k * self.e_plane_m * u_e)
+            * h_plane(0.5 * k * self.h_plane_m * u_h);
+        self.peak_gain(frequency_hz) * f * f
+    }
+}
+
+/// The E-plane field factor sinc(x) = sin x / x of a uniform aperture.
+fn e_plane(x: f64) -> f64 {
+    if x.abs() < 1e-8 { 1.0 } else { x.sin() / x }
+}
+
+/// The H-plane field factor cos(x) / (1 − (2x/π)²) of a cosine aperture (π/4 at x = π/2).
+fn h_plane(x: f64) -> f64 {
+    let d = 1.0 - (2.0 * x / std::f64::consts::PI).powi(2);
+    if d.abs() < 1e-9 {
+        std::f64::consts::FRAC_PI_4
+    } else {
+        x.cos() / d
     }
 }
 
@@ -93,17 +268,11 @@ mod tests {
 
     #[test]
     fn half_power_at_half_beamwidth() {
-        let p = HornPattern {
-            beamwidth_h_rad: 20f64.to_radians(),
-            beamwidth_v_rad: 30f64.to_radians(),
-        };
+        let p = HornPattern::gaussian(20f64.to_radians(), 30f64.to_radians());
         let g0 = p.gain(&Vec3::x());
         assert!((g0 - p.peak_gain()).abs() < 1e-12 * g0);
         // 20° × 20°: 16 ln2 / (0.349 rad)^2 = 91.0 → 19.6 dBi.
-        let q = HornPattern {
-            beamwidth_h_rad: 20f64.to_radians(),
-            beamwidth_v_rad: 20f64.to_radians(),
-        };
+        let q = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
         assert!((10.0 * q.peak_gain().log10() - 19.59).abs() < 0.01);
         let a = 10f64.to_radians();
         let d = Vec3::new(a.cos(), a.sin(), 0.0);

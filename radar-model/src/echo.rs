@@ -314,6 +314,10 @@ fn cylinder_tables(a: f64, w: &Waveform) -> [Vec<Complex64>; 2] {
 /// Re-anchor complex recurrences every this many samples (rounding drift ~1e-15 per step).
 const ANCHOR: usize = 32;
 
+/// Frequencies across the band at which a pattern that changes with frequency is evaluated
+/// exactly (linear between them; [`EchoModel::noiseless_echo`]).
+const PATTERN_NODES: usize = 17;
+
 impl Reflection {
     /// The coefficient at every sample frequency of `w`, into `out` (length `w.samples`):
     /// what [`Reflection::at`] gives, computed with fewer transcendental functions
@@ -600,6 +604,9 @@ struct Contribution {
     point: Option<Vec3>,
     /// Wall passages of the two legs: (material, thickness m, incidence angle rad).
     transits: Vec<Transit>,
+    /// Where the horns' patterns were evaluated for `amp_c` (m): a pattern that changes
+    /// with frequency is re-evaluated there across the band.
+    look_point: Vec3,
 }
 
 /// The forward model: scene + antennas + waveform → raw echoes.
@@ -826,6 +833,45 @@ impl EchoModel {
             .collect()
     }
 
+    /// `sqrt(G_t G_r)` toward the antenna-frame directions `dt`, `dr` at `frequency_hz`.
+    fn two_way_gain(&self, tx: &Antenna, rx: &Antenna, dt: &Vec3, dr: &Vec3, f_hz: f64) -> f64 {
+        (self.tx_pattern.gain_at(dt, &tx.e_A, f_hz) * self.rx_pattern.gain_at(dr, &rx.e_A, f_hz))
+            .sqrt()
+    }
+
+    /// Per sample, the two-way gain toward `p` over its value at the centre frequency, into
+    /// `out`: evaluated exactly at [`PATTERN_NODES`] frequencies across the band and
+    /// linearly between them (the patterns change smoothly with frequency; the error is
+    /// pinned in the tests). False, `out` untouched, when neither pattern changes with
+    /// frequency or the centre's gain is 0.
+    fn pattern_ratio(&self, tx: &Antenna, rx: &Antenna, p: &Vec3, out: &mut [f64]) -> bool {
+        if !(self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency()) {
+            return false;
+        }
+        let w = &self.waveform;
+        let (dt, _) = tx.look(p);
+        let (dr, _) = rx.look(p);
+        let g_c = self.two_way_gain(tx, rx, &dt, &dr, w.center_frequency_hz());
+        if g_c.is_nan() || g_c <= 0.0 {
+            return false;
+        }
+        let n = out.len();
+        let nodes = PATTERN_NODES.min(n.max(2));
+        let mut at = [0.0; PATTERN_NODES];
+        let (f_first, f_last) = (w.frequency_hz(0), w.frequency_hz(n.saturating_sub(1)));
+        for (k, a) in at.iter_mut().enumerate().take(nodes) {
+            let f = f_first + (f_last - f_first) * k as f64 / (nodes - 1) as f64;
+            *a = self.two_way_gain(tx, rx, &dt, &dr, f) / g_c;
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            let x = i as f64 * (nodes - 1) as f64 / (n - 1).max(1) as f64;
+            let k = (x.floor() as usize).min(nodes - 2);
+            let t = x - k as f64;
+            *o = at[k] + t * (at[k + 1] - at[k]);
+        }
+        true
+    }
+
     /// The noiseless echo in f64, before rounding to the stored f32 samples.
     fn noiseless_echo(&self, tx: &Antenna, rx: &Antenna) -> Vec<Complex64> {
         let contributions = self.contributions(tx, rx);
@@ -833,6 +879,7 @@ impl EchoModel {
         let fc = w.center_frequency_hz();
         let mut out = vec![Complex64::new(0.0, 0.0); w.samples];
         let mut factor = vec![Complex64::new(0.0, 0.0); w.samples];
+        let mut ratio = vec![0.0; w.samples];
         // (f_n / f_c)^e per distinct exponent e, computed once per pulse.
         let mut spreads: Vec<(f64, Vec<f64>)> = Vec::new();
         let mut cylinders: Vec<(f64, [Vec<Complex64>; 2])> = Vec::new();
@@ -869,6 +916,11 @@ impl EchoModel {
             }
             for t in &c.transits {
                 t.multiply_into(w, &mut factor);
+            }
+            if self.pattern_ratio(tx, rx, &c.look_point, &mut ratio) {
+                for (o, r) in factor.iter_mut().zip(&ratio) {
+                    *o *= r;
+                }
             }
             // exp(-j 2π f_n L / c) by recurrence in n, re-anchored every ANCHOR samples.
             let k0 = -TAU * c.path_m / SPEED_OF_LIGHT_MPS;
@@ -909,7 +961,7 @@ impl EchoModel {
         }
         let (dt, rt) = tx.look(p);
         let (dr, rr) = rx.look(p);
-        let g = (self.tx_pattern.gain(&dt) * self.rx_pattern.gain(&dr)).sqrt();
+        let g = self.two_way_gain(tx, rx, &dt, &dr, self.waveform.center_frequency_hz());
         if g == 0.0 {
             return None;
         }
@@ -946,6 +998,7 @@ impl EchoModel {
                         w_tm,
                     },
                     point: None,
+                    look_point: p,
                     transits: Vec::new(),
                 });
             }
@@ -1004,6 +1057,7 @@ impl EchoModel {
                             freq_exponent: -1.0,
                             reflection: Reflection::Constant(1.0),
                             point: Some(*p_W),
+                            look_point: *p_W,
                             transits: Vec::new(),
                         });
                     }
@@ -1045,6 +1099,7 @@ impl EchoModel {
                                     w_te: er.dot(&v) * et.dot(&v),
                                 },
                                 point: Some(p),
+                                look_point: p,
                                 transits: Vec::new(),
                             });
                         }
@@ -1143,6 +1198,7 @@ impl EchoModel {
                         reflection,
                         // A face inside a shell is seen through its wall.
                         point: Some(p),
+                        look_point: p,
                         transits: Vec::new(),
                     });
                 }
@@ -1189,6 +1245,7 @@ impl EchoModel {
                         freq_exponent: -1.0,
                         reflection: Reflection::SphereSpecular { a },
                         point: Some(p),
+                        look_point: p,
                         transits: Vec::new(),
                     });
                 }
@@ -1222,6 +1279,7 @@ impl EchoModel {
                     p_par: p_mirror - p_perp,
                 },
                 point: Some(*c),
+                look_point: *c,
                 transits: Vec::new(),
             });
         }
@@ -1237,6 +1295,7 @@ impl EchoModel {
                     p_par: p_mirror - p_perp,
                 },
                 point: Some(*c),
+                look_point: *c,
                 transits: Vec::new(),
             });
         }
@@ -1299,7 +1358,7 @@ impl EchoModel {
         }
         let (dt, _) = tx.look(&p);
         let (dr, _) = rx.look(&p);
-        let g = (self.tx_pattern.gain(&dt) * self.rx_pattern.gain(&dr)).sqrt();
+        let g = self.two_way_gain(tx, rx, &dt, &dr, self.waveform.center_frequency_hz());
         if g == 0.0 {
             return None;
         }
@@ -1357,10 +1416,7 @@ fn lone_backscatter(
     e_A: Vec3,
     what: &'static str,
 ) -> Result<Vec<Complex64>, RadarError> {
-    let pattern = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
+    let pattern = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
     let model = |o: Scatterer| EchoModel {
         waveform: *waveform,
         tx_pattern: pattern,
@@ -1579,10 +1635,7 @@ mod tests {
     }
 
     fn pattern() -> HornPattern {
-        HornPattern {
-            beamwidth_h_rad: 20f64.to_radians(),
-            beamwidth_v_rad: 20f64.to_radians(),
-        }
+        HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians())
     }
 
     /// Ai(z) and Ai'(z) by their Maclaurin series (A&S 10.4.2-10.4.5), for |z| ≲ 5.

@@ -16,10 +16,7 @@ use rand_core::SeedableRng;
 /// with E along `e_A` in each antenna's frame (z: TE, across the plane of incidence;
 /// y: TM, in it).
 fn echo(material: BoxMaterial, theta: f64, e_A: Vec3) -> Vec<Complex64> {
-    let p = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
+    let p = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
     let m = EchoModel {
         waveform: Waveform::new(8e9, 4e9, 32).unwrap(),
         tx_pattern: p,

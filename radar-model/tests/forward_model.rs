@@ -16,10 +16,7 @@ use rand_core::SeedableRng;
 use std::f64::consts::{PI, TAU};
 
 fn pattern() -> HornPattern {
-    HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    }
+    HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians())
 }
 
 /// An antenna at `p` looking along world x with its E-field along `e`.

@@ -333,10 +333,7 @@ struct Chain {
 
 fn chain() -> Chain {
     let waveform = Waveform::new(8e9, 4e9, 64).unwrap();
-    let horn = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
+    let horn = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
     let target = Vec3::new(0.5, 0.0013, -0.0008);
     let model = EchoModel {
         waveform,

@@ -32,14 +32,8 @@ fn phase_track(scene: RadarScene) -> Vec<f64> {
     let w = Waveform::new(8e9, 4e9, 4).unwrap();
     let m = EchoModel {
         waveform: w,
-        tx_pattern: HornPattern {
-            beamwidth_h_rad: 40f64.to_radians(),
-            beamwidth_v_rad: 40f64.to_radians(),
-        },
-        rx_pattern: HornPattern {
-            beamwidth_h_rad: 40f64.to_radians(),
-            beamwidth_v_rad: 40f64.to_radians(),
-        },
+        tx_pattern: HornPattern::gaussian(40f64.to_radians(), 40f64.to_radians()),
+        rx_pattern: HornPattern::gaussian(40f64.to_radians(), 40f64.to_radians()),
         scene,
         noise: None,
         receiver: Default::default(),

@@ -24,10 +24,7 @@ fn antenna(p: Vec3) -> Antenna {
 
 /// An empty scene: only the receiver's own terms (and noise, if any) remain.
 fn model(samples: usize, receiver: ReceiverSpec, noise: Option<NoiseSpec>) -> EchoModel {
-    let p = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
+    let p = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
     EchoModel {
         waveform: Waveform::new(8e9, 4e9, samples).unwrap(),
         tx_pattern: p,

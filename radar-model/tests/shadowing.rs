@@ -12,10 +12,7 @@ use rand_chacha::ChaCha20Rng;
 use rand_core::SeedableRng;
 
 fn echo(objects: Vec<Scatterer>) -> Vec<f64> {
-    let p = HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    };
+    let p = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
     let m = EchoModel {
         waveform: Waveform::new(8e9, 4e9, 64).unwrap(),
         tx_pattern: p,

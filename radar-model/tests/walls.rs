@@ -35,10 +35,7 @@ fn wall() -> Wall {
 }
 
 fn pattern() -> HornPattern {
-    HornPattern {
-        beamwidth_h_rad: 20f64.to_radians(),
-        beamwidth_v_rad: 20f64.to_radians(),
-    }
+    HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians())
 }
 
 fn echo(objects: Vec<Scatterer>, walls: Vec<Wall>) -> (Waveform, Vec<Complex64>) {

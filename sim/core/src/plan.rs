@@ -68,11 +68,16 @@ pub fn world_beamwidths_rad(scene: &Scene) -> [f64; 2] {
     }
 }
 
-/// The horn pattern of the scene (beamwidths as given, in the head frame).
+/// The horn pattern of the scene (`[radar] horn`; beamwidths as given, in the head frame).
 pub fn horn(scene: &Scene) -> HornPattern {
-    HornPattern {
-        beamwidth_h_rad: scene.spec.radar.beamwidth_deg[0].to_radians(),
-        beamwidth_v_rad: scene.spec.radar.beamwidth_deg[1].to_radians(),
+    let r = &scene.spec.radar;
+    let [h, v] = r.beamwidth_deg.map(f64::to_radians);
+    match r.horn.unwrap_or_default() {
+        crate::scene::HornModel::Gaussian => HornPattern::gaussian(h, v),
+        // The scene's validation built this horn already (`radar.beamwidth_deg`), so it
+        // cannot fail here; the Gaussian of the same beamwidths stands in if it ever did.
+        crate::scene::HornModel::Pyramidal => HornPattern::pyramidal(h, v, r.center_frequency_hz)
+            .unwrap_or_else(|_| HornPattern::gaussian(h, v)),
     }
 }
 

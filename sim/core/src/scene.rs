@@ -143,6 +143,23 @@ pub struct RadarSection {
     /// default: 6 dB above the largest of a 1 m² target's echo at the standoff, the
     /// coupling and three times the thermal noise's RMS). Needs `adc_bits`.
     pub adc_full_scale_db: Option<f64>,
+    /// The horns' pattern (default `"gaussian"`): `"gaussian"`, a main beam of
+    /// `beamwidth_deg` at every frequency, or `"pyramidal"`, a pyramidal horn's aperture
+    /// sized for `beamwidth_deg` at the centre frequency (H-plane horizontal, E-plane
+    /// vertical): its beam narrows as the frequency rises and it has sidelobes
+    /// (radar_model::antenna).
+    pub horn: Option<HornModel>,
+}
+
+/// The horns' pattern (`[radar] horn`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum HornModel {
+    /// The Gaussian main beam, the same at every frequency.
+    #[default]
+    Gaussian,
+    /// A pyramidal horn's in-phase aperture.
+    Pyramidal,
 }
 
 /// Acquisition mode: where the boresight points while the head flies the aperture.
@@ -1127,6 +1144,11 @@ impl Scene {
                     format!("must be below 180 deg (got {b})"),
                 ));
             }
+        }
+        if r.horn == Some(HornModel::Pyramidal) {
+            let [h, v] = r.beamwidth_deg.map(f64::to_radians);
+            radar_model::HornPattern::pyramidal(h, v, r.center_frequency_hz)
+                .map_err(|e| self.error("radar.beamwidth_deg", e.to_string()))?;
         }
         fin("radar.tx_rx_offset_m", &[r.tx_rx_offset_m])?;
         if r.tx_rx_offset_m < 0.0 {

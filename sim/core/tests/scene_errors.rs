@@ -407,6 +407,35 @@ fn receiver_settings_are_checked() {
 }
 
 #[test]
+fn horn_settings_are_checked() {
+    // `[radar] horn`: one of the two by name; a pyramidal horn only where its aperture can
+    // make the beamwidths (radar_model::antenna: 1-120 degrees).
+    let radar = |extra: &str| GOOD.replacen("[radar]\n", &format!("[radar]\n{extra}\n"), 1);
+    let text = radar("horn = \"conical\"");
+    let line = line_of(&text, "conical");
+    expect_err(
+        &text,
+        Some("radar.horn"),
+        Some(line),
+        "unknown variant `conical`, expected `gaussian` or `pyramidal`",
+    );
+    let wide = radar("horn = \"pyramidal\"").replace(
+        "beamwidth_deg = [20.0, 20.0]",
+        "beamwidth_deg = [150.0, 20.0]",
+    );
+    expect_err(
+        &wide,
+        Some("radar.beamwidth_deg"),
+        None,
+        "1-120 degrees at its design frequency (got 150",
+    );
+    let s = parse(&radar("horn = \"pyramidal\"")).unwrap();
+    let h = sim_core::horn(&s);
+    assert!(h.varies_with_frequency());
+    assert!(!sim_core::horn(&parse(GOOD).unwrap()).varies_with_frequency());
+}
+
+#[test]
 fn twin_and_encoder_settings_are_checked() {
     let text = format!("{GOOD}\n[twin]\nphysics_hz = 10.0\n");
     expect_err(&text, Some("twin.physics_hz"), None, "100..=100000");

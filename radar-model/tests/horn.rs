@@ -1,0 +1,219 @@
+//! Pins the pyramidal horn (`HornPattern::pyramidal`) against aperture theory: its widths
+//! are the textbook half-power constants (0.8859 λ/Θ E-plane, 1.1890 λ/Θ H-plane) for narrow
+//! beams, its beam narrows as 1/f, its first sidelobes are the uniform and cosine
+//! apertures' (−13.26 and −23.00 dB), its peak gain radiates 4π sr over the sphere, its
+//! planes turn with the E-field; and the echo model carries the pattern across the band: a
+//! point target's echo per frequency sample is the radar equation with the pattern at that
+//! frequency, for the pyramidal horn, and the Gaussian's for the Gaussian beam.
+#![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
+
+use nalgebra::UnitQuaternion;
+use radar_model::{
+    Antenna, EchoModel, HornPattern, RadarScene, SPEED_OF_LIGHT_MPS, Scatterer, Vec3, Waveform,
+};
+use rand_chacha::ChaCha20Rng;
+use rand_core::SeedableRng;
+use std::f64::consts::PI;
+
+/// The half-power points of sinc(x)² and of (cos x / (1 − (2x/π)²))², and the first
+/// sidelobes of both (scipy.optimize.brentq and a 2e5-point scan of the patterns; Balanis,
+/// *Antenna Theory*, 3rd ed., 2005, Table 12.1: 50.6 λ/b deg and 68.8 λ/a deg, −13.26 and
+/// −23 dB).
+const E_HALF_POWER_X: f64 = 1.391_557_378;
+const H_HALF_POWER_X: f64 = 1.867_621_511;
+const E_SIDELOBE_DB: f64 = -13.261;
+const H_SIDELOBE_DB: f64 = -22.999;
+
+fn dir(theta_h: f64, theta_v: f64) -> Vec3 {
+    Vec3::new(1.0, theta_h.tan(), theta_v.tan()).normalize()
+}
+
+#[test]
+fn narrow_horns_have_the_aperture_constants_and_narrow_with_frequency() {
+    let f = 8e9;
+    let lambda = SPEED_OF_LIGHT_MPS / f;
+    let theta = 3f64.to_radians();
+    let p = HornPattern::pyramidal(theta, theta, f).unwrap();
+    let ap = p.aperture.unwrap();
+    // sin(Θ/2) = 2 x_½ / (k w): w = x_½ λ / (π sin(Θ/2)); the obliquity (1 + cos θ)/2 at
+    // 1.5° moves it by 1e-4.
+    let want_b = E_HALF_POWER_X * lambda / (PI * (0.5 * theta).sin());
+    let want_a = H_HALF_POWER_X * lambda / (PI * (0.5 * theta).sin());
+    assert!(
+        (ap.e_plane_m / want_b - 1.0).abs() < 1e-3,
+        "{} vs {want_b}",
+        ap.e_plane_m
+    );
+    assert!(
+        (ap.h_plane_m / want_a - 1.0).abs() < 1e-3,
+        "{} vs {want_a}",
+        ap.h_plane_m
+    );
+    // Half power at half the beamwidth in each plane, at the design frequency (20° horn).
+    let q = HornPattern::pyramidal(20f64.to_radians(), 30f64.to_radians(), f).unwrap();
+    let g0 = q.gain(&Vec3::x());
+    assert!((g0 / q.peak_gain() - 1.0).abs() < 1e-12);
+    let h = q.gain(&dir(10f64.to_radians(), 0.0)) / g0;
+    let v = q.gain(&dir(0.0, 15f64.to_radians())) / g0;
+    assert!((h - 0.5).abs() < 1e-9 && (v - 0.5).abs() < 1e-9, "{h} {v}");
+    // At 1.25 f the half-power angle of the narrow horn is 1/1.25 of it (small angles).
+    let z = Vec3::z();
+    let half = |fq: f64| {
+        let (mut lo, mut hi) = (0.0, 0.1);
+        for _ in 0..100 {
+            let m = 0.5 * (lo + hi);
+            if p.gain_at(&dir(m, 0.0), &z, fq) / p.gain_at(&Vec3::x(), &z, fq) > 0.5 {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        lo
+    };
+    let ratio = half(f) / half(1.25 * f);
+    assert!((ratio - 1.25).abs() < 1e-3, "{ratio}");
+    // The peak gain grows as f².
+    let g = |fq: f64| p.gain_at(&Vec3::x(), &z, fq);
+    assert!((g(1.25 * f) / g(f) - 1.5625).abs() < 1e-12);
+}
+
+#[test]
+fn first_sidelobes_are_the_uniform_and_cosine_apertures() {
+    // A 4° horn: its first sidelobes sit near 6° and 9°, where the obliquity factor
+    // (1 + cos θ)/2 costs under 0.03 dB.
+    let f = 8e9;
+    let p = HornPattern::pyramidal(4f64.to_radians(), 4f64.to_radians(), f).unwrap();
+    let g0 = p.gain(&Vec3::x());
+    let sidelobe = |along: fn(f64) -> Vec3, from: f64, to: f64| {
+        (0..20_000)
+            .map(|i| from + (to - from) * i as f64 / 20_000.0)
+            .map(|t| p.gain(&along(t)) / g0)
+            .fold(0.0f64, f64::max)
+    };
+    let ap = p.aperture.unwrap();
+    let lambda = SPEED_OF_LIGHT_MPS / f;
+    // Between the first and second nulls: sin θ = λ/b .. 2λ/b (E), 1.5λ/a .. 2.5λ/a (H).
+    let e = sidelobe(
+        |t| Vec3::new(t.cos(), 0.0, t.sin()),
+        (lambda / ap.e_plane_m).asin(),
+        (2.0 * lambda / ap.e_plane_m).asin(),
+    );
+    let h = sidelobe(
+        |t| Vec3::new(t.cos(), t.sin(), 0.0),
+        (1.5 * lambda / ap.h_plane_m).asin(),
+        (2.5 * lambda / ap.h_plane_m).asin(),
+    );
+    let (e_db, h_db) = (10.0 * e.log10(), 10.0 * h.log10());
+    assert!((e_db - E_SIDELOBE_DB).abs() < 0.05, "E-plane {e_db} dB");
+    assert!((h_db - H_SIDELOBE_DB).abs() < 0.05, "H-plane {h_db} dB");
+}
+
+#[test]
+fn the_peak_gain_radiates_four_pi_over_the_sphere() {
+    // ∫ G dΩ = 4π for a lossless antenna: the aperture's G_0 = 4π ε_ap a b / λ² with
+    // ε_ap = 8/π² is exact in the large-aperture limit (Balanis §12.5.2); a 10° horn
+    // (a ≈ 6.8 λ, b ≈ 5.1 λ) is within 2 % of it. Midpoint rule over the front
+    // hemisphere in (θ, φ), 2 000 × 720 cells.
+    let p = HornPattern::pyramidal(10f64.to_radians(), 10f64.to_radians(), 8e9).unwrap();
+    let (nt, np) = (2000, 720);
+    let mut total = 0.0;
+    for i in 0..nt {
+        let t = (i as f64 + 0.5) * 0.5 * PI / nt as f64;
+        for j in 0..np {
+            let ph = (j as f64 + 0.5) * 2.0 * PI / np as f64;
+            let d = Vec3::new(t.cos(), t.sin() * ph.cos(), t.sin() * ph.sin());
+            total += p.gain(&d) * t.sin();
+        }
+    }
+    total *= (0.5 * PI / nt as f64) * (2.0 * PI / np as f64);
+    let ratio = total / (4.0 * PI);
+    assert!((ratio - 1.0).abs() < 0.02, "∫ G dΩ / 4π = {ratio}");
+}
+
+#[test]
+fn the_planes_turn_with_the_e_field_and_the_gaussian_ignores_it() {
+    let f = 8e9;
+    let p = HornPattern::pyramidal(20f64.to_radians(), 30f64.to_radians(), f).unwrap();
+    let d = dir(7f64.to_radians(), 0.0);
+    let turned = Vec3::new(d.x, d.z, d.y);
+    // A horn whose E-field is y has its E-plane horizontal: what the upright horn did
+    // vertically it now does horizontally.
+    let a = p.gain_at(&d, &Vec3::z(), f);
+    let b = p.gain_at(&turned, &Vec3::y(), f);
+    assert!((a / b - 1.0).abs() < 1e-12, "{a} vs {b}");
+    let g = HornPattern::gaussian(20f64.to_radians(), 30f64.to_radians());
+    assert_eq!(g.gain_at(&d, &Vec3::y(), 2.0 * f), g.gain(&d));
+    assert!(!g.varies_with_frequency() && p.varies_with_frequency());
+    // Beamwidths a pyramidal horn cannot have are refused.
+    let err = HornPattern::pyramidal(150f64.to_radians(), 0.3, f).unwrap_err();
+    assert!(err.to_string().contains("horizontal"), "{err}");
+}
+
+#[test]
+fn a_point_target_off_boresight_follows_the_pattern_at_every_frequency() {
+    // Radar equation per sample: |s_n| = sqrt(G_t G_r)(f_n) (c / f_n) sqrt(σ) /
+    // ((4π)^{3/2} R_t R_r), each horn's gain toward the target at f_n. The model takes the
+    // pattern at 17 frequencies and linearly between: 5.8e-4 of exact at worst here (6-10 GHz,
+    // the target 8° off boresight in both planes), plus the stored samples' f32 rounding.
+    let w = Waveform::new(8e9, 4e9, 512).unwrap();
+    let fc = w.center_frequency_hz();
+    let pyr = HornPattern::pyramidal(20f64.to_radians(), 20f64.to_radians(), fc).unwrap();
+    let gauss = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
+    let t = Vec3::new(0.0, 0.04, 0.0);
+    let r = Vec3::new(0.0, -0.04, 0.0);
+    let p = Vec3::new(
+        0.5,
+        0.5 * 8f64.to_radians().tan(),
+        0.5 * 8f64.to_radians().tan(),
+    );
+    let sigma: f64 = 0.01;
+    let antenna = |p_WA: Vec3| Antenna {
+        p_WA,
+        R_WA: UnitQuaternion::identity(),
+        e_A: Vec3::z(),
+    };
+    let (tx, rx) = (antenna(t), antenna(r));
+    let mut swings = Vec::new();
+    for pattern in [pyr, gauss] {
+        let m = EchoModel {
+            waveform: w,
+            tx_pattern: pattern,
+            rx_pattern: pattern,
+            scene: RadarScene {
+                objects: vec![Scatterer::Point {
+                    p_W: p,
+                    rcs_m2: sigma,
+                    name: "target".into(),
+                }],
+                ..Default::default()
+            },
+            noise: None,
+            receiver: Default::default(),
+        };
+        let s = m
+            .echo(&tx, &rx, &mut ChaCha20Rng::seed_from_u64(0))
+            .unwrap();
+        let (dt, rt) = tx.look(&p);
+        let (dr, rr) = rx.look(&p);
+        let mut worst = 0.0f64;
+        let mut gains = Vec::new();
+        for (n, z) in s.iter().enumerate() {
+            let f = w.frequency_hz(n);
+            let g = (pattern.gain_at(&dt, &tx.e_A, f) * pattern.gain_at(&dr, &rx.e_A, f)).sqrt();
+            let on_axis = pattern.gain_at(&Vec3::x(), &tx.e_A, f);
+            gains.push(g / on_axis);
+            let want =
+                g * (SPEED_OF_LIGHT_MPS / f) * sigma.sqrt() / ((4.0 * PI).powf(1.5) * rt * rr);
+            worst = worst.max((f64::from(z.norm()) / want - 1.0).abs());
+        }
+        eprintln!("worst relative error {worst:.2e}");
+        assert!(worst < 7e-4, "worst relative error {worst}");
+        let (lo, hi) = gains
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(l, h), g| (l.min(*g), h.max(*g)));
+        swings.push(20.0 * (hi / lo).log10());
+    }
+    // Toward the target, the pyramidal horn's gain over its peak changes across the band
+    // as its beam narrows (the check above is not vacuous); the Gaussian's does not.
+    assert!(swings[0] > 3.0 && swings[1] < 1e-9, "{swings:?} dB");
+}
