@@ -9,8 +9,9 @@
 //! the arm and the replay over its recording and tabulates the figures against the physics
 //! rate; the reduced solver converges in the step (second order on rigid drive trains,
 //! first at the belts' play); `twin bench arm` times the step alone; a payload beyond
-//! pull-out loses steps and the watchdog stops the scan, and the planner, told of that
-//! payload, refuses the plan for its torque before the arm moves; on two-mass drive trains
+//! pull-out loses steps and the watchdog stops the scan, and the planner, told of a payload,
+//! slows the plan for the drives' torque or refuses it before the arm moves; on two-mass
+//! drive trains
 //! the links sag by what their belts carry, unseen by motor-side encoders unless the
 //! estimator models the belts.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -550,30 +551,54 @@ fn suitcase_carrying(kg: f64) -> (tempfile::TempDir, std::path::PathBuf) {
     (dir, scene)
 }
 
-/// The planner's torque check against the twin's drives (`planner::dynamics`, the figures
-/// of `sim_core::drives`): told of the 3 kg the twin loses steps with (the test above),
-/// `twin plan` refuses the suitcase plan with the joint, its torque and its drive's
-/// pull-out (exit code 2, nothing flown); with 2 kg, which the twin flies to the end with
-/// the payload unknown to it, the plan passes and reports its peak: 77 % of the pull-out
-/// at speed (measured; 45 % unloaded, and 96 % with 3 kg, where the twin's drives ring past
-/// the pull-out — the check keeps 20 % of it in reserve), and the twin flies it, carrying
-/// the payload, to the end.
+/// The planner against the twin's drives (`planner::dynamics`, the figures of
+/// `sim_core::drives`): its time law keeps every drive's torque within the check's 80 % of
+/// the pull-out (`planner::time_optimal`), slowing the scan where a known payload needs it.
+/// With 2 kg the plan is as fast as unloaded (peak 76 % of the pull-out at speed,
+/// measured); with 2.5 kg, which the check refused before the time law knew the torques
+/// (22.6 N·m at the elbow, more than 0.8 of its 28.2 N·m at 0.17 rad/s), it slows the scan
+/// by a few seconds and passes; with 3 kg the elbow cannot hold the arm at the top of the
+/// aperture even at rest (gravity and friction 24.0 N·m of the 0.8 × 30 N·m it may ask):
+/// `twin plan` refuses it, naming the joint (exit code 2, nothing flown). The twin, carrying
+/// the payload, flies the 2.5 kg plan to the end.
 #[test]
-fn a_known_payload_beyond_the_drives_is_refused_before_the_arm_moves() {
+fn a_known_payload_slows_the_plan_or_is_refused_before_the_arm_moves() {
     let (_d, heavy) = suitcase_carrying(3.0);
     let out = twin().arg("plan").arg(&heavy).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("carrying.toml"), "{err}");
     assert!(
-        err.contains("more than 0.8 of its drive's pull-out"),
+        err.contains("\"elbow\"'s drive cannot hold the arm here even at rest"),
         "{err}"
     );
-    let (dir, ok_scene) = suitcase_carrying(2.0);
-    let out = twin().arg("plan").arg(&ok_scene).output().unwrap();
+    assert!(
+        err.contains("more than 0.8 of its 30.000 N·m pull-out"),
+        "{err}"
+    );
+    let plan = |kg: f64| {
+        let (dir, scene) = suitcase_carrying(kg);
+        let out = twin()
+            .arg("plan")
+            .arg(&scene)
+            .arg("--json")
+            .output()
+            .unwrap();
+        ok(&out);
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["robot"]["torque_fraction_limit"], 0.8);
+        let peak = v["robot"]["peak_torque_fraction"].as_f64().unwrap();
+        let t = v["observation_time_s"].as_f64().unwrap();
+        let pulses = v["pulses"].as_u64().unwrap();
+        (dir, scene, peak, t, pulses)
+    };
+    let (_d0, _, _, unloaded, _) = plan(0.0);
+    let (_d2, two, peak2, t2, _) = plan(2.0);
+    // The text report rounds the same figure.
+    let out = twin().arg("plan").arg(&two).output().unwrap();
     ok(&out);
     let text = String::from_utf8_lossy(&out.stdout);
-    let peak: f64 = text
+    let shown: f64 = text
         .lines()
         .find_map(|l| l.trim().strip_prefix("drive torque"))
         .and_then(|l| l.trim().strip_prefix("peak "))
@@ -581,24 +606,20 @@ fn a_known_payload_beyond_the_drives_is_refused_before_the_arm_moves() {
         .unwrap_or_else(|| panic!("{text}"))
         .parse()
         .unwrap();
-    assert!((70.0..=80.0).contains(&peak), "{peak} %");
-    // `--json` gives the same check under "robot", unrounded.
-    let out = twin()
-        .arg("plan")
-        .arg(&ok_scene)
-        .arg("--json")
-        .output()
-        .unwrap();
-    ok(&out);
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-    let f = v["robot"]["peak_torque_fraction"].as_f64().unwrap();
-    assert!((100.0 * f - peak).abs() <= 0.5, "{f} vs {peak} %");
-    assert_eq!(v["robot"]["torque_fraction_limit"], 0.8);
+    assert!((100.0 * peak2 - shown).abs() <= 0.5, "{peak2} vs {shown} %");
+    assert!((0.7..=0.8).contains(&peak2), "2 kg: peak {peak2}");
+    assert!(
+        (t2 / unloaded - 1.0).abs() < 0.01,
+        "2 kg: {t2} s vs {unloaded} s"
+    );
+    let (dir, carrying, peak, t, pulses) = plan(2.5);
+    assert!(peak <= 0.8, "2.5 kg: peak {peak}");
+    assert!(t > t2 && t < 1.1 * t2, "2.5 kg: {t} s vs {t2} s");
     let out_dir = dir.path().join("out");
     ok(&twin()
         .args([
             "run",
-            ok_scene.to_str().unwrap(),
+            carrying.to_str().unwrap(),
             "--no-rrd",
             "--quiet",
             "--out",
@@ -614,7 +635,7 @@ fn a_known_payload_beyond_the_drives_is_refused_before_the_arm_moves() {
         "{}",
         acq["stop_reason"]
     );
-    assert_eq!(acq["pulses"], 2298);
+    assert_eq!(acq["pulses"].as_u64(), Some(pulses));
 }
 
 /// The suitcase on two-mass drive trains (the default, `[twin] transmission = "two-mass"`): each link

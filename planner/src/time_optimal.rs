@@ -17,7 +17,27 @@
 //! joint j then limits the time law by `|q′_j| √x ≤ μ v_j` and `|q′_j u + q″_j x| ≤ μ a_j`,
 //! with the URDF speed limits v_j, the acceleration limits a_j of the feasibility check and
 //! the margin μ = [`LIMIT_MARGIN`]; and ṡ never exceeds the cruise speed (Nyquist).
+//!
+//! With the drives known ([`FeasibilityConfig::drives`], as the feasibility check's torque
+//! test has them), each joint's torque limits the law too. The rigid-link torques are
+//! quadratic in ṡ and linear in s̈ along the path (the recursive Newton–Euler algorithm
+//! `ID(q, q̇, q̈)` with gravity):
+//!
+//! ```text
+//! τ = m u + c x + g,   g = ID(q, 0, 0),   m = ID(q, 0, q′) − g,   c = ID(q, q′, q″) − g
+//! ```
+//!
+//! and the drive must give `|τ + J_a q̈ + b q̇| + τ_c ≤ f T_po(q̇)` (the check's model,
+//! [`DriveLimit::required_nm`](crate::DriveLimit::required_nm), f its torque fraction). Taken
+//! at the point's largest speed `v̂_j = |q′_j| √x_max` (the pull-out falls and the viscous
+//! torque grows with speed, so this is conservative), with `L_j = f T_po(v̂_j) − τ_c − b v̂_j`
+//! that is two rows a joint, the motion's share of the torque within the margin:
+//! `±((m_j + J_a q′_j) u + (c_j + J_a q″_j) x) ≤ μ (L_j ∓ g_j)`. Where even rest would not fit
+//! (`L_j < |g_j|`) the point's speed bound is lowered until it does, and where it does not
+//! fit at rest either the plan is refused there. So a known payload slows the scan where the
+//! drives need it, rather than failing the check.
 
+use crate::dynamics::{DriveLimit, InverseDynamics};
 use crate::feasibility::{FeasibilityConfig, FeasibilityError, joint_limits};
 use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
 use crate::meander::PathLimits;
@@ -42,6 +62,19 @@ pub struct TimeOptimalPlanner<'a> {
     accel: Vec<f64>,
     seed: Vec<f64>,
     tolerance: IkTolerance,
+    torque: Option<TorqueLimits<'a>>,
+}
+
+/// The drives' torque limits of the time law (module docs).
+struct TorqueLimits<'a> {
+    id: InverseDynamics<'a>,
+    drives: Vec<DriveLimit>,
+    /// Gravity in the base frame B (m/s²).
+    g_B: nalgebra::Vector3<f64>,
+    /// The fraction of the pull-out a plan may ask for, f.
+    fraction: f64,
+    /// The joints' names, for errors.
+    names: Vec<String>,
 }
 
 impl<'a> TimeOptimalPlanner<'a> {
@@ -65,6 +98,22 @@ impl<'a> TimeOptimalPlanner<'a> {
                 reason: format!("{} values for {n} joints", seed.len()),
             });
         }
+        let torque = match &cfg.drives {
+            Some(d) if d.len() == n => Some(TorqueLimits {
+                id: InverseDynamics::new(robot),
+                drives: d.clone(),
+                g_B: cfg.X_WB.rotation.inverse() * cfg.gravity_W,
+                fraction: cfg.torque_fraction_limit,
+                names: robot.actuated_joints().map(|j| j.name.clone()).collect(),
+            }),
+            Some(d) => {
+                return Err(FeasibilityError::InvalidInput {
+                    field: "drives".into(),
+                    reason: format!("{} drives for {n} joints", d.len()),
+                });
+            }
+            None => None,
+        };
         Ok(Self {
             robot,
             ik: InverseKinematics::new(robot),
@@ -73,6 +122,7 @@ impl<'a> TimeOptimalPlanner<'a> {
             accel,
             seed,
             tolerance: cfg.ik_tolerance,
+            torque,
         })
     }
 
@@ -151,6 +201,82 @@ impl ArmLimits<'_, '_> {
     }
 }
 
+impl TorqueLimits<'_> {
+    /// The torque rows of one side of a grid point at `q` with the path's `q′`, `q″`, for
+    /// speeds up to `x_max` (m²/s²); returns the speed bound, lowered where the drives could
+    /// not hold the arm at the point's top speed (module docs).
+    fn rows(
+        &self,
+        q: &[f64],
+        qp: &[f64],
+        qpp: &[f64],
+        mut x_max: f64,
+        rows: &mut Vec<Row>,
+    ) -> Result<f64, String> {
+        let n = q.len();
+        let zero = vec![0.0; n];
+        let id = |qd: &[f64], qdd: &[f64]| {
+            self.id
+                .torques(q, qd, qdd, &self.g_B)
+                .map_err(|e| e.to_string())
+        };
+        let g = id(&zero, &zero)?;
+        let m = id(&zero, qp)?;
+        let c = id(qp, qpp)?;
+        // The torque left for motion at speed x (m²/s²) on joint j, once gravity, friction
+        // and the viscous drag at that speed are paid.
+        let spare = |j: usize, x: f64| {
+            let d = &self.drives[j];
+            let v = qp[j].abs() * x.max(0.0).sqrt();
+            self.fraction * d.pull_out_nm(v) - d.coulomb_nm - d.viscous_nms * v - g[j].abs()
+        };
+        for j in 0..n {
+            if spare(j, x_max) < 0.0 {
+                if spare(j, 0.0) < 0.0 {
+                    return Err(format!(
+                        "joint \"{}\"'s drive cannot hold the arm here even at rest: gravity \
+                         and friction need {:.3} N·m, more than {} of its {:.3} N·m pull-out",
+                        self.names[j],
+                        g[j].abs() + self.drives[j].coulomb_nm,
+                        self.fraction,
+                        self.drives[j].stall_torque_nm
+                    ));
+                }
+                // The spare torque falls with speed: bisect for the top speed that keeps it.
+                let (mut lo, mut hi) = (0.0, x_max);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if spare(j, mid) >= 0.0 {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                x_max = lo;
+            }
+        }
+        for j in 0..n {
+            let d = &self.drives[j];
+            let (gj, mj, cj) = (g[j], m[j] - g[j], c[j] - g[j]);
+            let (a, b) = (mj + d.armature_kgm2 * qp[j], cj + d.armature_kgm2 * qpp[j]);
+            // |a u + b x + g| ≤ l, the motion's share with the margin: a u + b x within
+            // μ [−(l + g), l − g] (both ends ≥ 0: l ≥ |g| at this speed bound).
+            let l = spare(j, x_max) + gj.abs();
+            rows.push(Row {
+                a,
+                b,
+                c: LIMIT_MARGIN * (l - gj),
+            });
+            rows.push(Row {
+                a: -a,
+                b: -b,
+                c: LIMIT_MARGIN * (l + gj),
+            });
+        }
+        Ok(x_max)
+    }
+}
+
 impl PathLimits for ArmLimits<'_, '_> {
     fn limits(
         &self,
@@ -190,6 +316,11 @@ impl PathLimits for ArmLimits<'_, '_> {
                         b: -qpp[j],
                         c: a,
                     });
+                }
+                if let Some(tl) = &pl.torque {
+                    x_max = tl
+                        .rows(&q, &qp, &qpp, x_max, &mut rows)
+                        .map_err(|e| Self::fail(&p, e))?;
                 }
             }
             out.push(PointLimits { x_max, rows });
