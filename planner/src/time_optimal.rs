@@ -205,6 +205,7 @@ impl TorqueLimits<'_> {
     /// The torque rows of one side of a grid point at `q` with the path's `q′`, `q″`, for
     /// speeds up to `x_max` (m²/s²); returns the speed bound, lowered where the drives could
     /// not hold the arm at the point's top speed (module docs).
+    #[allow(clippy::needless_range_loop)] // one joint index across q′, q″, g, m, c, drives
     fn rows(
         &self,
         q: &[f64],
