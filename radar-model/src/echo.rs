@@ -783,6 +783,24 @@ fn erf(x: f64) -> f64 {
     if x >= 0.0 { y } else { -y }
 }
 
+/// One sweep's phase-noise chain with its generator, behind one object (the echo's core
+/// takes no generator type).
+trait PhaseWalk {
+    /// Every sample's phase error walked out to `delay_s` ([`crate::PhaseChain::advance`]).
+    fn advance(&mut self, delay_s: f64) -> &[f64];
+}
+
+struct Walk<'a, R: Rng> {
+    chain: crate::PhaseChain,
+    rng: &'a mut R,
+}
+
+impl<R: Rng> PhaseWalk for Walk<'_, R> {
+    fn advance(&mut self, delay_s: f64) -> &[f64] {
+        self.chain.advance(delay_s, self.rng)
+    }
+}
+
 impl EchoModel {
     /// Amplitude of a 1 m² point scatterer on boresight at range `range_m` seen by a
     /// monostatic pair with this model's patterns at the centre frequency:
@@ -794,20 +812,72 @@ impl EchoModel {
 
     /// The raw echo of one pulse fired from `tx` and received at `rx`. Noise is drawn
     /// from `rng` when the model has noise.
-    pub fn echo(
+    ///
+    /// A model with phase noise needs its own generator for it: [`Self::echo_with_phase_noise`].
+    pub fn echo<R: Rng>(
+        &self,
+        tx: &Antenna,
+        rx: &Antenna,
+        rng: &mut R,
+    ) -> Result<Vec<Complex32>, RadarError> {
+        if self.receiver.phase_noise.is_some() {
+            return Err(RadarError::OutOfRange {
+                name: "phase_noise",
+                value: 1.0,
+                reason: "a model with phase noise draws it from a generator of its own \
+                         (EchoModel::echo_with_phase_noise)",
+            });
+        }
+        self.echo_inner(tx, rx, rng, None)
+    }
+
+    /// [`Self::echo`] with the oscillator's phase noise ([`crate::receiver`]) drawn from
+    /// `phase_rng` (thermal noise from `rng`); without phase noise in the model, `phase_rng`
+    /// is not used.
+    pub fn echo_with_phase_noise(
         &self,
         tx: &Antenna,
         rx: &Antenna,
         rng: &mut impl Rng,
+        phase_rng: &mut impl Rng,
     ) -> Result<Vec<Complex32>, RadarError> {
-        let mut out = self.noiseless_echo(tx, rx);
+        let mut walk = self.receiver.phase_noise.map(|p| Walk {
+            chain: p.chain(self.waveform.samples),
+            rng: phase_rng,
+        });
+        self.echo_inner(tx, rx, rng, walk.as_mut().map(|w| w as &mut dyn PhaseWalk))
+    }
+
+    fn echo_inner(
+        &self,
+        tx: &Antenna,
+        rx: &Antenna,
+        rng: &mut impl Rng,
+        mut phase: Option<&mut dyn PhaseWalk>,
+    ) -> Result<Vec<Complex32>, RadarError> {
+        // The leakage over the straight path between the phase centres (crate::receiver),
+        // the shortest delay of all: first along the phase-noise chain.
+        let mut leak = Vec::new();
         if self.receiver.coupling > 0.0 {
-            // The leakage over the straight path between the phase centres (crate::receiver).
-            let k = -TAU * (tx.p_WA - rx.p_WA).norm() / SPEED_OF_LIGHT_MPS;
-            for (n, s) in out.iter_mut().enumerate() {
-                let f = self.waveform.frequency_hz(n);
-                *s += Complex64::from_polar(self.receiver.coupling, k * f);
-            }
+            let d = (tx.p_WA - rx.p_WA).norm();
+            let k = -TAU * d / SPEED_OF_LIGHT_MPS;
+            let eps = phase
+                .as_mut()
+                .map(|w| w.advance(d / SPEED_OF_LIGHT_MPS).to_vec());
+            leak = (0..self.waveform.samples)
+                .map(|n| {
+                    let f = self.waveform.frequency_hz(n);
+                    let phi = match &eps {
+                        Some(e) => k * f + e[n],
+                        None => k * f,
+                    };
+                    Complex64::from_polar(self.receiver.coupling, phi)
+                })
+                .collect();
+        }
+        let mut out = self.noiseless_echo(tx, rx, phase);
+        for (s, l) in out.iter_mut().zip(&leak) {
+            *s += l;
         }
         if let Some(noise) = self.noise {
             for s in &mut out {
@@ -872,9 +942,19 @@ impl EchoModel {
         true
     }
 
-    /// The noiseless echo in f64, before rounding to the stored f32 samples.
-    fn noiseless_echo(&self, tx: &Antenna, rx: &Antenna) -> Vec<Complex64> {
-        let contributions = self.contributions(tx, rx);
+    /// The noiseless echo in f64, before rounding to the stored f32 samples; with `phase`,
+    /// each contribution carries the oscillator's phase change over its delay, walked out
+    /// along the chain in increasing delay.
+    fn noiseless_echo(
+        &self,
+        tx: &Antenna,
+        rx: &Antenna,
+        mut phase: Option<&mut dyn PhaseWalk>,
+    ) -> Vec<Complex64> {
+        let mut contributions = self.contributions(tx, rx);
+        if phase.is_some() {
+            contributions.sort_by(|a, b| a.path_m.total_cmp(&b.path_m));
+        }
         let w = &self.waveform;
         let fc = w.center_frequency_hz();
         let mut out = vec![Complex64::new(0.0, 0.0); w.samples];
@@ -920,6 +1000,12 @@ impl EchoModel {
             if self.pattern_ratio(tx, rx, &c.look_point, &mut ratio) {
                 for (o, r) in factor.iter_mut().zip(&ratio) {
                     *o *= r;
+                }
+            }
+            if let Some(walk) = phase.as_mut() {
+                let eps = walk.advance(c.path_m / SPEED_OF_LIGHT_MPS);
+                for (g, e) in factor.iter_mut().zip(eps) {
+                    *g *= Complex64::from_polar(1.0, *e);
                 }
             }
             // exp(-j 2π f_n L / c) by recurrence in n, re-anchored every ANCHOR samples.
@@ -1433,13 +1519,13 @@ fn lone_backscatter(
         R_WA: nalgebra::UnitQuaternion::identity(),
         e_A,
     };
-    let echo = model(object).noiseless_echo(&antenna, &antenna);
+    let echo = model(object).noiseless_echo(&antenna, &antenna, None);
     let point = model(Scatterer::Point {
         name: "reference".into(),
         p_W: *reference_W,
         rcs_m2: 1.0,
     })
-    .noiseless_echo(&antenna, &antenna);
+    .noiseless_echo(&antenna, &antenna, None);
     echo.iter()
         .zip(&point)
         .map(|(s, p)| {

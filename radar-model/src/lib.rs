@@ -46,7 +46,7 @@ pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};
 pub use noise::{complex_gaussian, standard_normal};
 pub use raycast::Occluders;
-pub use receiver::{Adc, ReceiverSpec};
+pub use receiver::{Adc, PhaseChain, PhaseNoise, ReceiverSpec};
 pub use rma::{
     ComplexImage, PlanarAperture, RmaOptions, motion_compensate, range_migration,
     range_migration_rows, resample_onto,

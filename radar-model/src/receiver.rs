@@ -20,8 +20,28 @@
 //! levels. On a signal that crosses many steps the error is uniform, variance `Δ²/12` per
 //! component (Widrow & Kollár, *Quantization Noise*, 2008, ch. 4), so a full-scale tone on
 //! one component has `SQNR = 6.02 N + 1.76 dB`.
+//!
+//! # Phase noise
+//! The oscillator that makes the chirp also demodulates it, so what the dechirped echo of a
+//! contribution delayed by τ carries is the oscillator's phase change over τ,
+//! `ε(t) = φ(t) − φ(t − τ)` (the range correlation of phase noise). In the oscillator's
+//! white-FM region the phase noise falls as `1/f²`: one-sided `S_φ(f) = h / f²` (rad²/Hz),
+//! the data sheet's single-sideband `L(f) = S_φ(f) / 2`, so `h = 2 f₀² 10^{L(f₀)/10}` from
+//! `L(f₀)` at an offset f₀. φ is then a Wiener process:
+//!
+//! ```text
+//! Var[φ(t) − φ(t − τ)] = ∫₀^∞ S_φ(f) · 4 sin²(π f τ) df = 2π² h τ     (rad²)
+//! ```
+//!
+//! (`∫₀^∞ sin²(a x)/x² dx = π a / 2`, Gradshteyn & Ryzhik 3.821.9). The samples of a sweep lie further apart than
+//! any τ of the scene, so their ε are independent; the contributions of one sample share the
+//! oscillator's path back from the sample's instant, so, sorted by delay, each adds an
+//! independent increment of variance `2π² h (τ_k − τ_{k−1})` to the one before
+//! ([`PhaseNoise::chain`]). At the scanner's ranges this is small: L = −80 dBc/Hz at
+//! 100 kHz gives 4.9 mrad RMS at τ = 6 ns (the suitcase's 0.9 m there and back).
 
 use crate::{Complex64, RadarError};
+use rand_core::Rng;
 
 /// The receiver's impairments (module docs); the default has none.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -31,6 +51,82 @@ pub struct ReceiverSpec {
     pub coupling: f64,
     /// The converter; `None`: ideal (f32 samples).
     pub adc: Option<Adc>,
+    /// The oscillator's phase noise; `None`: none.
+    pub phase_noise: Option<PhaseNoise>,
+}
+
+/// The oscillator's phase noise in its white-FM (`1/f²`) region (module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseNoise {
+    /// `h` of `S_φ(f) = h / f²` (rad²·Hz).
+    h: f64,
+}
+
+impl PhaseNoise {
+    /// From the single-sideband phase noise `L` (dBc/Hz, finite) at offset `offset_hz`
+    /// (> 0): `h = 2 f₀² 10^{L/10}`.
+    pub fn new(dbc_per_hz: f64, offset_hz: f64) -> Result<Self, RadarError> {
+        if !(dbc_per_hz.is_finite() && dbc_per_hz < 0.0) {
+            return Err(RadarError::OutOfRange {
+                name: "phase_noise_dbc_hz",
+                value: dbc_per_hz,
+                reason: "must be finite and < 0",
+            });
+        }
+        if !(offset_hz.is_finite() && offset_hz > 0.0) {
+            return Err(RadarError::OutOfRange {
+                name: "phase_noise_offset_hz",
+                value: offset_hz,
+                reason: "must be finite and > 0",
+            });
+        }
+        Ok(Self {
+            h: 2.0 * offset_hz * offset_hz * 10f64.powf(dbc_per_hz / 10.0),
+        })
+    }
+
+    /// `h` of `S_φ(f) = h / f²` (rad²·Hz).
+    pub fn h_rad2_hz(&self) -> f64 {
+        self.h
+    }
+
+    /// Variance of the phase change over a delay τ (s): `2π² h τ` (rad²).
+    pub fn variance_rad2(&self, delay_s: f64) -> f64 {
+        2.0 * std::f64::consts::PI * std::f64::consts::PI * self.h * delay_s.max(0.0)
+    }
+
+    /// A fresh chain for one sweep of `samples` samples (see [`PhaseChain`]).
+    pub fn chain(&self, samples: usize) -> PhaseChain {
+        PhaseChain {
+            noise: *self,
+            epsilon: vec![0.0; samples],
+            delay_s: 0.0,
+        }
+    }
+}
+
+/// One sweep's phase errors, walked out along the delays in increasing order: after
+/// [`PhaseChain::advance`] to τ, `epsilon[n]` is sample n's `φ(t_n) − φ(t_n − τ)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhaseChain {
+    noise: PhaseNoise,
+    epsilon: Vec<f64>,
+    delay_s: f64,
+}
+
+impl PhaseChain {
+    /// Walk every sample's error from the last delay to `delay_s` (s; a smaller delay than
+    /// the last leaves them as they are: callers go in increasing order).
+    pub fn advance(&mut self, delay_s: f64, rng: &mut impl Rng) -> &[f64] {
+        if delay_s > self.delay_s {
+            let sigma = self.noise.variance_rad2(delay_s - self.delay_s).sqrt();
+            for e in &mut self.epsilon {
+                *e += sigma * crate::noise::standard_normal(rng);
+            }
+            self.delay_s = delay_s;
+        }
+        &self.epsilon
+    }
 }
 
 /// An `bits`-bit mid-rise ADC on I and Q (module docs).

@@ -2,13 +2,15 @@
 //! over the straight path between the phase centres and moves with the head; an N-bit ADC's
 //! error on a busy signal has the variance Δ²/12 of uniform quantisation, and a full-scale
 //! tone comes out at SQNR = 6.02 N + 1.76 dB (Widrow & Kollár, *Quantization Noise*, 2008,
-//! ch. 4); the converter clips at full scale.
+//! ch. 4); the converter clips at full scale; the oscillator's white-FM phase noise reaches a
+//! target's echo as a phase error of variance 2π² h τ over its delay τ, independent across
+//! samples, nested across delays, and needs a generator of its own.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::UnitQuaternion;
 use radar_model::{
-    Adc, Antenna, Complex64, EchoModel, HornPattern, NoiseSpec, RadarScene, ReceiverSpec,
-    SPEED_OF_LIGHT_MPS, Vec3, Waveform,
+    Adc, Antenna, Complex64, EchoModel, HornPattern, NoiseSpec, PhaseNoise, RadarScene,
+    ReceiverSpec, SPEED_OF_LIGHT_MPS, Scatterer, Vec3, Waveform,
 };
 use rand_chacha::ChaCha20Rng;
 use rand_core::SeedableRng;
@@ -51,6 +53,7 @@ fn the_leak_runs_straight_between_the_horns_and_moves_with_them() {
         ReceiverSpec {
             coupling: a_c,
             adc: None,
+            phase_noise: None,
         },
         None,
     );
@@ -87,6 +90,7 @@ fn an_adc_adds_uniform_error_and_a_full_scale_tone_meets_its_sqnr() {
         ReceiverSpec {
             coupling: 0.0,
             adc: Some(adc),
+            phase_noise: None,
         },
         noise,
     );
@@ -111,7 +115,15 @@ fn an_adc_adds_uniform_error_and_a_full_scale_tone_meets_its_sqnr() {
     let a_c = 0.01;
     for bits in [6, 8, 12] {
         let tone = |adc| {
-            let m = model(4096, ReceiverSpec { coupling: a_c, adc }, None);
+            let m = model(
+                4096,
+                ReceiverSpec {
+                    coupling: a_c,
+                    adc,
+                    phase_noise: None,
+                },
+                None,
+            );
             echo(&m, &tx, &antenna(Vec3::new(0.0, 0.0813, 0.0)), 0)
         };
         let clean = tone(None);
@@ -137,6 +149,7 @@ fn the_converter_clips_at_full_scale() {
         ReceiverSpec {
             coupling: 1e-2,
             adc: Some(adc),
+            phase_noise: None,
         },
         None,
     );
@@ -147,4 +160,106 @@ fn the_converter_clips_at_full_scale() {
             .all(|z| z.re.abs() <= top * (1.0 + 1e-7) && z.im.abs() <= top * (1.0 + 1e-7))
     );
     assert!(e.iter().any(|z| (z.re.abs() - top).abs() < 1e-9));
+}
+
+/// Sample variance and mean of `xs`.
+fn moments(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n, mean)
+}
+
+#[test]
+fn phase_noise_reaches_a_target_as_its_delay_times_two_pi_squared_h() {
+    // L(100 kHz) = −40 dBc/Hz: h = 2 f₀² 10^{L/10} = 2e6 rad²·Hz, so a target at 0.5 m
+    // and one at 2 m (τ = 2R/c) see phase errors of variance 2π² h τ = 0.13 and 0.53 rad²
+    // (radar_model::receiver). The error is the echo's phase against the noiseless one's,
+    // sample by sample, over 4 096 samples × 10 pulses (each its own phase generator): the
+    // variance estimate's relative standard error is √(2/40 960) = 0.7 %, the band 4 %.
+    let pn = PhaseNoise::new(-40.0, 1e5).unwrap();
+    assert!((pn.h_rad2_hz() - 2e6).abs() < 1e-6);
+    for range in [0.5, 2.0] {
+        let mut m = model(4096, ReceiverSpec::default(), None);
+        m.scene.objects = vec![Scatterer::Point {
+            name: "target".into(),
+            p_W: Vec3::new(range, 0.0, 0.0),
+            rcs_m2: 1.0,
+        }];
+        let at = antenna(Vec3::zeros());
+        let clean = echo(&m, &at, &at, 0);
+        m.receiver.phase_noise = Some(pn);
+        // The plain echo refuses a model with phase noise (it would have no generator).
+        assert!(
+            m.echo(&at, &at, &mut ChaCha20Rng::seed_from_u64(0))
+                .is_err()
+        );
+        let mut errors = Vec::new();
+        for pulse in 0..10 {
+            let z = m
+                .echo_with_phase_noise(
+                    &at,
+                    &at,
+                    &mut ChaCha20Rng::seed_from_u64(0),
+                    &mut ChaCha20Rng::seed_from_u64(100 + pulse),
+                )
+                .unwrap();
+            for (a, b) in z.iter().zip(&clean) {
+                let a = Complex64::new(f64::from(a.re), f64::from(a.im));
+                errors.push((a / b).arg());
+            }
+        }
+        let (var, mean) = moments(&errors);
+        let want = pn.variance_rad2(2.0 * range / SPEED_OF_LIGHT_MPS);
+        assert!(
+            (var / want - 1.0).abs() < 0.04,
+            "{range} m: {var} vs {want} rad²"
+        );
+        assert!(
+            mean.abs() < 5.0 * (want / errors.len() as f64).sqrt(),
+            "{mean}"
+        );
+        // Independent across samples: the lag-1 correlation within 5 standard errors of 0.
+        let lag: f64 = errors
+            .windows(2)
+            .map(|w| (w[0] - mean) * (w[1] - mean))
+            .sum::<f64>()
+            / (errors.len() as f64 * var);
+        assert!(
+            lag.abs() < 5.0 / (errors.len() as f64).sqrt(),
+            "lag-1 {lag}"
+        );
+    }
+}
+
+#[test]
+fn the_chain_nests_the_delays_and_the_settings_are_checked() {
+    // ε(τ₂) − ε(τ₁) is the oscillator's phase change over (τ₁, τ₂]: independent of ε(τ₁),
+    // variance 2π² h (τ₂ − τ₁); so Cov(ε₁, ε₂) = Var ε₁ (a Wiener process's increments).
+    let pn = PhaseNoise::new(-60.0, 1e6).unwrap();
+    let (t1, t2) = (3e-9, 8e-9);
+    let mut rng = ChaCha20Rng::seed_from_u64(4);
+    let mut chain = pn.chain(50_000);
+    let e1 = chain.advance(t1, &mut rng).to_vec();
+    let e2 = chain.advance(t2, &mut rng).to_vec();
+    // Going back leaves the errors as they were.
+    assert_eq!(chain.advance(t1, &mut rng), &e2[..]);
+    let d: Vec<f64> = e2.iter().zip(&e1).map(|(b, a)| b - a).collect();
+    let (v1, _) = moments(&e1);
+    let (vd, _) = moments(&d);
+    let cov = e1.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() / e1.len() as f64;
+    // 50 000 draws: relative standard error of a variance √(2/n) = 0.63 %, band 4 %.
+    assert!((v1 / pn.variance_rad2(t1) - 1.0).abs() < 0.04, "{v1}");
+    assert!((vd / pn.variance_rad2(t2 - t1) - 1.0).abs() < 0.04, "{vd}");
+    assert!(
+        cov.abs() < 5.0 * (v1 * vd / e1.len() as f64).sqrt(),
+        "increments correlated: {cov}"
+    );
+    for (l, f) in [
+        (0.0, 1e5),
+        (f64::NAN, 1e5),
+        (-80.0, 0.0),
+        (-80.0, f64::INFINITY),
+    ] {
+        assert!(PhaseNoise::new(l, f).is_err(), "{l} dBc/Hz at {f} Hz");
+    }
 }

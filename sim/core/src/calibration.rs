@@ -24,6 +24,7 @@ fn reference_echoes(
     let mut model = crate::plan::echo_model(scene, plan)?;
     model.scene = scene_W;
     model.noise = None;
+    model.receiver.phase_noise = None;
     let mut rng = crate::rng::named_rng(0, "calibration", 0);
     let echoes = acq
         .pulses

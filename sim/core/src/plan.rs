@@ -583,6 +583,14 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
     model.noise = Some(NoiseSpec::from_snr_db(r.snr_db, a_ref, samples));
     let db = |x: f64| 10f64.powf(x / 20.0);
     model.receiver.coupling = r.coupling_db.map_or(0.0, db);
+    if let Some(l) = r.phase_noise_dbc_hz {
+        let f0 = r
+            .phase_noise_offset_hz
+            .unwrap_or(crate::scene::DEFAULT_PHASE_NOISE_OFFSET_HZ);
+        let pn = radar_model::PhaseNoise::new(l, f0)
+            .map_err(|e| scene.error("radar.phase_noise_dbc_hz", e.to_string()))?;
+        model.receiver.phase_noise = Some(pn);
+    }
     if let Some(bits) = r.adc_bits {
         // Default: 6 dB above the largest of a 1 m² target's echo, the leak and three
         // times the noise's RMS (a component clips at 4.2 of its σ: 3e-5 of the samples).

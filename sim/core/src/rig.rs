@@ -471,9 +471,10 @@ fn synthesize_pulse(s: &Synth<'_>, k: usize, pp: &PulsePose) -> Result<Pulse, Ri
     let R = pp.X_true.rotation;
     let (tx, rx) = antennas(s.head, &pp.X_true.translation.vector, &R, s.cross_polarised);
     let mut rng = named_rng(s.seed, "radar-noise", k as u64);
+    let mut phase_rng = named_rng(s.seed, "phase-noise", k as u64);
     let echo = s
         .radar
-        .echo(&tx, &rx, &mut rng)
+        .echo_with_phase_noise(&tx, &rx, &mut rng, &mut phase_rng)
         .map_err(|source| RigError::Radar { pulse: k, source })?;
     let (pm, Rm) = (pp.X_measured.translation.vector, pp.X_measured.rotation);
     Ok(Pulse {

@@ -143,6 +143,13 @@ pub struct RadarSection {
     /// default: 6 dB above the largest of a 1 m² target's echo at the standoff, the
     /// coupling and three times the thermal noise's RMS). Needs `adc_bits`.
     pub adc_full_scale_db: Option<f64>,
+    /// The oscillator's single-sideband phase noise `L(f₀)` in its white-FM (1/f²) region
+    /// (dBc/Hz, < 0; default: none): each contribution's echo carries the phase change over
+    /// its delay (radar_model::receiver).
+    pub phase_noise_dbc_hz: Option<f64>,
+    /// The offset f₀ at which `phase_noise_dbc_hz` is given (Hz, > 0; default 100 kHz).
+    /// Needs `phase_noise_dbc_hz`.
+    pub phase_noise_offset_hz: Option<f64>,
     /// The horns' pattern (default `"gaussian"`): `"gaussian"`, a main beam of
     /// `beamwidth_deg` at every frequency, or `"pyramidal"`, a pyramidal horn's aperture
     /// sized for `beamwidth_deg` at the centre frequency (H-plane horizontal, E-plane
@@ -150,6 +157,9 @@ pub struct RadarSection {
     /// (radar_model::antenna).
     pub horn: Option<HornModel>,
 }
+
+/// The offset of `[radar] phase_noise_dbc_hz` when the scene does not give one (Hz).
+pub const DEFAULT_PHASE_NOISE_OFFSET_HZ: f64 = 1e5;
 
 /// The horns' pattern (`[radar] horn`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -1178,6 +1188,25 @@ impl Scene {
                 return Err(self.error("radar.adc_full_scale_db", "needs `adc_bits`"));
             }
             _ => {}
+        }
+        match (r.phase_noise_dbc_hz, r.phase_noise_offset_hz) {
+            (None, Some(_)) => {
+                return Err(self.error("radar.phase_noise_offset_hz", "needs `phase_noise_dbc_hz`"));
+            }
+            (Some(l), f) => {
+                let f = f.unwrap_or(DEFAULT_PHASE_NOISE_OFFSET_HZ);
+                radar_model::PhaseNoise::new(l, f).map_err(|e| {
+                    let key = match e {
+                        radar_model::RadarError::OutOfRange {
+                            name: "phase_noise_offset_hz",
+                            ..
+                        } => "radar.phase_noise_offset_hz",
+                        _ => "radar.phase_noise_dbc_hz",
+                    };
+                    self.error(key, e.to_string())
+                })?;
+            }
+            (None, None) => {}
         }
         if let Some(n) = r.samples
             && !(16..=1 << 20).contains(&n)

@@ -404,6 +404,31 @@ fn receiver_settings_are_checked() {
         "coupling_db = -40.0\nadc_bits = 12\nadc_full_scale_db = -10.0",
     ))
     .unwrap();
+    // Phase noise: a level below the carrier, an offset only with the level.
+    expect_err(
+        &radar("phase_noise_dbc_hz = 10.0"),
+        Some("radar.phase_noise_dbc_hz"),
+        None,
+        "must be finite and < 0",
+    );
+    expect_err(
+        &radar("phase_noise_dbc_hz = -80.0\nphase_noise_offset_hz = 0.0"),
+        Some("radar.phase_noise_offset_hz"),
+        None,
+        "must be finite and > 0",
+    );
+    expect_err(
+        &radar("phase_noise_offset_hz = 1e5"),
+        Some("radar.phase_noise_offset_hz"),
+        None,
+        "needs `phase_noise_dbc_hz`",
+    );
+    let s = parse(&radar("phase_noise_dbc_hz = -80.0")).unwrap();
+    let plan = sim_core::plan_scene(&s).unwrap();
+    let m = sim_core::echo_model(&s, &plan).unwrap();
+    // 2 f₀² 10^{L/10} at the default 100 kHz offset.
+    let h = m.receiver.phase_noise.unwrap().h_rad2_hz();
+    assert!((h / 200.0 - 1.0).abs() < 1e-12, "{h}");
 }
 
 #[test]
