@@ -821,11 +821,9 @@ impl EchoModel {
         rng: &mut R,
     ) -> Result<Vec<Complex32>, RadarError> {
         if self.receiver.phase_noise.is_some() {
-            return Err(RadarError::OutOfRange {
-                name: "phase_noise",
-                value: 1.0,
-                reason: "a model with phase noise draws it from a generator of its own \
-                         (EchoModel::echo_with_phase_noise)",
+            return Err(RadarError::NeedsGenerator {
+                what: "phase noise",
+                use_instead: "EchoModel::echo_with_phase_noise",
             });
         }
         self.echo_inner(tx, rx, rng, None)

@@ -29,6 +29,14 @@ pub enum RadarError {
         /// Why.
         reason: String,
     },
+    /// A random process of the model was asked for without its generator.
+    #[error("{what} draws from a generator of its own: use {use_instead}")]
+    NeedsGenerator {
+        /// The process, e.g. `phase noise`.
+        what: &'static str,
+        /// The call that takes its generator.
+        use_instead: &'static str,
+    },
     /// A computed value went non-finite (NaN or infinite).
     #[error("non-finite {what} at pulse {pulse}")]
     NonFinite {
