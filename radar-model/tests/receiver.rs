@@ -189,10 +189,10 @@ fn phase_noise_reaches_a_target_as_its_delay_times_two_pi_squared_h() {
         let clean = echo(&m, &at, &at, 0);
         m.receiver.phase_noise = Some(pn);
         // The plain echo refuses a model with phase noise (it would have no generator).
-        assert!(
-            m.echo(&at, &at, &mut ChaCha20Rng::seed_from_u64(0))
-                .is_err()
-        );
+        assert!(matches!(
+            m.echo(&at, &at, &mut ChaCha20Rng::seed_from_u64(0)),
+            Err(radar_model::RadarError::NeedsGenerator { .. })
+        ));
         let mut errors = Vec::new();
         for pulse in 0..10 {
             let z = m
