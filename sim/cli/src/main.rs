@@ -388,8 +388,8 @@ enum RobotCommand {
         /// Physics rate (Hz).
         #[arg(long, default_value_t = 1000.0)]
         rate_hz: f64,
-        /// The multibody solver (the twin's `[twin] solver`).
-        #[arg(long, value_enum, default_value_t = Solver::Rapier)]
+        /// The multibody solver (the twin's `[twin] solver`; default the twin's, reduced).
+        #[arg(long, value_enum, default_value_t = Solver::Reduced)]
         solver: Solver,
         /// Print JSON (the only output form; accepted for symmetry with `fk`).
         #[arg(long)]
@@ -452,8 +452,8 @@ enum BenchCommand {
     /// The R17's physics step alone, as MuJoCo is timed (position servos, no contacts,
     /// 1 kHz): µs a step, median of 5 rounds.
     Arm {
-        /// The multibody solver.
-        #[arg(long, value_enum, default_value_t = Solver::Rapier)]
+        /// The multibody solver (default the twin's, reduced).
+        #[arg(long, value_enum, default_value_t = Solver::Reduced)]
         solver: Solver,
         /// Steps per round.
         #[arg(long, default_value_t = 100_000)]
