@@ -181,7 +181,7 @@ fn width_of_plan(
     p_t: planner::Vec3,
     axis: usize,
 ) -> f64 {
-    let pattern = sim_core::horn(scene);
+    let pattern = sim_core::horn(scene).unwrap();
     let wf = radar_model::Waveform::new(8e9, 4e9, 64).unwrap();
     let w = radar_model::Window::Hann.weights(wf.samples);
     let terms: Vec<(f64, f64)> = plan

@@ -558,7 +558,8 @@ fn suitcase_carrying(kg: f64) -> (tempfile::TempDir, std::path::PathBuf) {
 /// measured); with 2.5 kg, which the check refused before the time law knew the torques
 /// (22.6 N·m at the elbow, more than 0.8 of its 28.2 N·m at 0.17 rad/s), it slows the scan
 /// by a few seconds and passes; with 3 kg the elbow cannot hold the arm at the top of the
-/// aperture even at rest (gravity and friction 24.0 N·m of the 0.8 × 30 N·m it may ask):
+/// aperture even at rest (gravity and friction 24.002 N·m, over the 0.8 × 30 = 24 N·m it
+/// may ask):
 /// `twin plan` refuses it, naming the joint (exit code 2, nothing flown). The twin, carrying
 /// the payload, flies the 2.5 kg plan to the end.
 #[test]
@@ -612,9 +613,12 @@ fn a_known_payload_slows_the_plan_or_is_refused_before_the_arm_moves() {
         (t2 / unloaded - 1.0).abs() < 0.01,
         "2 kg: {t2} s vs {unloaded} s"
     );
+    // The check (which refuses above 0.8) passed it; the time law slowed it by a few
+    // seconds where the elbow's holding torque left too little for speed (measured 195.4 s
+    // against 191.5 s), and it asks the check's limit there.
     let (dir, carrying, peak, t, pulses) = plan(2.5);
-    assert!(peak <= 0.8, "2.5 kg: peak {peak}");
-    assert!(t > t2 && t < 1.1 * t2, "2.5 kg: {t} s vs {t2} s");
+    assert!(peak > 0.78, "2.5 kg: peak {peak}");
+    assert!(t > t2 && t < 1.05 * t2, "2.5 kg: {t} s vs {t2} s");
     let out_dir = dir.path().join("out");
     ok(&twin()
         .args([

@@ -35,7 +35,10 @@
 //! `±((m_j + J_a q′_j) u + (c_j + J_a q″_j) x) ≤ μ (L_j ∓ g_j)`. Where even rest would not fit
 //! (`L_j < |g_j|`) the point's speed bound is lowered until it does, and where it does not
 //! fit at rest either the plan is refused there. So a known payload slows the scan where the
-//! drives need it, rather than failing the check.
+//! drives need it, rather than failing the check. The margin covers the motion's share
+//! only: where the drive's holding torque sets the speed bound, the plan asks the check's
+//! own limit there, and the check (on its 10 ms grid, with finite differences) may still
+//! refuse it.
 
 use crate::dynamics::{DriveLimit, InverseDynamics};
 use crate::feasibility::{FeasibilityConfig, FeasibilityError, joint_limits};
@@ -96,6 +99,25 @@ impl<'a> TimeOptimalPlanner<'a> {
             return Err(FeasibilityError::InvalidInput {
                 field: "seed_q".into(),
                 reason: format!("{} values for {n} joints", seed.len()),
+            });
+        }
+        if let Some((i, why)) = cfg
+            .drives
+            .iter()
+            .flatten()
+            .enumerate()
+            .find_map(|(i, d)| d.invalid().map(|w| (i, w)))
+        {
+            return Err(FeasibilityError::InvalidInput {
+                field: format!("drives[{i}]"),
+                reason: why.into(),
+            });
+        }
+        let f = cfg.torque_fraction_limit;
+        if cfg.drives.is_some() && !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(FeasibilityError::InvalidInput {
+                field: "torque_fraction_limit".into(),
+                reason: "must be in (0, 1]".into(),
             });
         }
         let torque = match &cfg.drives {

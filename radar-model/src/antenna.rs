@@ -33,12 +33,20 @@
 //! G(d, f) = G_0(f) F²,   G_0(f) = 4π ε_ap a b / λ²,   ε_ap = 8/π² (0.81)
 //! ```
 //!
-//! The beam narrows as the frequency rises (`Θ ∝ λ`), the peak gain grows as `f²`, and the
-//! sidelobes are the apertures' (−13.3 dB in the E-plane, −23.0 dB in the H-plane). `a` and
+//! The beam narrows as the frequency rises (`Θ ∝ λ` for narrow beams), the peak gain grows
+//! as `f²`, and the sidelobes are the apertures' (−13.3 dB in the E-plane, −23.0 dB in the
+//! H-plane, in the narrow-beam limit; the obliquity factor lowers them further off axis).
+//! [`HornPattern::field_at`] keeps the field's sign (the odd sidelobes are negative).
+//!
+//! This is the *far* field, reached beyond `2 D² / λ` (D the aperture's diagonal): 0.87 m
+//! at 8 GHz for a 20° horn, 1.09 m at 10 GHz. At the suitcase's 0.5 m the target stands in
+//! the horn's radiating near field, where the nulls fill in and the beam is broader than
+//! this model says; a near-field (Fresnel) aperture integral is not modelled. `a` and
 //! `b` are chosen so that at the centre frequency the half-power beamwidths are the given
 //! ones, the E-plane in the vertical plane (the Tx horn's E-field is `z_A`): for small
 //! angles `b ≈ 0.886 λ_c / Θ_v`, `a ≈ 1.189 λ_c / Θ_h`. A horn turned for the other
-//! polarisation (its `e_A = y_A`) turns its planes with it. Cross-polar radiation is not
+//! polarisation (its `e_A = y_A`: the cross-polar Rx) turns its planes with it, so its
+//! horizontal beamwidth is then Θ_v (the Gaussian beam keeps Θ_h, Θ_v whatever `e_A`). Cross-polar radiation is not
 //! modelled (an in-phase aperture of Huygens sources radiates none in its principal planes).
 use crate::Vec3;
 use nalgebra::UnitQuaternion;
@@ -70,17 +78,26 @@ pub struct Aperture {
 /// Aperture efficiency of a uniform (E-plane) by cosine (H-plane) aperture, 8/π².
 const APERTURE_EFFICIENCY: f64 = 8.0 / (std::f64::consts::PI * std::f64::consts::PI);
 
-/// Why a pyramidal horn cannot have the asked beamwidths.
+/// Why a pyramidal horn cannot be made as asked.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "a pyramidal horn has half-power beamwidths of 1-120 degrees at its design frequency \
+pub enum ApertureError {
+    /// A beamwidth outside 1-120°.
+    #[error(
+        "a pyramidal horn has half-power beamwidths of 1-120 degrees at its design frequency \
      (got {beamwidth_deg} degrees in the {plane} plane)"
-)]
-pub struct ApertureError {
-    /// "horizontal" or "vertical".
-    pub plane: &'static str,
-    /// The asked beamwidth (deg).
-    pub beamwidth_deg: f64,
+    )]
+    Beamwidth {
+        /// "horizontal" or "vertical".
+        plane: &'static str,
+        /// The asked beamwidth (deg).
+        beamwidth_deg: f64,
+    },
+    /// A design frequency that is not finite and > 0.
+    #[error("a pyramidal horn's design frequency must be finite and > 0 (got {frequency_hz} Hz)")]
+    Frequency {
+        /// The asked frequency (Hz).
+        frequency_hz: f64,
+    },
 }
 
 impl HornPattern {
@@ -101,13 +118,18 @@ impl HornPattern {
         beamwidth_v_rad: f64,
         design_frequency_hz: f64,
     ) -> Result<Self, ApertureError> {
+        if !(design_frequency_hz.is_finite() && design_frequency_hz > 0.0) {
+            return Err(ApertureError::Frequency {
+                frequency_hz: design_frequency_hz,
+            });
+        }
         let k = std::f64::consts::TAU * design_frequency_hz / crate::SPEED_OF_LIGHT_MPS;
         // The width w whose plane pattern is at half power at half the beamwidth: the
         // pattern at a fixed angle falls as w grows over the main lobe.
         let width = |theta: f64, plane: &'static str, f: fn(f64) -> f64| {
             let deg = theta.to_degrees();
             if !(1.0..=120.0).contains(&deg) {
-                return Err(ApertureError {
+                return Err(ApertureError::Beamwidth {
                     plane,
                     beamwidth_deg: deg,
                 });
@@ -174,6 +196,16 @@ impl HornPattern {
         }
     }
 
+    /// The far-field amplitude toward `d_A` (E-field `e_A`, at `frequency_hz`) with its
+    /// sign: `√G_0 F` for the pyramidal horn (negative in its odd sidelobes), `√G` for the
+    /// Gaussian beam; its square is [`Self::gain_at`].
+    pub fn field_at(&self, d_A: &Vec3, e_A: &Vec3, frequency_hz: f64) -> f64 {
+        match &self.aperture {
+            None => self.gaussian_gain(d_A).sqrt(),
+            Some(ap) => ap.field(d_A, e_A, frequency_hz),
+        }
+    }
+
     fn gaussian_gain(&self, d_A: &Vec3) -> f64 {
         if d_A.x <= 0.0 {
             return 0.0;
@@ -201,6 +233,11 @@ impl Aperture {
 
     /// Power gain toward `d_A` with the E-field along `e_A`, at `frequency_hz`.
     pub fn gain(&self, d_A: &Vec3, e_A: &Vec3, frequency_hz: f64) -> f64 {
+        self.field(d_A, e_A, frequency_hz).powi(2)
+    }
+
+    /// The signed far-field amplitude `√G_0(f) F(d, f)` (module docs).
+    pub fn field(&self, d_A: &Vec3, e_A: &Vec3, frequency_hz: f64) -> f64 {
         if d_A.x <= 0.0 {
             return 0.0;
         }
@@ -211,7 +248,7 @@ impl Aperture {
             * (1.0 + d_A.x)
             * e_plane(0.5 * k * self.e_plane_m * u_e)
             * h_plane(0.5 * k * self.h_plane_m * u_h);
-        self.peak_gain(frequency_hz) * f * f
+        self.peak_gain(frequency_hz).sqrt() * f
     }
 }
 

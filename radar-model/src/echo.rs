@@ -901,10 +901,11 @@ impl EchoModel {
             .collect()
     }
 
-    /// `sqrt(G_t G_r)` toward the antenna-frame directions `dt`, `dr` at `frequency_hz`.
+    /// The two horns' far-field amplitudes toward the antenna-frame directions `dt`, `dr` at
+    /// `f_hz`, multiplied with their signs (`±sqrt(G_t G_r)`: a pyramidal horn's odd
+    /// sidelobes flip the echo's sign).
     fn two_way_gain(&self, tx: &Antenna, rx: &Antenna, dt: &Vec3, dr: &Vec3, f_hz: f64) -> f64 {
-        (self.tx_pattern.gain_at(dt, &tx.e_A, f_hz) * self.rx_pattern.gain_at(dr, &rx.e_A, f_hz))
-            .sqrt()
+        self.tx_pattern.field_at(dt, &tx.e_A, f_hz) * self.rx_pattern.field_at(dr, &rx.e_A, f_hz)
     }
 
     /// Per sample, the two-way gain toward `p` over its value at the centre frequency, into
@@ -920,7 +921,7 @@ impl EchoModel {
         let (dt, _) = tx.look(p);
         let (dr, _) = rx.look(p);
         let g_c = self.two_way_gain(tx, rx, &dt, &dr, w.center_frequency_hz());
-        if g_c.is_nan() || g_c <= 0.0 {
+        if g_c.is_nan() || g_c == 0.0 {
             return false;
         }
         let n = out.len();

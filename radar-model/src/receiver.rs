@@ -33,8 +33,10 @@
 //! Var[φ(t) − φ(t − τ)] = ∫₀^∞ S_φ(f) · 4 sin²(π f τ) df = 2π² h τ     (rad²)
 //! ```
 //!
-//! (`∫₀^∞ sin²(a x)/x² dx = π a / 2`, Gradshteyn & Ryzhik 3.821.9). The samples of a sweep lie further apart than
-//! any τ of the scene, so their ε are independent; the contributions of one sample share the
+//! (`∫₀^∞ sin²(a x)/x² dx = π a / 2`, Gradshteyn & Ryzhik 3.821.9). The model takes the samples of a sweep
+//! to lie further apart in time than any τ of the scene (a sweep lasts milliseconds at the
+//! PRF of a few hertz, τ is nanoseconds; the waveform itself has no time axis), so their ε
+//! are independent; the contributions of one sample share the
 //! oscillator's path back from the sample's instant, so, sorted by delay, each adds an
 //! independent increment of variance `2π² h (τ_k − τ_{k−1})` to the one before
 //! ([`PhaseNoise::chain`]). At the scanner's ranges this is small: L = −80 dBc/Hz at

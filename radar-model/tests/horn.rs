@@ -104,6 +104,16 @@ fn first_sidelobes_are_the_uniform_and_cosine_apertures() {
         (2.5 * lambda / ap.h_plane_m).asin(),
     );
     let (e_db, h_db) = (10.0 * e.log10(), 10.0 * h.log10());
+    // The field's sign: negative in the first sidelobes (sinc and the cosine aperture's
+    // factor change sign at their first nulls), positive on the axis.
+    let z = Vec3::z();
+    let first_e = 1.5 * lambda / ap.e_plane_m;
+    let first_h = 2.0 * lambda / ap.h_plane_m;
+    let t = first_e.asin();
+    assert!(p.field_at(&Vec3::new(t.cos(), 0.0, t.sin()), &z, f) < 0.0);
+    let t = first_h.asin();
+    assert!(p.field_at(&Vec3::new(t.cos(), t.sin(), 0.0), &z, f) < 0.0);
+    assert!(p.field_at(&Vec3::x(), &z, f) > 0.0);
     assert!((e_db - E_SIDELOBE_DB).abs() < 0.05, "E-plane {e_db} dB");
     assert!((h_db - H_SIDELOBE_DB).abs() < 0.05, "H-plane {h_db} dB");
 }

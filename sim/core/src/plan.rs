@@ -69,15 +69,25 @@ pub fn world_beamwidths_rad(scene: &Scene) -> [f64; 2] {
 }
 
 /// The horn pattern of the scene (`[radar] horn`; beamwidths as given, in the head frame).
-pub fn horn(scene: &Scene) -> HornPattern {
+pub fn horn(scene: &Scene) -> Result<HornPattern, SceneError> {
     let r = &scene.spec.radar;
     let [h, v] = r.beamwidth_deg.map(f64::to_radians);
     match r.horn.unwrap_or_default() {
-        crate::scene::HornModel::Gaussian => HornPattern::gaussian(h, v),
-        // The scene's validation built this horn already (`radar.beamwidth_deg`), so it
-        // cannot fail here; the Gaussian of the same beamwidths stands in if it ever did.
+        crate::scene::HornModel::Gaussian => Ok(HornPattern::gaussian(h, v)),
         crate::scene::HornModel::Pyramidal => HornPattern::pyramidal(h, v, r.center_frequency_hz)
-            .unwrap_or_else(|_| HornPattern::gaussian(h, v)),
+            .map_err(|e| scene.error(aperture_key(&e), e.to_string())),
+    }
+}
+
+/// The scene key a pyramidal horn's error is about.
+pub(crate) fn aperture_key(e: &radar_model::ApertureError) -> &'static str {
+    match e {
+        radar_model::ApertureError::Beamwidth {
+            plane: "horizontal",
+            ..
+        } => "radar.beamwidth_deg[0]",
+        radar_model::ApertureError::Beamwidth { .. } => "radar.beamwidth_deg[1]",
+        radar_model::ApertureError::Frequency { .. } => "radar.center_frequency_hz",
     }
 }
 
@@ -213,7 +223,7 @@ pub fn viewpoint_W(plan: &Plan, anchor_W: &Vec3) -> Vec3 {
 /// Every object in front of the radar, inside the half-power beam of at least one pulse
 /// and, if point-like, in sight of one.
 fn check_radar_side(scene: &Scene, plan: &Plan) -> Result<(), SceneError> {
-    let pattern = horn(scene);
+    let pattern = horn(scene)?;
     let all: Vec<(String, Scatterer)> = scene.scatterers();
     let radar_scene = RadarScene {
         objects: all.iter().map(|(_, o)| o.clone()).collect(),
@@ -567,7 +577,7 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
     };
     let waveform = Waveform::new(r.center_frequency_hz, r.bandwidth_hz, samples)
         .map_err(|e| scene.error("radar", e.to_string()))?;
-    let pattern = horn(scene);
+    let pattern = horn(scene)?;
     let mut model = EchoModel {
         waveform,
         tx_pattern: pattern,

@@ -1158,7 +1158,7 @@ impl Scene {
         if r.horn == Some(HornModel::Pyramidal) {
             let [h, v] = r.beamwidth_deg.map(f64::to_radians);
             radar_model::HornPattern::pyramidal(h, v, r.center_frequency_hz)
-                .map_err(|e| self.error("radar.beamwidth_deg", e.to_string()))?;
+                .map_err(|e| self.error(crate::plan::aperture_key(&e), e.to_string()))?;
         }
         fin("radar.tx_rx_offset_m", &[r.tx_rx_offset_m])?;
         if r.tx_rx_offset_m < 0.0 {

@@ -450,14 +450,18 @@ fn horn_settings_are_checked() {
     );
     expect_err(
         &wide,
-        Some("radar.beamwidth_deg"),
+        Some("radar.beamwidth_deg[0]"),
         None,
         "1-120 degrees at its design frequency (got 150",
     );
     let s = parse(&radar("horn = \"pyramidal\"")).unwrap();
-    let h = sim_core::horn(&s);
+    let h = sim_core::horn(&s).unwrap();
     assert!(h.varies_with_frequency());
-    assert!(!sim_core::horn(&parse(GOOD).unwrap()).varies_with_frequency());
+    assert!(
+        !sim_core::horn(&parse(GOOD).unwrap())
+            .unwrap()
+            .varies_with_frequency()
+    );
 }
 
 #[test]

@@ -62,7 +62,7 @@ use rerun::{
     RecordingStreamBuilder, Scalars, SeriesLines, TextDocument, TimeColumn, Transform3D,
     ViewCoordinates,
 };
-use sim_core::{Acquisition, RunProducts, Scene, Telemetry, horn, pretty};
+use sim_core::{Acquisition, RunProducts, Scene, Telemetry, pretty};
 use std::path::Path;
 
 /// Name of the recording file in a run's output folder.
@@ -808,11 +808,8 @@ fn log_paths(
     // half-power corners where they meet the target's plane, x = x_target over a planar
     // aperture (the boresight may be tilted: spotlight, sliding), the plane through the
     // target centre facing the head on an arc.
-    let pattern = horn(scene);
-    let (th, tv) = (
-        (0.5 * pattern.beamwidth_h_rad).tan(),
-        (0.5 * pattern.beamwidth_v_rad).tan(),
-    );
+    let [bw_h, bw_v] = scene.spec.radar.beamwidth_deg.map(f64::to_radians);
+    let (th, tv) = ((0.5 * bw_h).tan(), (0.5 * bw_v).tan());
     let plan = &products.plan;
     let c_W = Vec3::from(plan.target_center_m);
     let poses: Vec<(Vec3, UnitQuaternion<f64>)> = match &acq.truth {
