@@ -828,7 +828,8 @@ impl ReducedArm {
     /// impulse at the bound against its end speed. That is the optimum of the box-bounded
     /// quadratic `½ λᵀ W λ + uᵀ λ`, unique as `W` is positive definite; found exactly by an
     /// active set (the joints at a bound), one joint moved in or out per round. `W` is
-    /// symmetric, n × n in either order.
+    /// symmetric, n × n in either order (exactly for the six-joint factor; for longer
+    /// chains nalgebra's `A⁻¹` is symmetric to rounding, and it is read row by row).
     fn friction(&mut self, W: &[f64], h: f64, dv: &mut DVector<f64>) {
         let n = self.q.len();
         let mut fs = std::mem::take(&mut self.friction);
