@@ -75,19 +75,7 @@ pub fn horn(scene: &Scene) -> Result<HornPattern, SceneError> {
     match r.horn.unwrap_or_default() {
         crate::scene::HornModel::Gaussian => Ok(HornPattern::gaussian(h, v)),
         crate::scene::HornModel::Pyramidal => HornPattern::pyramidal(h, v, r.center_frequency_hz)
-            .map_err(|e| scene.error(aperture_key(&e), e.to_string())),
-    }
-}
-
-/// The scene key a pyramidal horn's error is about.
-pub(crate) fn aperture_key(e: &radar_model::ApertureError) -> &'static str {
-    match e {
-        radar_model::ApertureError::Beamwidth {
-            plane: "horizontal",
-            ..
-        } => "radar.beamwidth_deg[0]",
-        radar_model::ApertureError::Beamwidth { .. } => "radar.beamwidth_deg[1]",
-        radar_model::ApertureError::Frequency { .. } => "radar.center_frequency_hz",
+            .map_err(|e| scene.error(crate::scene::aperture_key(&e), e.to_string())),
     }
 }
 

@@ -161,6 +161,18 @@ pub struct RadarSection {
 /// The offset of `[radar] phase_noise_dbc_hz` when the scene does not give one (Hz).
 pub const DEFAULT_PHASE_NOISE_OFFSET_HZ: f64 = 1e5;
 
+/// The scene key a pyramidal horn's error is about.
+pub(crate) fn aperture_key(e: &radar_model::ApertureError) -> &'static str {
+    match e {
+        radar_model::ApertureError::Beamwidth {
+            plane: "horizontal",
+            ..
+        } => "radar.beamwidth_deg[0]",
+        radar_model::ApertureError::Beamwidth { .. } => "radar.beamwidth_deg[1]",
+        radar_model::ApertureError::Frequency { .. } => "radar.center_frequency_hz",
+    }
+}
+
 /// The horns' pattern (`[radar] horn`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -1158,7 +1170,7 @@ impl Scene {
         if r.horn == Some(HornModel::Pyramidal) {
             let [h, v] = r.beamwidth_deg.map(f64::to_radians);
             radar_model::HornPattern::pyramidal(h, v, r.center_frequency_hz)
-                .map_err(|e| self.error(crate::plan::aperture_key(&e), e.to_string()))?;
+                .map_err(|e| self.error(aperture_key(&e), e.to_string()))?;
         }
         fin("radar.tx_rx_offset_m", &[r.tx_rx_offset_m])?;
         if r.tx_rx_offset_m < 0.0 {
