@@ -263,3 +263,67 @@ fn the_chain_nests_the_delays_and_the_settings_are_checked() {
         assert!(PhaseNoise::new(l, f).is_err(), "{l} dBc/Hz at {f} Hz");
     }
 }
+
+#[test]
+fn through_the_echo_a_farther_target_carries_the_nearer_ones_phase_error_and_more() {
+    // Two targets at 0.6 m and 1.5 m: the echo walks the chain out along the delays, so
+    // the farther target's error is the nearer one's plus an independent increment of
+    // variance 2π² h (τ₂ − τ₁) (radar_model::receiver). With the same phase generator, the
+    // nearer target alone draws the same first step, so the two-target echo minus the
+    // one-target echo is the farther target's term alone.
+    let pn = PhaseNoise::new(-40.0, 1e5).unwrap();
+    let at = antenna(Vec3::zeros());
+    let point = |r: f64| Scatterer::Point {
+        name: format!("at {r} m"),
+        p_W: Vec3::new(r, 0.0, 0.0),
+        rcs_m2: 1.0,
+    };
+    let with = |objects: Vec<Scatterer>, phase: bool| {
+        let mut m = model(4096, ReceiverSpec::default(), None);
+        m.scene.objects = objects;
+        if phase {
+            m.receiver.phase_noise = Some(pn);
+        }
+        m
+    };
+    let (near, far) = (
+        with(vec![point(0.6)], true),
+        with(vec![point(0.6), point(1.5)], true),
+    );
+    let clean = [
+        echo(&with(vec![point(0.6)], false), &at, &at, 0),
+        echo(&with(vec![point(1.5)], false), &at, &at, 0),
+    ];
+    let (mut e1, mut e2) = (Vec::new(), Vec::new());
+    for pulse in 0..10 {
+        let run = |m: &EchoModel| -> Vec<Complex64> {
+            m.echo_with_phase_noise(
+                &at,
+                &at,
+                &mut ChaCha20Rng::seed_from_u64(0),
+                &mut ChaCha20Rng::seed_from_u64(500 + pulse),
+            )
+            .unwrap()
+            .iter()
+            .map(|z| Complex64::new(f64::from(z.re), f64::from(z.im)))
+            .collect()
+        };
+        let (a, b) = (run(&near), run(&far));
+        for n in 0..a.len() {
+            e1.push((a[n] / clean[0][n]).arg());
+            e2.push(((b[n] - a[n]) / clean[1][n]).arg());
+        }
+    }
+    let d: Vec<f64> = e2.iter().zip(&e1).map(|(b, a)| b - a).collect();
+    let (v1, _) = moments(&e1);
+    let (vd, _) = moments(&d);
+    let (t1, t2) = (1.2 / SPEED_OF_LIGHT_MPS, 3.0 / SPEED_OF_LIGHT_MPS);
+    // 40 960 samples: a variance's relative standard error 0.7 %, band 4 %.
+    assert!((v1 / pn.variance_rad2(t1) - 1.0).abs() < 0.04, "{v1}");
+    assert!((vd / pn.variance_rad2(t2 - t1) - 1.0).abs() < 0.04, "{vd}");
+    let cov = e1.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() / e1.len() as f64;
+    assert!(
+        cov.abs() < 5.0 * (v1 * vd / e1.len() as f64).sqrt(),
+        "the increment is correlated with the nearer error: {cov}"
+    );
+}
