@@ -150,13 +150,7 @@ impl Slab {
                 reason: "must be finite",
             });
         }
-        if !(self.thickness_m.is_finite() && self.thickness_m > 0.0) {
-            return Err(RadarError::OutOfRange {
-                name: "slab thickness_m",
-                value: self.thickness_m,
-                reason: "must be finite and > 0",
-            });
-        }
+        RadarError::require_positive("slab thickness_m", self.thickness_m)?;
         if !(self.relative_permittivity.is_finite() && self.relative_permittivity >= 1.0) {
             return Err(RadarError::OutOfRange {
                 name: "slab relative_permittivity",

@@ -524,13 +524,7 @@ fn creeping_bistatic(ka: f64, gamma: f64, p_perp: f64, p_par: f64) -> Complex64 
 /// [`SPHERE_RAY_MIN_KA`] the specular ray `Γ e^{+2jka}` plus the creeping ray
 /// `C e^{-jπka}`, below it the Mie series itself.
 pub fn sphere_model_normalised(ka: f64) -> Result<Complex64, RadarError> {
-    if !(ka.is_finite() && ka > 0.0) {
-        return Err(RadarError::OutOfRange {
-            name: "ka",
-            value: ka,
-            reason: "must be finite and > 0",
-        });
-    }
+    RadarError::require_positive("ka", ka)?;
     if ka < SPHERE_RAY_MIN_KA {
         return pec_sphere_backscatter_normalised(ka);
     }
@@ -1474,13 +1468,7 @@ pub fn sphere_backscatter_model(
     radius_m: f64,
     waveform: &Waveform,
 ) -> Result<Vec<Complex64>, RadarError> {
-    if !(radius_m.is_finite() && radius_m > 0.0) {
-        return Err(RadarError::OutOfRange {
-            name: "radius_m",
-            value: radius_m,
-            reason: "must be finite and > 0",
-        });
-    }
+    RadarError::require_positive("radius_m", radius_m)?;
     let c = Vec3::new((1e6 * radius_m).max(1.0), 0.0, 0.0);
     let sphere = Scatterer::Sphere {
         name: "sphere".into(),
@@ -1550,13 +1538,7 @@ pub fn link_backscatter_model(
     waveform: &Waveform,
 ) -> Result<[Vec<Complex64>; 2], RadarError> {
     for (name, value) in [("radius_m", radius_m), ("length_m", length_m)] {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(RadarError::OutOfRange {
-                name,
-                value,
-                reason: "must be finite and > 0",
-            });
-        }
+        RadarError::require_positive(name, value)?;
     }
     let lambda_min =
         SPEED_OF_LIGHT_MPS / (waveform.start_frequency_hz + waveform.bandwidth_hz.max(0.0));

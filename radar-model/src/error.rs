@@ -46,3 +46,18 @@ pub enum RadarError {
         pulse: usize,
     },
 }
+
+impl RadarError {
+    /// `Ok` when `value` is finite and > 0; else [`RadarError::OutOfRange`] naming it,
+    /// "must be finite and > 0".
+    pub(crate) fn require_positive(name: &'static str, value: f64) -> Result<(), Self> {
+        if value.is_finite() && value > 0.0 {
+            return Ok(());
+        }
+        Err(Self::OutOfRange {
+            name,
+            value,
+            reason: "must be finite and > 0",
+        })
+    }
+}

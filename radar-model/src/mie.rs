@@ -81,20 +81,8 @@ pub fn pec_sphere_backscatter(
     radius_m: f64,
     frequency_hz: f64,
 ) -> Result<SphereBackscatter, RadarError> {
-    if !(radius_m.is_finite() && radius_m > 0.0) {
-        return Err(RadarError::OutOfRange {
-            name: "radius_m",
-            value: radius_m,
-            reason: "must be finite and > 0",
-        });
-    }
-    if !(frequency_hz.is_finite() && frequency_hz > 0.0) {
-        return Err(RadarError::OutOfRange {
-            name: "frequency_hz",
-            value: frequency_hz,
-            reason: "must be finite and > 0",
-        });
-    }
+    RadarError::require_positive("radius_m", radius_m)?;
+    RadarError::require_positive("frequency_hz", frequency_hz)?;
     let ka = TAU * frequency_hz / SPEED_OF_LIGHT_MPS * radius_m;
     let s = pec_sphere_backscatter_normalised(ka)? * (PI.sqrt() * radius_m);
     Ok(SphereBackscatter {

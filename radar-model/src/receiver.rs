@@ -75,13 +75,7 @@ impl PhaseNoise {
                 reason: "must be finite and < 0",
             });
         }
-        if !(offset_hz.is_finite() && offset_hz > 0.0) {
-            return Err(RadarError::OutOfRange {
-                name: "phase_noise_offset_hz",
-                value: offset_hz,
-                reason: "must be finite and > 0",
-            });
-        }
+        RadarError::require_positive("phase_noise_offset_hz", offset_hz)?;
         Ok(Self {
             h: 2.0 * offset_hz * offset_hz * 10f64.powf(dbc_per_hz / 10.0),
         })
@@ -153,13 +147,7 @@ impl Adc {
                 reason: "must be 1..=24",
             });
         }
-        if !(full_scale.is_finite() && full_scale > 0.0) {
-            return Err(RadarError::OutOfRange {
-                name: "adc_full_scale",
-                value: full_scale,
-                reason: "must be finite and > 0",
-            });
-        }
+        RadarError::require_positive("adc_full_scale", full_scale)?;
         Ok(Self { bits, full_scale })
     }
 

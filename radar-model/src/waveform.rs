@@ -46,13 +46,7 @@ impl Waveform {
         bandwidth_hz: f64,
         samples: usize,
     ) -> Result<Self, RadarError> {
-        if !(center_frequency_hz.is_finite() && center_frequency_hz > 0.0) {
-            return Err(RadarError::OutOfRange {
-                name: "center_frequency_hz",
-                value: center_frequency_hz,
-                reason: "must be finite and > 0",
-            });
-        }
+        RadarError::require_positive("center_frequency_hz", center_frequency_hz)?;
         if !(bandwidth_hz.is_finite()
             && bandwidth_hz > 0.0
             && bandwidth_hz < 2.0 * center_frequency_hz)
