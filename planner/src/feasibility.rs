@@ -347,6 +347,41 @@ pub fn joint_limits(
     Ok((vel, acc))
 }
 
+/// The drives `cfg` gives (`None`: torques not limited), checked with what the torque
+/// limits need: one per actuated joint of `robot`, each usable, a torque fraction in
+/// (0, 1], finite gravity. The check's torque test and the time-optimal law's torque rows
+/// both take them from here.
+pub(crate) fn checked_drives<'c>(
+    robot: &Robot,
+    cfg: &'c FeasibilityConfig,
+) -> Result<Option<&'c [DriveLimit]>, FeasibilityError> {
+    let Some(drives) = &cfg.drives else {
+        return Ok(None);
+    };
+    if drives.len() != robot.dof() {
+        let n = robot.dof();
+        return Err(invalid(
+            "drives",
+            format!("{} drives for {n} joints", drives.len()),
+        ));
+    }
+    if let Some((i, why)) = drives
+        .iter()
+        .enumerate()
+        .find_map(|(i, d)| d.invalid().map(|w| (i, w)))
+    {
+        return Err(invalid(&format!("drives[{i}]"), why));
+    }
+    let f = cfg.torque_fraction_limit;
+    if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+        return Err(invalid("torque_fraction_limit", "must be in (0, 1]"));
+    }
+    if !cfg.gravity_W.iter().all(|v| v.is_finite()) {
+        return Err(invalid("gravity_W", "must be finite"));
+    }
+    Ok(Some(drives))
+}
+
 fn invalid(field: &str, reason: impl Into<String>) -> FeasibilityError {
     FeasibilityError::InvalidInput {
         field: field.into(),
@@ -582,35 +617,14 @@ struct TorqueCheck<'a> {
 impl<'a> TorqueCheck<'a> {
     /// The check `cfg` asks for (`None` without drives), its inputs validated.
     fn new(robot: &'a Robot, cfg: &'a FeasibilityConfig) -> Result<Option<Self>, FeasibilityError> {
-        let Some(drives) = &cfg.drives else {
+        let Some(drives) = checked_drives(robot, cfg)? else {
             return Ok(None);
         };
-        if drives.len() != robot.dof() {
-            let n = robot.dof();
-            return Err(invalid(
-                "drives",
-                format!("{} drives for {n} joints", drives.len()),
-            ));
-        }
-        if let Some((i, why)) = drives
-            .iter()
-            .enumerate()
-            .find_map(|(i, d)| d.invalid().map(|w| (i, w)))
-        {
-            return Err(invalid(&format!("drives[{i}]"), why));
-        }
-        let f = cfg.torque_fraction_limit;
-        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
-            return Err(invalid("torque_fraction_limit", "must be in (0, 1]"));
-        }
-        if !cfg.gravity_W.iter().all(|v| v.is_finite()) {
-            return Err(invalid("gravity_W", "must be finite"));
-        }
         Ok(Some(Self {
             id: InverseDynamics::new(robot),
             drives,
             g_B: cfg.X_WB.rotation.inverse() * cfg.gravity_W,
-            limit: f,
+            limit: cfg.torque_fraction_limit,
             peak: 0.0,
         }))
     }

@@ -41,7 +41,7 @@
 //! refuse it.
 
 use crate::dynamics::{DriveLimit, InverseDynamics};
-use crate::feasibility::{FeasibilityConfig, FeasibilityError, joint_limits};
+use crate::feasibility::{FeasibilityConfig, FeasibilityError, checked_drives, joint_limits};
 use crate::ik::{HeadTarget, IkTolerance, InverseKinematics};
 use crate::meander::PathLimits;
 use crate::path::HeadPath;
@@ -101,41 +101,13 @@ impl<'a> TimeOptimalPlanner<'a> {
                 reason: format!("{} values for {n} joints", seed.len()),
             });
         }
-        if let Some((i, why)) = cfg
-            .drives
-            .iter()
-            .flatten()
-            .enumerate()
-            .find_map(|(i, d)| d.invalid().map(|w| (i, w)))
-        {
-            return Err(FeasibilityError::InvalidInput {
-                field: format!("drives[{i}]"),
-                reason: why.into(),
-            });
-        }
-        let f = cfg.torque_fraction_limit;
-        if cfg.drives.is_some() && !(f.is_finite() && f > 0.0 && f <= 1.0) {
-            return Err(FeasibilityError::InvalidInput {
-                field: "torque_fraction_limit".into(),
-                reason: "must be in (0, 1]".into(),
-            });
-        }
-        let torque = match &cfg.drives {
-            Some(d) if d.len() == n => Some(TorqueLimits {
-                id: InverseDynamics::new(robot),
-                drives: d.clone(),
-                g_B: cfg.X_WB.rotation.inverse() * cfg.gravity_W,
-                fraction: cfg.torque_fraction_limit,
-                names: robot.actuated_joints().map(|j| j.name.clone()).collect(),
-            }),
-            Some(d) => {
-                return Err(FeasibilityError::InvalidInput {
-                    field: "drives".into(),
-                    reason: format!("{} drives for {n} joints", d.len()),
-                });
-            }
-            None => None,
-        };
+        let torque = checked_drives(robot, cfg)?.map(|d| TorqueLimits {
+            id: InverseDynamics::new(robot),
+            drives: d.to_vec(),
+            g_B: cfg.X_WB.rotation.inverse() * cfg.gravity_W,
+            fraction: cfg.torque_fraction_limit,
+            names: robot.actuated_joints().map(|j| j.name.clone()).collect(),
+        });
         Ok(Self {
             robot,
             ik: InverseKinematics::new(robot),
