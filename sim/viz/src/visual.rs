@@ -587,6 +587,11 @@ fn log_robot(
     Ok(())
 }
 
+/// `a − b`, element by element.
+fn minus(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
+}
+
 fn log_telemetry(
     rec: &RecordingStream,
     tel: &Telemetry,
@@ -613,13 +618,7 @@ fn log_telemetry(
             names,
             &t,
             pulse_times,
-            flat(&|s| {
-                s.motor_q_rad
-                    .iter()
-                    .zip(&s.q_rad)
-                    .map(|(m, q)| m - q)
-                    .collect()
-            }),
+            flat(&|s| minus(&s.motor_q_rad, &s.q_rad)),
         )?;
     }
     let cmd_names: Vec<String> = names.iter().map(|n| format!("{n} cmd")).collect();
@@ -637,13 +636,7 @@ fn log_telemetry(
         names,
         &t,
         pulse_times,
-        flat(&|s| {
-            s.q_cmd_rad
-                .iter()
-                .zip(&s.q_rad)
-                .map(|(c, q)| c - q)
-                .collect()
-        }),
+        flat(&|s| minus(&s.q_cmd_rad, &s.q_rad)),
     )?;
     send_series(
         rec,
