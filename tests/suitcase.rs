@@ -67,19 +67,7 @@ fn suitcase_resolves_every_object_through_pyramidal_horns() {
         .replacen("[radar]\n", "[radar]\nhorn = \"pyramidal\"\n", 1);
     let scene = common::write(dir.path(), "horns.toml", &text);
     let out_dir = dir.path().join("out");
-    let out = twin()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--rig",
-            "ideal",
-            "--no-rrd",
-            "--quiet",
-        ])
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .unwrap();
+    let out = common::twin_run(&scene, &out_dir, &["--rig", "ideal"]);
     common::ok(&out);
     let m: Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("metrics.json")).unwrap()).unwrap();

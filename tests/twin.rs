@@ -125,6 +125,17 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
     );
 }
 
+/// `twin bench twin SCENE --json --convergence-hz RATES`, which must succeed, as JSON.
+fn bench_twin_json(scene: &std::path::Path, rates: &str) -> Value {
+    let out = twin()
+        .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
+        .args(["--convergence-hz", rates])
+        .output()
+        .unwrap();
+    ok(&out);
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// `twin bench twin --json` times the arm's simulation and the replay of the sensors,
 /// estimator and echoes over its recording apart, and the whole (planning included) on its
 /// own clock, so the parts fit inside the whole (no speed is pinned here: figures live in
@@ -133,13 +144,7 @@ fn sensors_keep_their_own_clocks_whatever_the_physics_rate() {
 fn bench_twin_splits_the_arm_from_the_replay() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write(dir.path(), "small_robot.toml", &small_robot_scene());
-    let out = twin()
-        .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
-        .args(["--convergence-hz", "1000,500"])
-        .output()
-        .unwrap();
-    ok(&out);
-    let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let b = bench_twin_json(&scene, "1000,500");
     let f = |k: &str| b[k].as_f64().unwrap_or_else(|| panic!("{k} in {b}"));
     assert!(f("arm_s") > 0.0 && f("replay_s") > 0.0);
     assert!(f("wall_s") >= f("arm_s") + f("replay_s"), "{b}");
@@ -232,13 +237,7 @@ fn the_reduced_solver_converges_in_the_physics_step() {
             small_robot_scene()
         );
         let scene = write(dir.path(), "small_robot.toml", &text);
-        let out = twin()
-            .args(["bench", "twin", scene.to_str().unwrap(), "--json"])
-            .args(["--convergence-hz", "500,1000,8000"])
-            .output()
-            .unwrap();
-        ok(&out);
-        let b: Value = serde_json::from_slice(&out.stdout).unwrap();
+        let b = bench_twin_json(&scene, "500,1000,8000");
         assert_eq!(b["solver"], "reduced");
         let rows = b["convergence"]["rows"].as_array().unwrap();
         let g = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
@@ -504,17 +503,7 @@ fn loses_steps_with(solver: &str, drive_trains: &str, kg: f64) {
         );
     let scene = write(dir.path(), "heavy.toml", &text);
     let out_dir = dir.path().join("out");
-    let out = twin()
-        .args([
-            "run",
-            scene.to_str().unwrap(),
-            "--no-rrd",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out_dir)
-        .output()
-        .unwrap();
+    let out = common::twin_run(&scene, &out_dir, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{solver}: {err}");
     assert!(err.contains("missed steps on elbow"), "{solver}: {err}");
@@ -620,17 +609,7 @@ fn a_known_payload_slows_the_plan_or_is_refused_before_the_arm_moves() {
     assert!(peak > 0.78, "2.5 kg: peak {peak}");
     assert!(t > t2 && t < 1.05 * t2, "2.5 kg: {t} s vs {t2} s");
     let out_dir = dir.path().join("out");
-    ok(&twin()
-        .args([
-            "run",
-            carrying.to_str().unwrap(),
-            "--no-rrd",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out_dir)
-        .output()
-        .unwrap());
+    ok(&common::twin_run(&carrying, &out_dir, &[]));
     let acq: Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("acquisition.json")).unwrap()).unwrap();
     assert_ne!(
