@@ -908,7 +908,9 @@ impl EchoModel {
     /// pinned in the tests). False, `out` untouched, when neither pattern changes with
     /// frequency or the centre's gain is 0.
     fn pattern_ratio(&self, tx: &Antenna, rx: &Antenna, p: &Vec3, out: &mut [f64]) -> bool {
-        if !(self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency()) {
+        if out.is_empty()
+            || !(self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency())
+        {
             return false;
         }
         let w = &self.waveform;
@@ -952,7 +954,10 @@ impl EchoModel {
         let fc = w.center_frequency_hz();
         let mut out = vec![Complex64::new(0.0, 0.0); w.samples];
         let mut factor = vec![Complex64::new(0.0, 0.0); w.samples];
-        let mut ratio = vec![0.0; w.samples];
+        // The per-sample pattern ratio, only where a pattern changes with frequency.
+        let varies =
+            self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency();
+        let mut ratio = vec![0.0; if varies { w.samples } else { 0 }];
         // (f_n / f_c)^e per distinct exponent e, computed once per pulse.
         let mut spreads: Vec<(f64, Vec<f64>)> = Vec::new();
         let mut cylinders: Vec<(f64, [Vec<Complex64>; 2])> = Vec::new();
