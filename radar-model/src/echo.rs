@@ -142,9 +142,10 @@ use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
 use crate::noise::complex_gaussian;
+use crate::multipath::{self, Face, FaceLaw, MirrorHit, Pair, Side};
 use crate::raycast::Occluders;
 use crate::receiver::ReceiverSpec;
-use crate::scene::{BoxMaterial, RadarScene, Scatterer};
+use crate::scene::{Bounces, RadarScene, Scatterer};
 use crate::{Complex32, Complex64, RadarError, SPEED_OF_LIGHT_MPS, Vec3, Waveform};
 use rand_core::Rng;
 use std::f64::consts::{PI, TAU};
@@ -593,14 +594,81 @@ struct Contribution {
     /// `a(f) = amp_c (f / f_c)^freq_exponent`.
     freq_exponent: f64,
     reflection: Reflection,
-    /// Where the wave scatters, for point-like contributions (m): walls between it and the
-    /// antennas refract and delay its legs.
-    point: Option<Vec3>,
-    /// Wall passages of the two legs: (material, thickness m, incidence angle rad).
+    /// The mirror's reflection on a second-order path's bounce off a face (`None`: no
+    /// mirror), a factor on `reflection`.
+    bounce: Option<Reflection>,
+    /// Wall passages of the legs: (material, thickness m, incidence angle rad).
     transits: Vec<Transit>,
-    /// Where the horns' patterns were evaluated for `amp_c` (m): a pattern that changes
-    /// with frequency is re-evaluated there across the band.
-    look_point: Vec3,
+    /// Where the path meets the real antennas, and which of its legs walls may refract.
+    ends: Ends,
+}
+
+/// Where a path meets the real antennas' rays.
+#[derive(Debug, Clone, Copy)]
+struct Ends {
+    /// Where the horns' patterns were evaluated for `amp_c` (m), the Tx's and the Rx's: the
+    /// scatter point, or a mirror's hit point. A pattern that changes with frequency is
+    /// re-evaluated there across the band.
+    look_tx: Vec3,
+    look_rx: Vec3,
+    /// The straight segments that walls between them refract and delay (m): the Tx's leg
+    /// (antenna first), a mirror's inner leg, the Rx's leg (antenna first). None for a
+    /// wall's own face.
+    legs: [Option<(Vec3, Vec3)>; 3],
+}
+
+impl Ends {
+    /// A scatter point `p` (m) seen straight from the antennas at `t` and `r`.
+    fn direct(t: &Vec3, r: &Vec3, p: &Vec3) -> Self {
+        Self {
+            look_tx: *p,
+            look_rx: *p,
+            legs: [Some((*t, *p)), None, Some((*r, *p))],
+        }
+    }
+
+    /// The scatter point `q` (m) of `pair`'s path, one leg bouncing off a mirror at `hit`.
+    fn of(pair: &Pair, q: &Vec3, hit: Option<&(Side, MirrorHit)>) -> Self {
+        let (t, r) = (pair.real_tx.p_WA, pair.real_rx.p_WA);
+        match hit {
+            None => Self::direct(&t, &r, q),
+            Some((Side::Tx, h)) => Self {
+                look_tx: h.at,
+                look_rx: *q,
+                legs: [Some((t, h.at)), Some((h.at, *q)), Some((r, *q))],
+            },
+            Some((Side::Rx, h)) => Self {
+                look_tx: *q,
+                look_rx: h.at,
+                legs: [Some((t, *q)), Some((*q, h.at)), Some((r, h.at))],
+            },
+        }
+    }
+
+    /// A wall's face at `p`: no leg refracts.
+    fn unrefracted(p: &Vec3) -> Self {
+        Self {
+            look_tx: *p,
+            look_rx: *p,
+            legs: [None; 3],
+        }
+    }
+}
+
+impl Reflection {
+    /// A mirror's reflection ([`crate::multipath`]).
+    fn of_mirror(h: &MirrorHit) -> Self {
+        match h.law {
+            FaceLaw::Constant(g) => Reflection::Constant(g),
+            FaceLaw::Dielectric { material, d } => Reflection::Face {
+                material,
+                d,
+                theta: h.theta,
+                w_te: h.w_te,
+                w_tm: h.w_tm,
+            },
+        }
+    }
 }
 
 /// The forward model: scene + antennas + waveform → raw echoes.
@@ -767,7 +835,7 @@ fn fresnel_zone_lit(
 }
 
 /// Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7).
-fn erf(x: f64) -> f64 {
+pub(crate) fn erf(x: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
     let y = 1.0
         - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
@@ -902,20 +970,21 @@ impl EchoModel {
         self.tx_pattern.field_at(dt, &tx.e_A, f_hz) * self.rx_pattern.field_at(dr, &rx.e_A, f_hz)
     }
 
-    /// Per sample, the two-way gain toward `p` over its value at the centre frequency, into
+    /// Per sample, the two-way gain toward `ends` (the Tx's toward `look_tx`, the Rx's
+    /// toward `look_rx`) over its value at the centre frequency, into
     /// `out`: evaluated exactly at [`PATTERN_NODES`] frequencies across the band and
     /// linearly between them (the patterns change smoothly with frequency; the error is
     /// pinned in the tests). False, `out` untouched, when neither pattern changes with
     /// frequency or the centre's gain is 0.
-    fn pattern_ratio(&self, tx: &Antenna, rx: &Antenna, p: &Vec3, out: &mut [f64]) -> bool {
+    fn pattern_ratio(&self, tx: &Antenna, rx: &Antenna, ends: &Ends, out: &mut [f64]) -> bool {
         if out.is_empty()
             || !(self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency())
         {
             return false;
         }
         let w = &self.waveform;
-        let (dt, _) = tx.look(p);
-        let (dr, _) = rx.look(p);
+        let (dt, _) = tx.look(&ends.look_tx);
+        let (dr, _) = rx.look(&ends.look_rx);
         let g_c = self.two_way_gain(tx, rx, &dt, &dr, w.center_frequency_hz());
         if g_c.is_nan() || g_c == 0.0 {
             return false;
@@ -954,6 +1023,9 @@ impl EchoModel {
         let fc = w.center_frequency_hz();
         let mut out = vec![Complex64::new(0.0, 0.0); w.samples];
         let mut factor = vec![Complex64::new(0.0, 0.0); w.samples];
+        // A mirror's reflection per sample, for second-order paths.
+        let bounced = contributions.iter().any(|c| c.bounce.is_some());
+        let mut mirror = vec![Complex64::new(0.0, 0.0); if bounced { w.samples } else { 0 }];
         // The per-sample pattern ratio, only where a pattern changes with frequency.
         let varies =
             self.tx_pattern.varies_with_frequency() || self.rx_pattern.varies_with_frequency();
@@ -992,10 +1064,16 @@ impl EchoModel {
                 }
                 r => r.fill(w, &mut factor),
             }
+            if let Some(b) = &c.bounce {
+                b.fill(w, &mut mirror);
+                for (o, m) in factor.iter_mut().zip(&mirror) {
+                    *o *= m;
+                }
+            }
             for t in &c.transits {
                 t.multiply_into(w, &mut factor);
             }
-            if self.pattern_ratio(tx, rx, &c.look_point, &mut ratio) {
+            if self.pattern_ratio(tx, rx, &c.ends, &mut ratio) {
                 for (o, r) in factor.iter_mut().zip(&ratio) {
                     *o *= r;
                 }
@@ -1030,49 +1108,85 @@ impl EchoModel {
             .fold(0.0, f64::max)
     }
 
-    /// Amplitude factor of a point-like contribution at p (m) with sqrt(σ) = `sqrt_rcs`
-    /// at the centre frequency; `None` if hidden.
-    fn point_like(
-        &self,
-        occ: &Occluders,
-        tx: &Antenna,
-        rx: &Antenna,
-        p: &Vec3,
-        sqrt_rcs: f64,
-    ) -> Option<f64> {
-        if !occ.line_of_sight(&tx.p_WA, p) || !occ.line_of_sight(p, &rx.p_WA) {
-            return None;
-        }
+    /// Amplitude factor of a point-like contribution at `p` (m) with sqrt(σ) = `sqrt_rcs`
+    /// at the centre frequency, seen by `pair` (its image antenna's leg bouncing off its
+    /// mirror, [`crate::multipath`]); `None` if hidden or if that leg misses the mirror.
+    fn point_like(&self, occ: &Occluders, pair: &Pair, p: &Vec3, sqrt_rcs: f64) -> Option<Lit> {
+        let lambda = self.waveform.center_wavelength_m();
+        let hit_t = pair.leg(occ, Side::Tx, p, None, lambda)?;
+        let hit_r = pair.leg(occ, Side::Rx, p, None, lambda)?;
+        let hit = hit_t.map(|h| (Side::Tx, h)).or(hit_r.map(|h| (Side::Rx, h)));
+        let (tx, rx) = (&pair.tx, &pair.rx);
         let (dt, rt) = tx.look(p);
         let (dr, rr) = rx.look(p);
         let g = self.two_way_gain(tx, rx, &dt, &dr, self.waveform.center_frequency_hz());
         if g == 0.0 {
             return None;
         }
-        let lambda = self.waveform.center_wavelength_m();
-        Some(g * lambda * sqrt_rcs / ((4.0 * PI).powf(1.5) * rt * rr))
+        let taper = hit.map_or(1.0, |(_, h)| h.taper);
+        Some(Lit {
+            amp: g * lambda * sqrt_rcs / ((4.0 * PI).powf(1.5) * rt * rr) * taper,
+            ends: Ends::of(pair, p, hit.as_ref()),
+            bounce: hit.map(|(_, h)| Reflection::of_mirror(&h)),
+        })
     }
 
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
         let occ = Occluders::new(&self.scene);
-        let mut out = self.object_contributions(&occ, tx, rx);
-        self.wall_faces(tx, rx, &mut out);
-        self.through_walls(tx, rx, &mut out);
+        let mut out = self.object_contributions(&occ, &Pair::direct(tx, rx));
+        if self.scene.bounces == Bounces::Two {
+            // Second order: every first-order path once more to the image of the Rx, and
+            // of the Tx, in each face (crate::multipath).
+            for face in self.faces() {
+                for side in [Side::Rx, Side::Tx] {
+                    if let Some(pair) = Pair::via(tx, rx, side, &face) {
+                        out.extend(self.object_contributions(&occ, &pair));
+                    }
+                }
+            }
+        }
+        self.wall_faces(&occ, tx, rx, &mut out);
+        self.through_walls(&mut out);
+        out
+    }
+
+    /// Every box face of the scene: its outer faces, and a shell's inner ones.
+    fn faces(&self) -> Vec<Face> {
+        let mut out = Vec::new();
+        for (i, o) in self.scene.objects.iter().enumerate() {
+            if let Scatterer::Box {
+                center_W,
+                size_m,
+                material,
+                ..
+            } = o
+            {
+                out.extend(multipath::box_faces(i, center_W, size_m, *material));
+            }
+        }
         out
     }
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
-    fn wall_faces(&self, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
-        let lambda_c = self.waveform.center_wavelength_m();
+    fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
+        let pair = Pair::direct(tx, rx);
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
-            let fc = Vec3::new(w.x_front_m, w.center_yz_m[0], w.center_yz_m[1]);
-            let size = Vec3::new(0.0, w.size_yz_m[0], w.size_yz_m[1]);
-            let nrm = -Vec3::x();
-            if let Some((path, amp, p)) = self.face(tx, rx, &fc, &nrm, 0, &size, lambda_c) {
-                let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
+            let face = Face {
+                object: usize::MAX,
+                center: Vec3::new(w.x_front_m, w.center_yz_m[0], w.center_yz_m[1]),
+                normal: -Vec3::x(),
+                axis: 0,
+                size: Vec3::new(0.0, w.size_yz_m[0], w.size_yz_m[1]),
+                law: FaceLaw::Dielectric {
+                    material: w.material,
+                    d: Some(w.thickness_m),
+                },
+            };
+            if let Some(hit) = self.face(occ, &pair, &face) {
+                let (theta, w_te, w_tm) = face_weights(tx, rx, &hit.point, &face.normal);
                 out.push(Contribution {
-                    path_m: path,
-                    amp_c: amp,
+                    path_m: hit.path_m,
+                    amp_c: hit.amp,
                     freq_exponent: -1.0,
                     reflection: Reflection::Face {
                         material: w.material,
@@ -1081,8 +1195,8 @@ impl EchoModel {
                         w_te,
                         w_tm,
                     },
-                    point: None,
-                    look_point: p,
+                    bounce: None,
+                    ends: Ends::unrefracted(&hit.point),
                     transits: Vec::new(),
                 });
             }
@@ -1090,26 +1204,29 @@ impl EchoModel {
     }
 
     /// Legs of point-like contributions that cross a wall: refracted (Snell), delayed by the
-    /// optical path, and weighted by the slab's transmission.
-    fn through_walls(&self, tx: &Antenna, rx: &Antenna, out: &mut [Contribution]) {
+    /// optical path, and weighted by the slab's transmission. A mirror's inner leg may
+    /// cross either way.
+    fn through_walls(&self, out: &mut [Contribution]) {
         if self.scene.walls.is_empty() {
             return;
         }
         for c in out.iter_mut() {
-            let Some(p) = c.point else { continue };
             for w in &self.scene.walls {
                 let front = Vec3::new(w.x_front_m, 0.0, 0.0);
                 let n_real = w.material.index().re;
-                for a in [tx.p_WA, rx.p_WA] {
-                    let Some(leg) =
-                        SlabPath::solve(&a, &p, &front, &-Vec3::x(), w.thickness_m, n_real)
+                let solve = |a: &Vec3, b: &Vec3| {
+                    SlabPath::solve(a, b, &front, &-Vec3::x(), w.thickness_m, n_real)
+                };
+                for (i, leg) in c.ends.legs.iter().enumerate() {
+                    let Some((a, b)) = leg else { continue };
+                    let Some(leg) = solve(a, b).or_else(|| (i == 1).then(|| solve(b, a)).flatten())
                     else {
                         continue;
                     };
                     if !(w.covers(&leg.entry_W) && w.covers(&leg.exit_W)) {
                         continue;
                     }
-                    c.path_m += leg.optical_length_m(n_real) - (p - a).norm();
+                    c.path_m += leg.optical_length_m(n_real) - (b - a).norm();
                     c.transits
                         .push(Transit::new(&w.material, w.thickness_m, leg.theta_i));
                 }
@@ -1117,38 +1234,28 @@ impl EchoModel {
         }
     }
 
-    fn object_contributions(
-        &self,
-        occ: &Occluders,
-        tx: &Antenna,
-        rx: &Antenna,
-    ) -> Vec<Contribution> {
+    /// The first-order contributions of every object for `pair` (a second-order path's
+    /// pair leaves out what [`Pair::builds_face`] excludes).
+    fn object_contributions(&self, occ: &Occluders, pair: &Pair) -> Vec<Contribution> {
         let mut out = Vec::new();
         let lambda_c = self.waveform.center_wavelength_m();
         let lambda_min =
             SPEED_OF_LIGHT_MPS / (self.waveform.start_frequency_hz + self.waveform.bandwidth_hz);
+        let (tx, rx) = (&pair.tx, &pair.rx);
         let (et, er) = (tx.e_W(), rx.e_W());
         let co = er.dot(&et);
         let (T, R) = (tx.p_WA, rx.p_WA);
         let path = |p: &Vec3| (p - T).norm() + (R - p).norm();
-        for o in &self.scene.objects {
+        for (index, o) in self.scene.objects.iter().enumerate() {
             match o {
                 Scatterer::Point { p_W, rcs_m2, .. } => {
-                    if let Some(a) = self.point_like(occ, tx, rx, p_W, rcs_m2.sqrt()) {
-                        out.push(Contribution {
-                            path_m: path(p_W),
-                            amp_c: a * co,
-                            freq_exponent: -1.0,
-                            reflection: Reflection::Constant(1.0),
-                            point: Some(*p_W),
-                            look_point: *p_W,
-                            transits: Vec::new(),
-                        });
+                    if let Some(lit) = self.point_like(occ, pair, p_W, rcs_m2.sqrt()) {
+                        out.push(lit.contribution(path(p_W), co, Reflection::Constant(1.0), -1.0));
                     }
                 }
                 Scatterer::Sphere {
                     center_W, radius_m, ..
-                } => self.sphere(occ, tx, rx, center_W, *radius_m, &mut out),
+                } => self.sphere(occ, pair, center_W, *radius_m, &mut out),
                 Scatterer::Link {
                     from_W,
                     to_W,
@@ -1172,20 +1279,13 @@ impl EchoModel {
                         let p = c + nrm * *radius_m;
                         let v = u.cross(&nrm);
                         let sqrt_rcs = (k_c * radius_m * cos_theta).sqrt() * ds;
-                        if let Some(a) = self.point_like(occ, tx, rx, &p, sqrt_rcs) {
-                            out.push(Contribution {
-                                path_m: path(&p),
-                                amp_c: a,
-                                freq_exponent: -0.5,
-                                reflection: Reflection::Cylinder {
-                                    a: *radius_m,
-                                    w_tm: er.dot(&u) * et.dot(&u),
-                                    w_te: er.dot(&v) * et.dot(&v),
-                                },
-                                point: Some(p),
-                                look_point: p,
-                                transits: Vec::new(),
-                            });
+                        if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
+                            let cylinder = Reflection::Cylinder {
+                                a: *radius_m,
+                                w_tm: er.dot(&u) * et.dot(&u),
+                                w_te: er.dot(&v) * et.dot(&v),
+                            };
+                            out.push(lit.contribution(path(&p), 1.0, cylinder, -0.5));
                         }
                     }
                 }
@@ -1195,115 +1295,58 @@ impl EchoModel {
                     material,
                     ..
                 } => {
-                    self.box_faces(tx, rx, center_W, size_m, *material, &mut out);
+                    for face in multipath::box_faces(index, center_W, size_m, *material) {
+                        if pair.builds_face(&face) {
+                            self.box_face(occ, pair, &face, &mut out);
+                        }
+                    }
                 }
             }
         }
         out
     }
 
-    /// The mirror contributions of a box's faces (centre `center`, edge lengths `size`, m):
-    /// its outer faces and, for a hollow shell, the inner faces of its walls (seen from
-    /// outside through the wall in front: the back wall's inside reflects again; their legs
-    /// cross the front wall like any point inside, see [`Self::through_walls`]).
-    #[allow(clippy::too_many_arguments)]
-    fn box_faces(
-        &self,
-        tx: &Antenna,
-        rx: &Antenna,
-        center: &Vec3,
-        size: &Vec3,
-        material: BoxMaterial,
-        out: &mut Vec<Contribution>,
-    ) {
-        let lambda_c = self.waveform.center_wavelength_m();
-        let constant = match material {
-            BoxMaterial::Metal => Some(-1.0),
-            BoxMaterial::Absorber { reflectivity_db } => {
-                Some(-(10f64.powf(reflectivity_db / 20.0)))
-            }
-            BoxMaterial::Dielectric { .. } => None,
+    /// The mirror contribution of one box face: an outer face or, for a hollow shell, the
+    /// inner face of one of its walls (seen from outside through the wall in front: the
+    /// back wall's inside reflects again; their legs cross the front wall like any point
+    /// inside, see [`Self::through_walls`]).
+    fn box_face(&self, occ: &Occluders, pair: &Pair, face: &Face, out: &mut Vec<Contribution>) {
+        let Some(hit) = self.face(occ, pair, face) else {
+            return;
         };
-        // (face size, +1 for the outer faces' outward normals or -1 for inner ones).
-        let mut shells = vec![(*size, 1.0)];
-        if let BoxMaterial::Dielectric {
-            wall_thickness_m: Some(d),
-            ..
-        } = material
-        {
-            let inner = size.map(|s| s - 2.0 * d);
-            if inner.iter().all(|s| *s > 0.0) {
-                shells.push((inner, -1.0));
-            }
-        }
-        for (face_size, outward) in shells {
-            for axis in 0..3 {
-                for sign in [-1.0, 1.0] {
-                    let mut nrm = Vec3::zeros();
-                    nrm[axis] = sign * outward;
-                    let mut fc = *center;
-                    fc[axis] += sign * 0.5 * face_size[axis];
-                    let Some((path_m, amp, p)) =
-                        self.face(tx, rx, &fc, &nrm, axis, &face_size, lambda_c)
-                    else {
-                        continue;
-                    };
-                    let (theta, w_te, w_tm) = face_weights(tx, rx, &p, &nrm);
-                    let (amp_c, reflection) = match (constant, material) {
-                        // The mirror's polarisation (the image dipole): −(w_te + w_tm),
-                        // the −1 in Γ.
-                        (Some(g), _) => (amp * (w_te + w_tm), Reflection::Constant(g)),
-                        (
-                            None,
-                            BoxMaterial::Dielectric {
-                                permittivity,
-                                loss_tangent,
-                                wall_thickness_m,
-                            },
-                        ) => {
-                            let face = Reflection::Face {
-                                material: Dielectric {
-                                    permittivity,
-                                    loss_tangent,
-                                },
-                                d: wall_thickness_m,
-                                theta,
-                                w_te,
-                                w_tm,
-                            };
-                            (amp, face)
-                        }
-                        (None, _) => continue,
-                    };
-                    out.push(Contribution {
-                        path_m,
-                        amp_c,
-                        freq_exponent: -1.0,
-                        reflection,
-                        // A face inside a shell is seen through its wall.
-                        point: Some(p),
-                        look_point: p,
-                        transits: Vec::new(),
-                    });
-                }
-            }
-        }
+        let (theta, w_te, w_tm) = face_weights(&pair.tx, &pair.rx, &hit.point, &face.normal);
+        let (amp_c, reflection) = match face.law {
+            // The mirror's polarisation (the image dipole): −(w_te + w_tm), the −1 in Γ.
+            FaceLaw::Constant(g) => (hit.amp * (w_te + w_tm), Reflection::Constant(g)),
+            FaceLaw::Dielectric { material, d } => (
+                hit.amp,
+                Reflection::Face {
+                    material,
+                    d,
+                    theta,
+                    w_te,
+                    w_tm,
+                },
+            ),
+        };
+        out.push(Contribution {
+            path_m: hit.path_m,
+            amp_c,
+            freq_exponent: -1.0,
+            reflection,
+            bounce: hit.mirror.map(|(_, h)| Reflection::of_mirror(&h)),
+            // A face inside a shell is seen through its wall.
+            ends: Ends::of(pair, &hit.point, hit.mirror.as_ref()),
+            transits: Vec::new(),
+        });
     }
 
     /// The contributions of a metal sphere (centre `c`, radius `a`, m): specular and
     /// creeping rays where ka ≥ [`SPHERE_RAY_MIN_KA`] somewhere in the band, the Mie point
     /// where ka is below it (see the module docs). None when an antenna is inside it.
-    fn sphere(
-        &self,
-        occ: &Occluders,
-        tx: &Antenna,
-        rx: &Antenna,
-        c: &Vec3,
-        a: f64,
-        out: &mut Vec<Contribution>,
-    ) {
-        let (T, R) = (tx.p_WA, rx.p_WA);
-        let (e_t, e_r) = (tx.e_W(), rx.e_W());
+    fn sphere(&self, occ: &Occluders, pair: &Pair, c: &Vec3, a: f64, out: &mut Vec<Contribution>) {
+        let (T, R) = (pair.tx.p_WA, pair.rx.p_WA);
+        let (e_t, e_r) = (pair.tx.e_W(), pair.rx.e_W());
         let (rt, rr) = ((T - c).norm(), (R - c).norm());
         if !(rt > a && rr > a) {
             return;
@@ -1321,21 +1364,13 @@ impl EchoModel {
                 let s = dt + dr;
                 let sqrt_rcs = (4.0 * PI).sqrt() * dt * dr
                     / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
-                if let Some(amp) = self.point_like(occ, tx, rx, &p, sqrt_rcs) {
+                if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
                     let pol = mirror_polarisation(&e_t, &e_r, &((p - c) / a));
-                    out.push(Contribution {
-                        path_m: dt + dr,
-                        amp_c: amp * pol,
-                        freq_exponent: -1.0,
-                        reflection: Reflection::SphereSpecular { a },
-                        point: Some(p),
-                        look_point: p,
-                        transits: Vec::new(),
-                    });
+                    out.push(lit.contribution(dt + dr, pol, Reflection::SphereSpecular { a }, -1.0));
                 }
             }
         }
-        let Some(amp) = self.point_like(occ, tx, rx, c, PI.sqrt() * a) else {
+        let Some(lit) = self.point_like(occ, pair, c, PI.sqrt() * a) else {
             return;
         };
         // Polarisation of the rays through the centre: the mirror in the bisector plane,
@@ -1352,43 +1387,25 @@ impl EchoModel {
             let path = (rt * rt - a * a).sqrt()
                 + (rr * rr - a * a).sqrt()
                 + a * (TAU - (a / rt).acos() - (a / rr).acos());
-            out.push(Contribution {
-                path_m: path,
-                amp_c: amp,
-                freq_exponent: -1.0,
-                reflection: Reflection::SphereCreeping {
-                    a,
-                    gamma,
-                    p_perp,
-                    p_par: p_mirror - p_perp,
-                },
-                point: Some(*c),
-                look_point: *c,
-                transits: Vec::new(),
-            });
+            let creeping = Reflection::SphereCreeping {
+                a,
+                gamma,
+                p_perp,
+                p_par: p_mirror - p_perp,
+            };
+            out.push(lit.contribution(path, 1.0, creeping, -1.0));
         }
         if ka_lo < SPHERE_RAY_MIN_KA {
-            out.push(Contribution {
-                path_m: rt + rr,
-                amp_c: amp,
-                freq_exponent: -1.0,
-                reflection: Reflection::SphereMie {
-                    a,
-                    gamma,
-                    p_perp,
-                    p_par: p_mirror - p_perp,
-                },
-                point: Some(*c),
-                look_point: *c,
-                transits: Vec::new(),
-            });
+            let mie = Reflection::SphereMie {
+                a,
+                gamma,
+                p_perp,
+                p_par: p_mirror - p_perp,
+            };
+            out.push(lit.contribution(rt + rr, 1.0, mie, -1.0));
         }
     }
 
-    /// Mirror return of one box face with centre `fc` and outward normal `nrm` (along
-    /// world `axis`): (path length, amplitude at f_c without Γ and polarisation, specular
-    /// point).
-    #[allow(clippy::too_many_arguments)]
     /// The scene's opaque boxes (centre, edge lengths, m): what may shadow a face (a box's
     /// own faces lie on its surface, which [`fresnel_zone_lit`] does not count as between).
     fn blockers(&self) -> Vec<(Vec3, Vec3)> {
@@ -1407,18 +1424,14 @@ impl EchoModel {
             .collect()
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn face(
-        &self,
-        tx: &Antenna,
-        rx: &Antenna,
-        fc: &Vec3,
-        nrm: &Vec3,
-        axis: usize,
-        size: &Vec3,
-        lambda_c: f64,
-    ) -> Option<(f64, f64, Vec3)> {
+    /// Mirror return of `face` for `pair` (the image method: the Tx mirrored in the face's
+    /// plane), or `None` where the specular point is off the face, shadowed, or out of the
+    /// beams; on a second-order path, also where its other leg misses `pair`'s mirror.
+    fn face(&self, occ: &Occluders, pair: &Pair, face: &Face) -> Option<FaceHit> {
+        let lambda_c = self.waveform.center_wavelength_m();
+        let (tx, rx) = (&pair.tx, &pair.rx);
         let (T, R) = (tx.p_WA, rx.p_WA);
+        let (fc, nrm) = (&face.center, &face.normal);
         let ht = (T - fc).dot(nrm);
         let hr = (R - fc).dot(nrm);
         if ht <= 0.0 || hr <= 0.0 {
@@ -1431,12 +1444,23 @@ impl EchoModel {
         let rt = (p - T).norm();
         let rr = (R - p).norm();
         let fresnel = (lambda_c * rt * rr / (rt + rr)).sqrt();
-        let mut taper = 1.0;
-        for k in (0..3).filter(|&k| k != axis) {
-            let inside = 0.5 * size[k] - (p[k] - fc[k]).abs();
-            taper *= 0.5 * (1.0 + erf(inside / fresnel));
+        let mirror = pair.via.map(|(_, m)| m);
+        let mut taper = face.taper(&p, fresnel, mirror, None);
+        // The other leg's bounce off the pair's mirror; the shadows on this face are cast
+        // from where its rays come: the antennas, or that bounce.
+        let hit = match pair.via {
+            None => None,
+            Some((side, _)) => Some((side, pair.leg(occ, side, &p, Some(face), lambda_c)??)),
+        };
+        let (from_t, from_r) = match hit {
+            Some((Side::Tx, h)) => (h.at, R),
+            Some((Side::Rx, h)) => (T, h.at),
+            None => (T, R),
+        };
+        if let Some((_, h)) = hit {
+            taper *= h.taper;
         }
-        taper *= fresnel_zone_lit(&self.blockers(), &T, &R, &p, axis, fresnel);
+        taper *= fresnel_zone_lit(&self.blockers(), &from_t, &from_r, &p, face.axis, fresnel);
         if taper < 1e-4 {
             return None;
         }
@@ -1447,7 +1471,54 @@ impl EchoModel {
             return None;
         }
         let dist = d.norm();
-        Some((dist, taper * g * lambda_c / (4.0 * PI * dist), p))
+        Some(FaceHit {
+            path_m: dist,
+            amp: taper * g * lambda_c / (4.0 * PI * dist),
+            point: p,
+            mirror: hit,
+        })
+    }
+}
+
+/// A face's mirror return ([`EchoModel::face`]).
+struct FaceHit {
+    /// Tx → face → Rx path length (m).
+    path_m: f64,
+    /// Amplitude at f_c without Γ and polarisation.
+    amp: f64,
+    /// The specular point (m).
+    point: Vec3,
+    /// The pair's mirror on the other leg, on a second-order path.
+    mirror: Option<(Side, MirrorHit)>,
+}
+
+/// A point-like contribution's amplitude and ends ([`EchoModel::point_like`]).
+struct Lit {
+    /// Amplitude at f_c without polarisation and Γ (voltage ratio).
+    amp: f64,
+    ends: Ends,
+    /// The mirror's reflection, on a second-order path.
+    bounce: Option<Reflection>,
+}
+
+impl Lit {
+    /// The contribution over path `path_m` (m) with amplitude `amp · pol` at f_c.
+    fn contribution(
+        &self,
+        path_m: f64,
+        pol: f64,
+        reflection: Reflection,
+        freq_exponent: f64,
+    ) -> Contribution {
+        Contribution {
+            path_m,
+            amp_c: self.amp * pol,
+            freq_exponent,
+            reflection,
+            bounce: self.bounce,
+            ends: self.ends,
+            transits: Vec::new(),
+        }
     }
 }
 
@@ -1574,6 +1645,7 @@ pub fn sphere_rcs_m2(radius_m: f64, waveform: &Waveform) -> Result<Vec<f64>, Rad
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::BoxMaterial;
     use nalgebra::UnitQuaternion;
     use rand_chacha::ChaCha20Rng;
     use rand_core::SeedableRng;

@@ -211,7 +211,7 @@ mod tests {
     fn scene(objects: Vec<Scatterer>) -> Occluders {
         Occluders::new(&RadarScene {
             objects,
-            walls: vec![],
+            ..Default::default()
         })
     }
 

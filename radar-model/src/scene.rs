@@ -220,6 +220,20 @@ pub struct RadarScene {
     pub objects: Vec<Scatterer>,
     /// Dielectric walls between the radar and (some of) the objects.
     pub walls: Vec<Wall>,
+    /// Which paths the echo model follows (default: single scattering).
+    pub bounces: Bounces,
+}
+
+/// The scattering order of the echo model's paths.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Bounces {
+    /// Each object's own echo: `Tx → object → Rx`.
+    #[default]
+    One,
+    /// Also the second-order paths off box faces by the image method, `Tx → object →
+    /// face → Rx`, `Tx → face → object → Rx` and `Tx → face → face → Rx` (the echo model's
+    /// docs).
+    Two,
 }
 
 /// Closest distance between the segments p0–p1 and q0–q1 (m) (Ericson, *Real-Time
@@ -354,7 +368,7 @@ mod tests {
         }
         let scene = RadarScene {
             objects,
-            walls: vec![],
+            ..Default::default()
         };
         let occ = crate::Occluders::new(&scene);
         assert_eq!(occ.len(), 18);

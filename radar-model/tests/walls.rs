@@ -44,7 +44,11 @@ fn echo(objects: Vec<Scatterer>, walls: Vec<Wall>) -> (Waveform, Vec<Complex64>)
         waveform: w,
         tx_pattern: pattern(),
         rx_pattern: pattern(),
-        scene: RadarScene { objects, walls },
+        scene: RadarScene {
+            objects,
+            walls,
+            ..Default::default()
+        },
         noise: None,
         receiver: Default::default(),
     };

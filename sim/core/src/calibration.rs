@@ -65,6 +65,7 @@ pub fn apparent_rcs_m2(
             rcs_m2: 1.0,
         }],
         walls: imaging_walls(scene),
+        ..Default::default()
     };
     let mut echoes = reference_echoes(scene, plan, acq, reference)?;
     if scene.spec.imaging.background == Some(crate::scene::Background::Mean) {
@@ -126,7 +127,7 @@ pub fn mirror_echo(
     };
     let reference = radar_model::RadarScene {
         objects: vec![plate],
-        walls: Vec::new(),
+        ..Default::default()
     };
     let echoes = reference_echoes(scene, plan, acq, reference)?;
     // Metal reflects with Γ = −1: the sign flips it to the +1 mirror.

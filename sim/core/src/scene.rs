@@ -156,6 +156,11 @@ pub struct RadarSection {
     /// vertical): its beam narrows as the frequency rises and it has sidelobes
     /// (radar_model::antenna).
     pub horn: Option<HornModel>,
+    /// The scattering order of the echo model (default 1): `1`, each object's own echo, or
+    /// `2`, also the second-order paths off box faces by the image method (object-face,
+    /// face-object and face-face: a sphere's ghost in the metal plate it stands on, a
+    /// dihedral's double bounce; radar_model's echo docs).
+    pub bounces: Option<u32>,
 }
 
 /// The offset of `[radar] phase_noise_dbc_hz` when the scene does not give one (Hz).
@@ -1220,6 +1225,9 @@ impl Scene {
             }
             (None, None) => {}
         }
+        if let Some(b) = r.bounces.filter(|b| !(1..=2).contains(b)) {
+            return Err(self.error("radar.bounces", format!("{b}: must be 1 or 2")));
+        }
         if let Some(n) = r.samples
             && !(16..=1 << 20).contains(&n)
         {
@@ -1745,6 +1753,14 @@ impl Scene {
             }
         }
         Ok(spec)
+    }
+
+    /// The echo model's scattering order (`[radar] bounces`, validated 1 or 2).
+    pub fn bounces(&self) -> radar_model::Bounces {
+        match self.spec.radar.bounces {
+            Some(2) => radar_model::Bounces::Two,
+            _ => radar_model::Bounces::One,
+        }
     }
 
     /// The scene's walls, as the radar model sees them: `kind = "wall"` objects, and the

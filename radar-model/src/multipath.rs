@@ -1,0 +1,445 @@
+//! Second-order paths by the image method: a box face as a plane mirror on one leg.
+//!
+//! A path `Tx → q → face → Rx`, with `q` any first-order scatterer (a point, a sphere's ray,
+//! a link element, another box's face), is the first-order path `Tx → q → Rx'` to the image
+//! `Rx'` of the Rx in the face's plane (Sommerfeld's image method: exact for an infinite
+//! perfect mirror). The echo model builds every first-order contribution once more for the
+//! image antenna ([`Face::image`]), so their geometry, spreading (the unfolded distances),
+//! gains and polarisation are the ones it already has, and this module decides what is
+//! left: whether the leg between `q` and the image really bounces off the face, and how.
+//!
+//! * **Hit point** `h`: where the segment `q → Rx'` crosses the face's plane. `q` and the
+//!   real antenna must lie on the face's lit side. The face reflects over its first Fresnel
+//!   zone `F = sqrt(λ_c d_1 d_2 / (d_1 + d_2))` (`d_1 = |h − q|`, `d_2 = |Rx − h|`), tapered
+//!   at its edges by `(1 + erf(e / F)) / 2` (e: distance of `h` inside the edge), the law of
+//!   first-order faces.
+//! * **Sight**: both real legs, `q → h` and `h → Rx`, clear of the scene's opaque objects
+//!   ([`crate::Occluders`], the rule of first-order point-like contributions).
+//! * **Reflection**: metal `Γ = −1`, absorber `−10^(r/20)` on the mirrored E-field; a
+//!   dielectric face (half-space or a shell's wall, lossy) by its Fresnel coefficients at
+//!   the incidence angle at `h`, weighted by the real antenna's E-field (transverse to its
+//!   ray) along the plane of incidence's normal `s` and in it:
+//!   `Γ = c_s² R_TE − c_p² R_TM` (Born & Wolf's convention, `R_TM = −R_TE` at normal
+//!   incidence; `−1` for a perfect conductor). The weights assume the scatterer returns the
+//!   antenna's own polarisation (exact for points and spheres' specular rays at the
+//!   suitcase's small bistatic angles; a depolarising link's cross term is not split).
+//! * **Folds**: where the path's two faces meet in a concave edge (a dihedral's fold: the
+//!   first face's edge reaches the mirror's plane), the unfolded path passes from one face
+//!   to the other's image without an edge: the first face is cut once, at the mirror's
+//!   plane (its signed distance from it), and the mirror's edge along the fold is not cut
+//!   again. The two orders (`A` then `B`, `B` then `A`) then share a fold-straddling
+//!   Fresnel zone between them, as the exact image solution of a right-angled corner
+//!   (three images, no diffraction) requires.
+//!
+//! The image antenna's frame is the mirror image of the antenna's with its `z_A` axis (and
+//! E-field component) flipped, a proper rotation again: both horn patterns are even in
+//! `z_A` with `e_A` flipped alike, so its gain toward `q` is the real antenna's toward `h`,
+//! and its world E-field is the mirror image of the real one.
+
+use crate::media::Dielectric;
+use crate::raycast::Occluders;
+use crate::scene::BoxMaterial;
+use crate::{Antenna, Vec3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+
+/// Below this taper (field factor) a mirror hit is dropped.
+pub(crate) const MIN_TAPER: f64 = 1e-4;
+
+/// Distance (m) within which a face's edge counts as reaching another face's plane (a fold).
+const FOLD_TOLERANCE_M: f64 = 1e-6;
+
+/// How a face reflects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum FaceLaw {
+    /// Metal (`−1`) or absorber (`−10^(r/20)`): a real coefficient on the mirrored E-field.
+    Constant(f64),
+    /// A dielectric half-space (`d = None`) or a shell's wall of thickness `d` (m).
+    Dielectric {
+        material: Dielectric,
+        d: Option<f64>,
+    },
+}
+
+impl FaceLaw {
+    pub(crate) fn of(material: BoxMaterial) -> Self {
+        match material {
+            BoxMaterial::Metal => FaceLaw::Constant(-1.0),
+            BoxMaterial::Absorber { reflectivity_db } => {
+                FaceLaw::Constant(-(10f64.powf(reflectivity_db / 20.0)))
+            }
+            BoxMaterial::Dielectric {
+                permittivity,
+                loss_tangent,
+                wall_thickness_m,
+            } => FaceLaw::Dielectric {
+                material: Dielectric {
+                    permittivity,
+                    loss_tangent,
+                },
+                d: wall_thickness_m,
+            },
+        }
+    }
+}
+
+/// One plane face of an axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Face {
+    /// Index of its box among the scene's objects.
+    pub object: usize,
+    /// Centre (m).
+    pub center: Vec3,
+    /// Unit normal toward the side it reflects to: outward for a box's outer faces, inward
+    /// for a shell's inner ones.
+    pub normal: Vec3,
+    /// World axis of the normal (0, 1, 2).
+    pub axis: usize,
+    /// Edge lengths of its box layer (m); the `axis` component is not used.
+    pub size: Vec3,
+    pub law: FaceLaw,
+}
+
+/// The faces of box `object` (centre `center`, edge lengths `size`, m): its six outer faces
+/// and, for a hollow dielectric shell, the six inner faces of its walls, in the order
+/// (outer, inner) × axis × (−, +).
+pub(crate) fn box_faces(
+    object: usize,
+    center: &Vec3,
+    size: &Vec3,
+    material: BoxMaterial,
+) -> Vec<Face> {
+    let mut layers = vec![(*size, 1.0)];
+    if let BoxMaterial::Dielectric {
+        wall_thickness_m: Some(d),
+        ..
+    } = material
+    {
+        let inner = size.map(|s| s - 2.0 * d);
+        if inner.iter().all(|s| *s > 0.0) {
+            layers.push((inner, -1.0));
+        }
+    }
+    let law = FaceLaw::of(material);
+    let mut out = Vec::with_capacity(6 * layers.len());
+    for (face_size, outward) in layers {
+        for axis in 0..3 {
+            for sign in [-1.0, 1.0] {
+                let mut normal = Vec3::zeros();
+                normal[axis] = sign * outward;
+                let mut fc = *center;
+                fc[axis] += sign * 0.5 * face_size[axis];
+                out.push(Face {
+                    object,
+                    center: fc,
+                    normal,
+                    axis,
+                    size: face_size,
+                    law,
+                });
+            }
+        }
+    }
+    out
+}
+
+impl Face {
+    /// Signed height of `p` above the face's plane, along its normal (m).
+    pub(crate) fn height(&self, p: &Vec3) -> f64 {
+        (p - self.center).dot(&self.normal)
+    }
+
+    /// The image antenna of `a` in the face's plane (module docs).
+    pub(crate) fn image(&self, a: &Antenna) -> Antenna {
+        let n = self.normal;
+        let mirror = Matrix3::identity() - n * n.transpose() * 2.0;
+        let flip = Matrix3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0));
+        let r = mirror * a.R_WA.to_rotation_matrix().into_inner() * flip;
+        Antenna {
+            p_WA: a.p_WA - n * (2.0 * self.height(&a.p_WA)),
+            R_WA: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)),
+            e_A: flip * a.e_A,
+        }
+    }
+
+    /// True when this face's edge on the side of `q` along in-plane axis `k` reaches the
+    /// plane of `other` (within [`FOLD_TOLERANCE_M`], or beyond it): the two meet in a fold.
+    fn folds_into(&self, other: &Face, k: usize, q: &Vec3) -> bool {
+        if other.axis != k || other.axis == self.axis {
+            return false;
+        }
+        let side = if q[k] >= self.center[k] { 1.0 } else { -1.0 };
+        let mut edge = self.center;
+        edge[k] += side * 0.5 * self.size[k];
+        other.height(&edge) <= FOLD_TOLERANCE_M
+    }
+
+    /// The field taper of a reflection at `q` on this face with Fresnel radius `fresnel`
+    /// (m): `Π_k (1 + erf(e_k / F)) / 2` over the two in-plane axes, `e_k` the distance
+    /// inside the nearer edge. An edge that folds into `cut_at` is replaced by the signed
+    /// distance from that face's plane; an edge that folds into `uncut` is not cut.
+    pub(crate) fn taper(
+        &self,
+        q: &Vec3,
+        fresnel: f64,
+        cut_at: Option<&Face>,
+        uncut: Option<&Face>,
+    ) -> f64 {
+        let mut taper = 1.0;
+        for k in (0..3).filter(|&k| k != self.axis) {
+            if uncut.is_some_and(|o| self.folds_into(o, k, q)) {
+                continue;
+            }
+            let inside = match cut_at {
+                Some(o) if self.folds_into(o, k, q) => o.height(q),
+                _ => 0.5 * self.size[k] - (q[k] - self.center[k]).abs(),
+            };
+            taper *= 0.5 * (1.0 + crate::echo::erf(inside / fresnel));
+        }
+        taper
+    }
+}
+
+/// Which antenna's leg a mirror is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Side {
+    Tx,
+    Rx,
+}
+
+/// A mirror's part in one path: where the real antenna's ray meets it, and how it reflects.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MirrorHit {
+    /// The hit point `h` on the face (m).
+    pub at: Vec3,
+    pub law: FaceLaw,
+    /// Incidence angle at `h` (rad).
+    pub theta: f64,
+    /// The real antenna's E-field weights across (`c_s²`) and in (`c_p²`) the plane of
+    /// incidence.
+    pub w_te: f64,
+    pub w_tm: f64,
+    /// The edge taper at `h` (field factor).
+    pub taper: f64,
+}
+
+/// The two ends of a path as its scatterers see them: the real antennas, or one of them
+/// replaced by its image in a mirror face.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Pair<'a> {
+    /// The Tx as the path sees it (the real one, or its image).
+    pub tx: Antenna,
+    /// The Rx as the path sees it.
+    pub rx: Antenna,
+    pub real_tx: &'a Antenna,
+    pub real_rx: &'a Antenna,
+    /// The mirror on one leg, if any.
+    pub via: Option<(Side, &'a Face)>,
+}
+
+impl<'a> Pair<'a> {
+    pub(crate) fn direct(tx: &'a Antenna, rx: &'a Antenna) -> Self {
+        Self {
+            tx: *tx,
+            rx: *rx,
+            real_tx: tx,
+            real_rx: rx,
+            via: None,
+        }
+    }
+
+    /// The pair with the antenna on `side` seen in `face`; `None` when that antenna is not
+    /// on the face's lit side.
+    pub(crate) fn via(tx: &'a Antenna, rx: &'a Antenna, side: Side, face: &'a Face) -> Option<Self> {
+        let real = match side {
+            Side::Tx => tx,
+            Side::Rx => rx,
+        };
+        if face.height(&real.p_WA) <= 0.0 {
+            return None;
+        }
+        let mut pair = Self::direct(tx, rx);
+        match side {
+            Side::Tx => pair.tx = face.image(tx),
+            Side::Rx => pair.rx = face.image(rx),
+        }
+        pair.via = Some((side, face));
+        Some(pair)
+    }
+
+    /// True if `face`'s own first-order return belongs to this pair's paths: all faces for
+    /// the real antennas; for the Rx's image every face but its mirror (the face-face
+    /// paths); none for the Tx's image (the same face-face paths, counted once).
+    pub(crate) fn builds_face(&self, face: &Face) -> bool {
+        match self.via {
+            None => true,
+            Some((Side::Rx, mirror)) => face != mirror,
+            Some((Side::Tx, _)) => false,
+        }
+    }
+
+    /// The mirror on `side`'s leg, if that leg has one.
+    pub(crate) fn mirror_on(&self, side: Side) -> Option<&'a Face> {
+        self.via.filter(|(s, _)| *s == side).map(|(_, f)| f)
+    }
+
+    /// The leg between `side`'s antenna and the scatter point `q`: `None` when it is
+    /// blocked or misses its mirror; else the mirror's hit (`None` for a straight leg).
+    /// `first` is the face the path reflects off at `q`, if it is a face (for the fold
+    /// rule, module docs). `lambda_c` is the centre wavelength (m).
+    pub(crate) fn leg(
+        &self,
+        occ: &Occluders,
+        side: Side,
+        q: &Vec3,
+        first: Option<&Face>,
+        lambda_c: f64,
+    ) -> Option<Option<MirrorHit>> {
+        let (image, real) = match side {
+            Side::Tx => (&self.tx, self.real_tx),
+            Side::Rx => (&self.rx, self.real_rx),
+        };
+        let Some(face) = self.mirror_on(side) else {
+            let clear = match side {
+                Side::Tx => occ.line_of_sight(&real.p_WA, q),
+                Side::Rx => occ.line_of_sight(q, &real.p_WA),
+            };
+            return clear.then_some(None);
+        };
+        let (hq, ha) = (face.height(q), face.height(&real.p_WA));
+        if !(hq > 0.0 && ha > 0.0) {
+            return None;
+        }
+        let h = q + (image.p_WA - q) * (hq / (hq + ha));
+        let (d1, d2) = ((h - q).norm(), (real.p_WA - h).norm());
+        let fresnel = (lambda_c * d1 * d2 / (d1 + d2)).sqrt();
+        let taper = face.taper(&h, fresnel, None, first);
+        if taper.is_nan() || taper < MIN_TAPER {
+            return None;
+        }
+        if !(occ.line_of_sight(q, &h) && occ.line_of_sight(&h, &real.p_WA)) {
+            return None;
+        }
+        let k = (real.p_WA - h) / d2;
+        let cos_i = k.dot(&face.normal).clamp(-1.0, 1.0);
+        let e = real.e_W();
+        let e = e - k * e.dot(&k);
+        let s = face.normal.cross(&k);
+        let (w_te, w_tm) = match (s.try_normalize(1e-9), e.try_normalize(1e-12)) {
+            (Some(s), Some(e)) => {
+                let c_s2 = e.dot(&s).powi(2);
+                (c_s2, 1.0 - c_s2)
+            }
+            _ => (0.5, 0.5),
+        };
+        Some(Some(MirrorHit {
+            at: h,
+            law: face.law,
+            theta: cos_i.acos(),
+            w_te,
+            w_tm,
+            taper,
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::HornPattern;
+
+    fn antenna() -> Antenna {
+        Antenna {
+            p_WA: Vec3::new(0.1, -0.2, 0.3),
+            R_WA: UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4),
+            e_A: Vec3::new(0.0, 0.6, 0.8),
+        }
+    }
+
+    fn face(axis: usize, sign: f64) -> Face {
+        let mut normal = Vec3::zeros();
+        normal[axis] = sign;
+        Face {
+            object: 0,
+            center: Vec3::new(0.5, 0.1, -0.2),
+            normal,
+            axis,
+            size: Vec3::repeat(2.0),
+            law: FaceLaw::Constant(-1.0),
+        }
+    }
+
+    /// The image antenna's gain toward any point is the real antenna's toward the point's
+    /// mirror image (both patterns, several directions), its E-field the mirror image of
+    /// the real one, and its phase centre the mirrored one: identities, to rounding.
+    #[test]
+    fn the_image_antenna_is_the_mirror_image_of_the_antenna() {
+        let a = antenna();
+        let patterns = [
+            HornPattern::gaussian(0.35, 0.5),
+            HornPattern::pyramidal(0.35, 0.5, 8e9).unwrap(),
+        ];
+        for (axis, sign) in [(0, -1.0), (1, 1.0), (2, -1.0)] {
+            let f = face(axis, sign);
+            let img = f.image(&a);
+            let m = Matrix3::identity() - f.normal * f.normal.transpose() * 2.0;
+            let mirror_point = |p: &Vec3| f.center + m * (p - f.center);
+            assert!((img.p_WA - mirror_point(&a.p_WA)).norm() < 1e-15);
+            assert!((img.e_W() - m * a.e_W()).norm() < 1e-15);
+            assert!((img.boresight_W() - m * a.boresight_W()).norm() < 1e-15);
+            for q in [
+                Vec3::new(1.0, 0.3, 0.2),
+                Vec3::new(0.7, -0.9, 0.8),
+                Vec3::new(-0.4, 0.5, -0.6),
+            ] {
+                let (d_img, r_img) = img.look(&q);
+                let (d_real, r_real) = a.look(&mirror_point(&q));
+                assert!((r_img - r_real).abs() < 1e-14);
+                for p in &patterns {
+                    let (g_img, g_real) = (
+                        p.field_at(&d_img, &img.e_A, 9e9),
+                        p.field_at(&d_real, &a.e_A, 9e9),
+                    );
+                    assert!(
+                        (g_img - g_real).abs() <= 1e-12 * g_real.abs().max(1.0),
+                        "{g_img} vs {g_real}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The edge taper: 1/2 on an edge, (1 + erf(1))/2 one Fresnel radius inside; a fold
+    /// edge is cut at the other face's plane or not at all.
+    #[test]
+    fn the_taper_cuts_each_edge_once() {
+        // A: the plane x = 0 facing +x, y in [0, 1]; B: the plane y = 0 facing +y, x in
+        // [0, 1] (a right-angled corner along z).
+        let a = Face {
+            object: 0,
+            center: Vec3::new(0.0, 0.5, 0.0),
+            normal: Vec3::x(),
+            axis: 0,
+            size: Vec3::new(0.01, 1.0, 10.0),
+            law: FaceLaw::Constant(-1.0),
+        };
+        let b = Face {
+            object: 1,
+            center: Vec3::new(0.5, 0.0, 0.0),
+            normal: Vec3::y(),
+            axis: 1,
+            size: Vec3::new(1.0, 0.01, 10.0),
+            law: FaceLaw::Constant(-1.0),
+        };
+        let f = 0.1;
+        let q = Vec3::new(0.0, 0.1, 0.0);
+        let one_in = 0.5 * (1.0 + crate::echo::erf(1.0));
+        assert!((a.taper(&q, f, None, None) - one_in).abs() < 1e-12);
+        assert!((a.taper(&q, f, Some(&b), None) - one_in).abs() < 1e-12);
+        assert_eq!(a.taper(&q, f, None, Some(&b)), 1.0);
+        let on_edge = Vec3::new(0.0, 0.0, 0.0);
+        assert!((a.taper(&on_edge, f, None, None) - 0.5).abs() < 1e-7);
+        // The far edge (y = 1) is no fold: cut as usual.
+        let far = Vec3::new(0.0, 0.9, 0.0);
+        assert!((a.taper(&far, f, None, Some(&b)) - one_in).abs() < 1e-12);
+    }
+}
