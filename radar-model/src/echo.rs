@@ -135,14 +135,24 @@
 //!   amplitude up to 20° incidence for ε_r ≤ 4); the spreading keeps the straight-line
 //!   distances (the refraction's change of the ray-tube divergence is not modelled).
 //!
+//! * **Second-order paths** (`RadarScene::bounces` = [`crate::Bounces::Two`]): every
+//!   contribution above is built once more with the Rx replaced by its image in each box
+//!   face (`Tx → q → face → Rx`, q any object or another face), and with the Tx replaced by
+//!   its image (`Tx → face → q → Rx`, q an object: the face-face paths are counted once),
+//!   by the image method ([`crate::multipath`]): the unfolded path's spreading, gains,
+//!   polarisation and delays are the first-order model's; the bounce's hit point must lie
+//!   on the face (the same Fresnel-zone edge taper), both real legs in sight, and the face
+//!   reflects by its own law (metal, absorber, Fresnel per polarisation). Walls' faces are
+//!   no mirrors, and object-object paths (a sphere's echo off a link) are not modelled.
+//!
 //! Noise: circular complex Gaussian per sample with `E|n|² = σ_n²` ([`NoiseSpec`]).
 
 use crate::antenna::{Antenna, HornPattern};
 use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
-use crate::noise::complex_gaussian;
 use crate::multipath::{self, Face, FaceLaw, MirrorHit, Pair, Side};
+use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
 use crate::receiver::ReceiverSpec;
 use crate::scene::{Bounces, RadarScene, Scatterer};
@@ -1113,9 +1123,23 @@ impl EchoModel {
     /// mirror, [`crate::multipath`]); `None` if hidden or if that leg misses the mirror.
     fn point_like(&self, occ: &Occluders, pair: &Pair, p: &Vec3, sqrt_rcs: f64) -> Option<Lit> {
         let lambda = self.waveform.center_wavelength_m();
-        let hit_t = pair.leg(occ, Side::Tx, p, None, lambda)?;
-        let hit_r = pair.leg(occ, Side::Rx, p, None, lambda)?;
-        let hit = hit_t.map(|h| (Side::Tx, h)).or(hit_r.map(|h| (Side::Rx, h)));
+        // The mirror's leg first: most points miss it, before any ray is traced.
+        let hit = match pair.via {
+            Some((side, _)) => {
+                let other = match side {
+                    Side::Tx => Side::Rx,
+                    Side::Rx => Side::Tx,
+                };
+                let hit = pair.leg(occ, side, p, None, lambda)?;
+                pair.leg(occ, other, p, None, lambda)?;
+                hit.map(|h| (side, h))
+            }
+            None => {
+                pair.leg(occ, Side::Tx, p, None, lambda)?;
+                pair.leg(occ, Side::Rx, p, None, lambda)?;
+                None
+            }
+        };
         let (tx, rx) = (&pair.tx, &pair.rx);
         let (dt, rt) = tx.look(p);
         let (dr, rr) = rx.look(p);
@@ -1137,7 +1161,17 @@ impl EchoModel {
         if self.scene.bounces == Bounces::Two {
             // Second order: every first-order path once more to the image of the Rx, and
             // of the Tx, in each face (crate::multipath).
+            let boxes = self.bounding_boxes();
             for face in self.faces() {
+                // Only a face with something in front of it can be a mirror.
+                let in_front = boxes.iter().any(|(lo, hi)| {
+                    let far =
+                        Vec3::from_fn(|k, _| if face.normal[k] > 0.0 { hi[k] } else { lo[k] });
+                    face.height(&far) > 0.0
+                });
+                if !in_front {
+                    continue;
+                }
                 for side in [Side::Rx, Side::Tx] {
                     if let Some(pair) = Pair::via(tx, rx, side, &face) {
                         out.extend(self.object_contributions(&occ, &pair));
@@ -1148,6 +1182,35 @@ impl EchoModel {
         self.wall_faces(&occ, tx, rx, &mut out);
         self.through_walls(&mut out);
         out
+    }
+
+    /// Each object's axis-aligned bounding box (lowest and highest corner, m).
+    fn bounding_boxes(&self) -> Vec<(Vec3, Vec3)> {
+        self.scene
+            .objects
+            .iter()
+            .map(|o| match o {
+                Scatterer::Point { p_W, .. } => (*p_W, *p_W),
+                Scatterer::Sphere {
+                    center_W, radius_m, ..
+                } => (
+                    center_W - Vec3::repeat(*radius_m),
+                    center_W + Vec3::repeat(*radius_m),
+                ),
+                Scatterer::Link {
+                    from_W,
+                    to_W,
+                    radius_m,
+                    ..
+                } => (
+                    from_W.inf(to_W) - Vec3::repeat(*radius_m),
+                    from_W.sup(to_W) + Vec3::repeat(*radius_m),
+                ),
+                Scatterer::Box {
+                    center_W, size_m, ..
+                } => (center_W - 0.5 * size_m, center_W + 0.5 * size_m),
+            })
+            .collect()
     }
 
     /// Every box face of the scene: its outer faces, and a shell's inner ones.
@@ -1366,7 +1429,12 @@ impl EchoModel {
                     / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
                 if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
                     let pol = mirror_polarisation(&e_t, &e_r, &((p - c) / a));
-                    out.push(lit.contribution(dt + dr, pol, Reflection::SphereSpecular { a }, -1.0));
+                    out.push(lit.contribution(
+                        dt + dr,
+                        pol,
+                        Reflection::SphereSpecular { a },
+                        -1.0,
+                    ));
                 }
             }
         }

@@ -19,12 +19,12 @@ mod antenna;
 mod backprojection;
 pub mod cylinder;
 mod echo;
-mod multipath;
 mod error;
 mod grid;
 pub mod media;
 pub mod metrics;
 pub mod mie;
+mod multipath;
 mod noise;
 mod raycast;
 pub mod receiver;
@@ -52,7 +52,7 @@ pub use rma::{
     ComplexImage, PlanarAperture, RmaOptions, motion_compensate, range_migration,
     range_migration_rows, resample_onto,
 };
-pub use scene::{BoxMaterial, Bounces, RadarScene, Reference, Scatterer, Wall};
+pub use scene::{Bounces, BoxMaterial, RadarScene, Reference, Scatterer, Wall};
 pub use waveform::{RangeCompressor, RangeProfile, Waveform, Window};
 
 /// Complex sample type of echoes and images (f32 storage, as written to `.npy`).

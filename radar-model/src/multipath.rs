@@ -25,11 +25,11 @@
 //!   suitcase's small bistatic angles; a depolarising link's cross term is not split).
 //! * **Folds**: where the path's two faces meet in a concave edge (a dihedral's fold: the
 //!   first face's edge reaches the mirror's plane), the unfolded path passes from one face
-//!   to the other's image without an edge: the first face is cut once, at the mirror's
-//!   plane (its signed distance from it), and the mirror's edge along the fold is not cut
-//!   again. The two orders (`A` then `B`, `B` then `A`) then share a fold-straddling
-//!   Fresnel zone between them, as the exact image solution of a right-angled corner
-//!   (three images, no diffraction) requires.
+//!   to the other's image without an edge, so neither face is tapered along the fold. Of
+//!   the two orders (`A` then `B`, `B` then `A`) the one whose hit on its first face lies on
+//!   the mirror's lit side is the ray (exactly on the fold, the first face in scene order):
+//!   for a right-angled corner both orders have the same image, whose field is continuous
+//!   across the switch, as the exact solution (three images, no diffraction) is.
 //!
 //! The image antenna's frame is the mirror image of the antenna's with its `z_A` axis (and
 //! E-field component) flipped, a proper rotation again: both horn patterns are even in
@@ -161,6 +161,30 @@ impl Face {
         }
     }
 
+    /// True if part of this face lies strictly in front of `other`'s plane.
+    fn partly_in_front_of(&self, other: &Face) -> bool {
+        let [j, k] = match self.axis {
+            0 => [1, 2],
+            1 => [0, 2],
+            _ => [0, 1],
+        };
+        [(-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)]
+            .iter()
+            .any(|(a, b)| {
+                let mut corner = self.center;
+                corner[j] += a * self.size[j];
+                corner[k] += b * self.size[k];
+                other.height(&corner) > FOLD_TOLERANCE_M
+            })
+    }
+
+    /// True if this face and `other` can see each other, each partly in front of the
+    /// other's plane: a dihedral's two plates, a shell's inner faces, two walls facing each
+    /// other; never two outer faces of one box (a convex edge).
+    pub(crate) fn sees(&self, other: &Face) -> bool {
+        self.partly_in_front_of(other) && other.partly_in_front_of(self)
+    }
+
     /// True when this face's edge on the side of `q` along in-plane axis `k` reaches the
     /// plane of `other` (within [`FOLD_TOLERANCE_M`], or beyond it): the two meet in a fold.
     fn folds_into(&self, other: &Face, k: usize, q: &Vec3) -> bool {
@@ -175,27 +199,39 @@ impl Face {
 
     /// The field taper of a reflection at `q` on this face with Fresnel radius `fresnel`
     /// (m): `Π_k (1 + erf(e_k / F)) / 2` over the two in-plane axes, `e_k` the distance
-    /// inside the nearer edge. An edge that folds into `cut_at` is replaced by the signed
-    /// distance from that face's plane; an edge that folds into `uncut` is not cut.
+    /// inside the nearer edge. An edge that folds into `mirror` (the path's next face, this
+    /// face its first) is not tapered: the path exists (factor 1) when `q` is on the
+    /// mirror's lit side, on its plane if this face comes first in scene order, else not
+    /// (0). An edge that folds into `first` (the path's first face, this face its mirror)
+    /// is not tapered.
     pub(crate) fn taper(
         &self,
         q: &Vec3,
         fresnel: f64,
-        cut_at: Option<&Face>,
-        uncut: Option<&Face>,
+        mirror: Option<&Face>,
+        first: Option<&Face>,
     ) -> f64 {
         let mut taper = 1.0;
         for k in (0..3).filter(|&k| k != self.axis) {
-            if uncut.is_some_and(|o| self.folds_into(o, k, q)) {
+            if first.is_some_and(|o| self.folds_into(o, k, q)) {
                 continue;
             }
-            let inside = match cut_at {
-                Some(o) if self.folds_into(o, k, q) => o.height(q),
-                _ => 0.5 * self.size[k] - (q[k] - self.center[k]).abs(),
-            };
+            if let Some(o) = mirror.filter(|o| self.folds_into(o, k, q)) {
+                let h = o.height(q);
+                if h > 0.0 || (h == 0.0 && self.precedes(o)) {
+                    continue;
+                }
+                return 0.0;
+            }
+            let inside = 0.5 * self.size[k] - (q[k] - self.center[k]).abs();
             taper *= 0.5 * (1.0 + crate::echo::erf(inside / fresnel));
         }
         taper
+    }
+
+    /// Scene order of faces: by box, then by the normal's axis.
+    fn precedes(&self, other: &Face) -> bool {
+        (self.object, self.axis) < (other.object, other.axis)
     }
 }
 
@@ -249,7 +285,12 @@ impl<'a> Pair<'a> {
 
     /// The pair with the antenna on `side` seen in `face`; `None` when that antenna is not
     /// on the face's lit side.
-    pub(crate) fn via(tx: &'a Antenna, rx: &'a Antenna, side: Side, face: &'a Face) -> Option<Self> {
+    pub(crate) fn via(
+        tx: &'a Antenna,
+        rx: &'a Antenna,
+        side: Side,
+        face: &'a Face,
+    ) -> Option<Self> {
         let real = match side {
             Side::Tx => tx,
             Side::Rx => rx,
@@ -272,7 +313,7 @@ impl<'a> Pair<'a> {
     pub(crate) fn builds_face(&self, face: &Face) -> bool {
         match self.via {
             None => true,
-            Some((Side::Rx, mirror)) => face != mirror,
+            Some((Side::Rx, mirror)) => face != mirror && face.sees(mirror),
             Some((Side::Tx, _)) => false,
         }
     }
@@ -306,7 +347,7 @@ impl<'a> Pair<'a> {
             return clear.then_some(None);
         };
         let (hq, ha) = (face.height(q), face.height(&real.p_WA));
-        if !(hq > 0.0 && ha > 0.0) {
+        if !(hq >= 0.0 && ha > 0.0) {
             return None;
         }
         let h = q + (image.p_WA - q) * (hq / (hq + ha));
@@ -408,8 +449,57 @@ mod tests {
         }
     }
 
+    /// Faces see each other across a concave edge or face to face, never across a box's
+    /// convex edge.
+    #[test]
+    fn faces_see_each_other_only_across_a_concave_edge() {
+        let metal = BoxMaterial::Metal;
+        let cube = box_faces(0, &Vec3::zeros(), &Vec3::repeat(1.0), metal);
+        for a in &cube {
+            for b in &cube {
+                assert!(!a.sees(b), "a cube's faces {a:?} and {b:?}");
+            }
+        }
+        let shell = BoxMaterial::Dielectric {
+            permittivity: 2.8,
+            loss_tangent: 0.0,
+            wall_thickness_m: Some(0.01),
+        };
+        let faces = box_faces(0, &Vec3::zeros(), &Vec3::repeat(1.0), shell);
+        let (outer, inner) = faces.split_at(6);
+        for (i, a) in inner.iter().enumerate() {
+            for (j, b) in inner.iter().enumerate() {
+                assert_eq!(a.sees(b), i != j, "inner faces {i} and {j}");
+            }
+            for b in outer {
+                assert!(!a.sees(b), "an inner and an outer face");
+            }
+        }
+        // The corner of the echo tests: plates A (x = 0, y in [0, 1]) and B (y = 0, x in
+        // [0, 1]) built as boxes.
+        let a = box_faces(
+            0,
+            &Vec3::new(-0.005, 0.5, 0.0),
+            &Vec3::new(0.01, 1.0, 2.0),
+            metal,
+        );
+        let b = box_faces(
+            1,
+            &Vec3::new(0.5, -0.005, 0.0),
+            &Vec3::new(1.0, 0.01, 2.0),
+            metal,
+        );
+        let seen: Vec<(usize, usize)> = (0..6)
+            .flat_map(|i| (0..6).map(move |j| (i, j)))
+            .filter(|&(i, j)| a[i].sees(&b[j]))
+            .collect();
+        // A's +x face (index 1) and B's +y face (index 3); and the plates' 1 cm end faces
+        // in the empty quadrant behind the fold (A's −y face, B's −x face), a concave step.
+        assert_eq!(seen, vec![(1, 3), (2, 0)]);
+    }
+
     /// The edge taper: 1/2 on an edge, (1 + erf(1))/2 one Fresnel radius inside; a fold
-    /// edge is cut at the other face's plane or not at all.
+    /// edge is not tapered, and on the first face it passes or stops the path whole.
     #[test]
     fn the_taper_cuts_each_edge_once() {
         // A: the plane x = 0 facing +x, y in [0, 1]; B: the plane y = 0 facing +y, x in
@@ -434,8 +524,13 @@ mod tests {
         let q = Vec3::new(0.0, 0.1, 0.0);
         let one_in = 0.5 * (1.0 + crate::echo::erf(1.0));
         assert!((a.taper(&q, f, None, None) - one_in).abs() < 1e-12);
-        assert!((a.taper(&q, f, Some(&b), None) - one_in).abs() < 1e-12);
+        assert_eq!(a.taper(&q, f, Some(&b), None), 1.0);
         assert_eq!(a.taper(&q, f, None, Some(&b)), 1.0);
+        // Beyond the fold (behind B's plane) the A-then-B path does not exist; on it, the
+        // face first in scene order (A) takes it.
+        assert_eq!(a.taper(&Vec3::new(0.0, -0.01, 0.0), f, Some(&b), None), 0.0);
+        assert_eq!(a.taper(&Vec3::zeros(), f, Some(&b), None), 1.0);
+        assert_eq!(b.taper(&Vec3::zeros(), f, Some(&a), None), 0.0);
         let on_edge = Vec3::new(0.0, 0.0, 0.0);
         assert!((a.taper(&on_edge, f, None, None) - 0.5).abs() < 1e-7);
         // The far edge (y = 1) is no fold: cut as usual.

@@ -72,10 +72,10 @@ fn roughness(track: &[f64]) -> f64 {
 /// `min_span`: how much the phase must change over the track (rad): the geometry's.
 fn check(name: &str, objects: Vec<Scatterer>, walls: Vec<Wall>, min_span: f64) {
     let t = phase_track(RadarScene {
-            objects,
-            walls,
-            ..Default::default()
-        });
+        objects,
+        walls,
+        ..Default::default()
+    });
     let r = roughness(&t);
     eprintln!("{name}: max second difference {r:.2e} rad");
     // Two interfering contributions (sphere specular + creeping) may bend the phase more

@@ -510,7 +510,8 @@ fn robot_name(origin: &str) -> String {
 
 /// The radar forward model of the scene for this plan: the sample count covers the
 /// farthest object from the farthest aperture point twice over (with second-order paths,
-/// plus the objects' spread) unless the scene sets it.
+/// the longest aperture point - object - object - aperture point triangle) unless the scene
+/// sets it.
 pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
     let r = &scene.spec.radar;
     let objects: Vec<Scatterer> = scene.scatterers().into_iter().map(|(_, o)| o).collect();
@@ -544,16 +545,23 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
         .iter()
         .map(|w| 2.0 * (w.material.index().re - 1.0) * w.thickness_m)
         .sum();
-    // A second-order path runs between two of the objects as well: at most their spread
-    // further.
-    let spread = match scene.bounces() {
-        radar_model::Bounces::One => 0.0,
-        radar_model::Bounces::Two => far
-            .iter()
-            .flat_map(|q| far.iter().map(move |e| (q - e).norm()))
-            .fold(0.0, f64::max),
+    // A second-order path runs from an aperture point to one object's extreme point, on to
+    // another's (a face's hit lies in its box) and back: at most the longest such triangle.
+    let path_max = match scene.bounces() {
+        radar_model::Bounces::One => 2.0 * d_max,
+        radar_model::Bounces::Two => {
+            let mut longest = 0.0f64;
+            for e in &ends {
+                for q1 in &far {
+                    for q2 in &far {
+                        longest = longest.max((q1 - e).norm() + (q2 - q1).norm() + (e - q2).norm());
+                    }
+                }
+            }
+            longest
+        }
     };
-    let tau_max = (2.0 * d_max + spread + r.tx_rx_offset_m + wall_extra) / SPEED_OF_LIGHT_MPS;
+    let tau_max = (path_max + r.tx_rx_offset_m + wall_extra) / SPEED_OF_LIGHT_MPS;
     let needed = Waveform::samples_for_delay(r.bandwidth_hz, tau_max);
     let samples = match r.samples {
         Some(n) => {

@@ -637,3 +637,42 @@ fn imaging_wall_and_background_keys_are_checked() {
     let e = parse(&with("background = \"median\"\n")).expect_err("an unknown background");
     assert!(e.to_string().contains("median"), "{e}");
 }
+
+#[test]
+fn the_scattering_order_is_checked_and_sizes_the_echo() {
+    // `[radar] bounces`: 1 or 2; with 2, the sample count covers the longest second-order
+    // path of every pulse (no multipath echo aliases into the range profile).
+    let radar = |extra: &str| GOOD.replacen("[radar]\n", &format!("[radar]\n{extra}\n"), 1);
+    for bad in ["0", "3"] {
+        expect_err(
+            &radar(&format!("bounces = {bad}")),
+            Some("radar.bounces"),
+            None,
+            &format!("{bad}: must be 1 or 2"),
+        );
+    }
+    let text = radar("bounces = \"two\"");
+    let line = line_of(&text, "\"two\"");
+    expect_err(&text, Some("radar.bounces"), Some(line), "invalid type");
+    let one = parse(GOOD).unwrap();
+    let two = parse(&radar("bounces = 2")).unwrap();
+    assert_eq!(one.bounces(), radar_model::Bounces::One);
+    assert_eq!(two.bounces(), radar_model::Bounces::Two);
+    let plan = sim_core::plan_scene(&two).unwrap();
+    let model = sim_core::echo_model(&two, &plan).unwrap();
+    assert_eq!(model.scene.bounces, radar_model::Bounces::Two);
+    let limit = model.waveform.unambiguous_delay_s();
+    let one_model = sim_core::echo_model(&one, &sim_core::plan_scene(&one).unwrap()).unwrap();
+    let head = two.head_geometry();
+    let (mut longest, mut longest_one) = (0.0f64, 0.0f64);
+    for p in plan.pulse_list.iter().step_by(97) {
+        let (tx, rx) = sim_core::antennas(&head, &p.p_WH, &plan.R_WH_at(&p.p_WH), false);
+        longest = longest.max(model.max_delay_s(&tx, &rx));
+        longest_one = longest_one.max(one_model.max_delay_s(&tx, &rx));
+    }
+    assert!(
+        longest < limit && longest > longest_one,
+        "the second-order paths reach {longest:.3e} s (first order {longest_one:.3e} s), \
+         within the {limit:.3e} s the samples cover"
+    );
+}

@@ -1,0 +1,434 @@
+//! Pins the second-order paths (`Bounces::Two`) against image theory, written out here
+//! independently of the model: a right-angled metal corner is solved exactly by three
+//! images (Sommerfeld; for a wedge of angle π/2 no diffraction is left), and a point
+//! scatterer over a large plate adds the two paths through its image, scaled by the plate's
+//! reflection and removed when an obstacle blocks them.
+#![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
+
+use nalgebra::{Matrix3, UnitQuaternion};
+use radar_model::{
+    Antenna, Bounces, BoxMaterial, Complex64, EchoModel, HornPattern, RadarScene,
+    SPEED_OF_LIGHT_MPS, Scatterer, Vec3, Waveform,
+};
+use rand_chacha::ChaCha20Rng;
+use rand_core::SeedableRng;
+
+fn pattern() -> HornPattern {
+    HornPattern::gaussian(60f64.to_radians(), 60f64.to_radians())
+}
+
+fn model(objects: Vec<Scatterer>, bounces: Bounces) -> EchoModel {
+    EchoModel {
+        waveform: Waveform::new(8e9, 4e9, 64).unwrap(),
+        tx_pattern: pattern(),
+        rx_pattern: pattern(),
+        scene: RadarScene {
+            objects,
+            bounces,
+            ..Default::default()
+        },
+        noise: None,
+        receiver: Default::default(),
+    }
+}
+
+fn echo(m: &EchoModel, tx: &Antenna, rx: &Antenna) -> Vec<Complex64> {
+    let mut rng = ChaCha20Rng::seed_from_u64(0);
+    m.echo(tx, rx, &mut rng)
+        .unwrap()
+        .iter()
+        .map(|z| Complex64::new(f64::from(z.re), f64::from(z.im)))
+        .collect()
+}
+
+/// An antenna at `p` looking at `at` with its E-field along `e_A` (in its frame).
+fn antenna(p: Vec3, at: Vec3, e_A: Vec3) -> Antenna {
+    Antenna {
+        p_WA: p,
+        R_WA: UnitQuaternion::rotation_between(&Vec3::x(), &(at - p)).unwrap(),
+        e_A,
+    }
+}
+
+fn plate(name: &str, center: [f64; 3], size: [f64; 3], material: BoxMaterial) -> Scatterer {
+    Scatterer::Box {
+        name: name.into(),
+        center_W: Vec3::from(center),
+        size_m: Vec3::from(size),
+        material,
+    }
+}
+
+/// The mirror matrix of the plane with unit normal `n`.
+fn mirror(n: &Vec3) -> Matrix3<f64> {
+    Matrix3::identity() - n * n.transpose() * 2.0
+}
+
+/// Unit part of `e` transverse to the unit ray `k`.
+fn transverse(e: &Vec3, k: &Vec3) -> Vec3 {
+    (e - k * e.dot(k)).normalize()
+}
+
+/// The field of a ray that leaves `tx` toward `first`, bounces off perfect conductors at the
+/// points `hits` (normals `normals`; the unfolded length is `unfolded_m`) and arrives at `rx`
+/// from `last`, per frequency of `w`: the image source's spherical wave, `√G_t √G_r λ /
+/// (4π D) e^{−j2πfD/c}`, with the E-field reflected as `−M E` at each conductor (tangential
+/// part reversed), received along the Rx's transverse E-field.
+fn image_ray(
+    w: &Waveform,
+    tx: &Antenna,
+    rx: &Antenna,
+    hits: &[Vec3],
+    normals: &[Vec3],
+    spread: f64,
+) -> Vec<Complex64> {
+    let first = hits[0];
+    let last = hits[hits.len() - 1];
+    let k_t = (first - tx.p_WA).normalize();
+    let k_r = (rx.p_WA - last).normalize();
+    let mut e = transverse(&tx.e_W(), &k_t);
+    for n in normals {
+        e = -(mirror(n) * e);
+    }
+    let pol = transverse(&rx.e_W(), &k_r).dot(&e);
+    let p = pattern();
+    let d_len = (hits[0] - tx.p_WA).norm()
+        + hits.windows(2).map(|h| (h[1] - h[0]).norm()).sum::<f64>()
+        + (rx.p_WA - last).norm();
+    assert!(
+        (d_len - spread).abs() < 1e-12,
+        "unfolded {spread} vs ray {d_len}"
+    );
+    let g =
+        p.field_at(&tx.look(&first).0, &tx.e_A, 8e9) * p.field_at(&rx.look(&last).0, &rx.e_A, 8e9);
+    (0..w.samples)
+        .map(|n| {
+            let f = w.frequency_hz(n);
+            let lambda = SPEED_OF_LIGHT_MPS / f;
+            Complex64::from_polar(
+                g * lambda / (4.0 * std::f64::consts::PI * spread),
+                -std::f64::consts::TAU * f * spread / SPEED_OF_LIGHT_MPS,
+            ) * pol
+        })
+        .collect()
+}
+
+/// Where the segment a → b crosses the plane through `c` with normal `n`.
+fn cross_plane(a: &Vec3, b: &Vec3, c: &Vec3, n: &Vec3) -> Vec3 {
+    let t = (c - a).dot(n) / (b - a).dot(n);
+    a + (b - a) * t
+}
+
+fn max_abs(v: &[Complex64]) -> f64 {
+    v.iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+fn max_diff(a: &[Complex64], b: &[Complex64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max)
+}
+
+/// The exact field of the corner at `rx` (the three images of `tx`: in A (the plane x = 0),
+/// in B (y = 0), and in both, the double bounce), for antennas in the corner's quadrant.
+fn corner_images(w: &Waveform, tx: &Antenna, rx: &Antenna) -> Vec<Complex64> {
+    let (na, nb) = (Vec3::x(), Vec3::y());
+    let (T, R) = (tx.p_WA, rx.p_WA);
+    let o = Vec3::zeros();
+    let ta = mirror(&na) * T;
+    let tb = mirror(&nb) * T;
+    let tab = mirror(&nb) * ta;
+    let single = |img: &Vec3, n: &Vec3| {
+        let h = cross_plane(&R, img, &o, n);
+        image_ray(w, tx, rx, &[h], &[*n], (R - img).norm())
+    };
+    // The double bounce: from R the unfolded ray to the double image meets B (y = 0) or A
+    // first; the other face's hit follows by unfolding back.
+    let double = {
+        let (first_n, second_n) = if cross_plane(&R, &tab, &o, &nb).x >= 0.0 {
+            (nb, na)
+        } else {
+            (na, nb)
+        };
+        let h_last = cross_plane(&R, &tab, &o, &first_n);
+        let toward = mirror(&first_n) * tab;
+        let h_first = cross_plane(&h_last, &toward, &o, &second_n);
+        image_ray(
+            w,
+            tx,
+            rx,
+            &[h_first, h_last],
+            &[second_n, first_n],
+            (R - tab).norm(),
+        )
+    };
+    let mut out = single(&ta, &na);
+    for (o, (b, d)) in out.iter_mut().zip(single(&tb, &nb).iter().zip(&double)) {
+        *o += b + d;
+    }
+    out
+}
+
+/// The corner: two metal plates 1 m wide and 2 m tall meeting along the z axis, their faces
+/// the planes x = 0 (y from 0 to 1 m) and y = 0 (x from 0 to 1 m).
+fn corner() -> Vec<Scatterer> {
+    vec![
+        plate(
+            "A",
+            [-0.005, 0.5, 0.0],
+            [0.01, 1.0, 2.0],
+            BoxMaterial::Metal,
+        ),
+        plate(
+            "B",
+            [0.5, -0.005, 0.0],
+            [1.0, 0.01, 2.0],
+            BoxMaterial::Metal,
+        ),
+    ]
+}
+
+/// What the model's exact geometry leaves: the f32 samples' rounding (6e-8 of a sample) and
+/// the edge tapers' erf (Abramowitz & Stegun 7.1.26, |error| ≤ 1.5e-7, up to two tapers on
+/// a path); every hit here is more than 5 Fresnel radii inside its plate's outer edges,
+/// where the taper's own tail is below 1e-15.
+const TOLERANCE: f64 = 4e-7;
+
+/// Bistatic, every hit far inside the plates' edges: the model's echo is the three images';
+/// without second-order paths the double bounce is missing.
+#[test]
+fn a_right_angled_corner_is_its_three_images() {
+    let w = Waveform::new(8e9, 4e9, 64).unwrap();
+    let at = Vec3::zeros();
+    for e_A in [Vec3::z(), Vec3::y()] {
+        let tx = antenna(Vec3::new(0.3, 0.6, 0.0), at, e_A);
+        let rx = antenna(Vec3::new(0.6, 0.3, 0.0), at, e_A);
+        let exact = corner_images(&w, &tx, &rx);
+        let got = echo(&model(corner(), Bounces::Two), &tx, &rx);
+        let err = max_diff(&got, &exact) / max_abs(&exact);
+        assert!(
+            err < TOLERANCE,
+            "E along {e_A:?}: {err:.2e} of the largest sample"
+        );
+        let single = echo(&model(corner(), Bounces::One), &tx, &rx);
+        let err1 = max_diff(&single, &exact) / max_abs(&exact);
+        assert!(
+            err1 > 0.3,
+            "the double bounce is a third of the corner's echo: {err1:.2}"
+        );
+    }
+}
+
+/// Nearly monostatic (Tx and Rx 8 cm apart along the fold, as on the head), the double
+/// bounce's unfolded ray passes 1.4 cm from the fold, well inside its Fresnel zone (radius
+/// 0.10 m): a per-face edge taper would dim it (to 0.61 and 0.39 for the two orders, which
+/// see the horns 4 cm apart), but the fold is no edge for it, and the echo is the exact
+/// image solution's as far from the fold, and on it (a symmetric pair, the ray through
+/// the fold: the two orders tie, one counted).
+#[test]
+fn a_corner_seen_along_its_fold_keeps_its_double_bounce_whole() {
+    let w = Waveform::new(8e9, 4e9, 64).unwrap();
+    let at = Vec3::zeros();
+    for e_A in [Vec3::z(), Vec3::y()] {
+        for (t, r) in [
+            ([0.40, 0.42, 0.04], [0.42, 0.40, -0.04]),
+            ([0.4, 0.4, 0.04], [0.4, 0.4, -0.04]),
+        ] {
+            let tx = antenna(Vec3::from(t), at, e_A);
+            let rx = antenna(Vec3::from(r), at, e_A);
+            let exact = corner_images(&w, &tx, &rx);
+            let got = echo(&model(corner(), Bounces::Two), &tx, &rx);
+            let err = max_diff(&got, &exact) / max_abs(&exact);
+            assert!(
+                err < TOLERANCE,
+                "E along {e_A:?}, Tx at {t:?}: {err:.2e} of the largest sample"
+            );
+        }
+    }
+}
+
+/// `E(Two) − E(One)`: the second-order paths alone, and the largest sample of `E(Two)` (the
+/// scale of the f32 samples' rounding).
+fn second_order(objects: &[Scatterer], tx: &Antenna, rx: &Antenna) -> (Vec<Complex64>, f64) {
+    let two = echo(&model(objects.to_vec(), Bounces::Two), tx, rx);
+    let one = echo(&model(objects.to_vec(), Bounces::One), tx, rx);
+    (
+        two.iter().zip(&one).map(|(a, b)| a - b).collect(),
+        max_abs(&two),
+    )
+}
+
+/// The path `tx → plate → q → rx` (`image_of` the Tx) or `tx → q → plate → rx` (the Rx) of
+/// an isotropic point scatterer `q` of RCS `sigma` (m²) over the plane z = 0 of reflection
+/// `gamma`, by image theory: `√G_t √G_r λ √σ / ((4π)^{3/2} d_t d_r)` with the unfolded
+/// distances, the horns' gains toward the plane's hit on the bouncing leg, and the
+/// scatterer's field (no depolarisation) reflected as `−M E` (a perfect conductor; times
+/// `−gamma` for any other face with a real coefficient, Γ = −1 for metal).
+fn point_over_plane(
+    w: &Waveform,
+    tx: &Antenna,
+    rx: &Antenna,
+    q: &Vec3,
+    sigma: f64,
+    gamma: Complex64,
+    image_of: &str,
+) -> Vec<Complex64> {
+    let n = Vec3::z();
+    let m = mirror(&n);
+    let (t, r) = match image_of {
+        "tx" => (m * tx.p_WA, rx.p_WA),
+        _ => (tx.p_WA, m * rx.p_WA),
+    };
+    let o = Vec3::zeros();
+    let (look_t, look_r) = match image_of {
+        "tx" => (cross_plane(q, &t, &o, &n), *q),
+        _ => (*q, cross_plane(q, &r, &o, &n)),
+    };
+    let (dt, dr) = ((q - t).norm(), (r - q).norm());
+    let p = pattern();
+    let g = p.field_at(&tx.look(&look_t).0, &tx.e_A, 8e9)
+        * p.field_at(&rx.look(&look_r).0, &rx.e_A, 8e9);
+    let pol = gamma * rx.e_W().dot(&(-(m * tx.e_W()))) * -1.0;
+    let pi = std::f64::consts::PI;
+    (0..w.samples)
+        .map(|k| {
+            let f = w.frequency_hz(k);
+            let lambda = SPEED_OF_LIGHT_MPS / f;
+            let a = g * lambda * sigma.sqrt() / ((4.0 * pi).powf(1.5) * dt * dr);
+            Complex64::from_polar(
+                a,
+                -std::f64::consts::TAU * f * (dt + dr) / SPEED_OF_LIGHT_MPS,
+            ) * pol
+        })
+        .collect()
+}
+
+fn point(q: Vec3) -> Scatterer {
+    Scatterer::Point {
+        name: "q".into(),
+        p_W: q,
+        rcs_m2: 0.01,
+    }
+}
+
+/// A point 10 cm over a 2 m metal plate (or an absorber of −20 dB) gains the two paths
+/// through the plate's images of the Tx and of the Rx, as image theory gives them, for E
+/// along and across the plate; a metal ball on one of them removes that one alone (the
+/// ball's own paths taken out by the same difference without the point).
+#[test]
+fn a_point_over_a_plate_gains_the_paths_through_its_images() {
+    let w = Waveform::new(8e9, 4e9, 64).unwrap();
+    let q = Vec3::new(0.8, 0.0, 0.1);
+    let ground = |m| plate("ground", [0.8, 0.0, -0.05], [2.0, 2.0, 0.1], m);
+    for e_A in [Vec3::z(), Vec3::y()] {
+        let tx = antenna(Vec3::new(0.3, -0.3, 0.3), q, e_A);
+        let rx = antenna(Vec3::new(0.3, 0.3, 0.3), q, e_A);
+        for (material, gamma) in [
+            (BoxMaterial::Metal, -1.0),
+            (
+                BoxMaterial::Absorber {
+                    reflectivity_db: -20.0,
+                },
+                -0.1,
+            ),
+        ] {
+            let gamma = Complex64::new(gamma, 0.0);
+            let (got, scale) = second_order(&[ground(material), point(q)], &tx, &rx);
+            let both: Vec<Complex64> = point_over_plane(&w, &tx, &rx, &q, 0.01, gamma, "tx")
+                .iter()
+                .zip(point_over_plane(&w, &tx, &rx, &q, 0.01, gamma, "rx"))
+                .map(|(a, b)| a + b)
+                .collect();
+            let err = max_diff(&got, &both) / scale;
+            assert!(err < TOLERANCE, "E along {e_A:?}, {material:?}: {err:.2e}");
+            assert!(
+                max_abs(&both) > 0.03 * scale,
+                "the paths are no rounding noise"
+            );
+        }
+        // A 1 cm metal ball half-way along the Rx-image path's inner leg q → plate (a ball:
+        // no face of its own for the point to bounce off).
+        let h_r = cross_plane(
+            &q,
+            &(mirror(&Vec3::z()) * rx.p_WA),
+            &Vec3::zeros(),
+            &Vec3::z(),
+        );
+        let ball = Scatterer::Sphere {
+            name: "block".into(),
+            center_W: 0.5 * (q + h_r),
+            radius_m: 0.01,
+        };
+        let (with, scale) = second_order(
+            &[ground(BoxMaterial::Metal), ball.clone(), point(q)],
+            &tx,
+            &rx,
+        );
+        let (without, _) = second_order(&[ground(BoxMaterial::Metal), ball], &tx, &rx);
+        let got: Vec<Complex64> = with.iter().zip(&without).map(|(a, b)| a - b).collect();
+        let tx_path = point_over_plane(&w, &tx, &rx, &q, 0.01, Complex64::new(-1.0, 0.0), "tx");
+        let err = max_diff(&got, &tx_path) / scale;
+        assert!(err < TOLERANCE, "E along {e_A:?}, blocked: {err:.2e}");
+    }
+}
+
+/// Born & Wolf (1.5.20)-(1.5.21) from air into index `n` (e^{+jωt}, `n = sqrt(ε_r (1 − j tan
+/// δ))`) at incidence `theta`: `(r_TE, r_TM)`, `r_TM = (n cos θ − cos θ_t)/(n cos θ + cos θ_t)`.
+fn fresnel(n: Complex64, theta: f64) -> (Complex64, Complex64) {
+    let ci = Complex64::new(theta.cos(), 0.0);
+    let mut ct = (Complex64::new(1.0, 0.0) - (theta.sin() / n).powi(2)).sqrt();
+    if (n * ct).im > 0.0 {
+        ct = -ct;
+    }
+    ((ci - n * ct) / (ci + n * ct), (n * ci - ct) / (n * ci + ct))
+}
+
+/// Over a lossy dielectric half-space (ε_r = 4, tan δ = 0.02) the mirror reflects by the
+/// Fresnel coefficients at each path's own incidence angle, TE and TM weighted by the
+/// antenna's E-field across and in the plane of incidence (`c_s² R_TE − c_p² R_TM`, which
+/// is −1 for a perfect conductor): E along z (mostly TM here) and along y (mostly TE).
+#[test]
+fn a_dielectric_mirror_reflects_each_polarisation_by_its_fresnel_coefficient() {
+    let w = Waveform::new(8e9, 4e9, 64).unwrap();
+    let q = Vec3::new(0.8, 0.0, 0.1);
+    let block = plate(
+        "block",
+        [0.8, 0.0, -0.5],
+        [2.0, 2.0, 1.0],
+        BoxMaterial::Dielectric {
+            permittivity: 4.0,
+            loss_tangent: 0.02,
+            wall_thickness_m: None,
+        },
+    );
+    let n = (Complex64::new(4.0, 0.0) * Complex64::new(1.0, -0.02)).sqrt();
+    let m = mirror(&Vec3::z());
+    for e_A in [Vec3::z(), Vec3::y()] {
+        let tx = antenna(Vec3::new(0.3, -0.3, 0.3), q, e_A);
+        let rx = antenna(Vec3::new(0.3, 0.3, 0.3), q, e_A);
+        let (got, scale) = second_order(&[block.clone(), point(q)], &tx, &rx);
+        let mut expected = vec![Complex64::new(0.0, 0.0); w.samples];
+        for (side, real) in [("tx", &tx), ("rx", &rx)] {
+            let h = cross_plane(&q, &(m * real.p_WA), &Vec3::zeros(), &Vec3::z());
+            let k = (real.p_WA - h).normalize();
+            let theta = k.z.acos();
+            let (r_te, r_tm) = fresnel(n, theta);
+            let s_dir = Vec3::z().cross(&k).normalize();
+            let c_s2 = transverse(&real.e_W(), &k).dot(&s_dir).powi(2);
+            let gamma = r_te * c_s2 - r_tm * (1.0 - c_s2);
+            for (e, p) in expected
+                .iter_mut()
+                .zip(point_over_plane(&w, &tx, &rx, &q, 0.01, gamma, side))
+            {
+                *e += p;
+            }
+        }
+        let err = max_diff(&got, &expected) / scale;
+        assert!(err < TOLERANCE, "E along {e_A:?}: {err:.2e}");
+        assert!(
+            max_abs(&expected) > 0.03 * scale,
+            "the paths are no rounding noise"
+        );
+    }
+}
