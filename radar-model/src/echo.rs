@@ -142,8 +142,11 @@
 //!   by the image method ([`crate::multipath`]): the unfolded path's spreading, gains,
 //!   polarisation and delays are the first-order model's; the bounce's hit point must lie
 //!   on the face (the same Fresnel-zone edge taper), both real legs in sight, and the face
-//!   reflects by its own law (metal, absorber, Fresnel per polarisation). Walls' faces are
-//!   no mirrors, and object-object paths (a sphere's echo off a link) are not modelled.
+//!   reflects by its own law (metal, absorber, Fresnel per polarisation). Object-object
+//!   paths of points and metal spheres, `Tx → q₁ → q₂ → Rx`, follow the ray tube of
+//!   geometrical optics through both specular points (in [`crate::multipath`]); links
+//!   (physical-optics elements, not rays) and creeping waves take no part in them. Walls'
+//!   faces are no mirrors.
 //!
 //! Noise: circular complex Gaussian per sample with `E|n|² = σ_n²` ([`NoiseSpec`]).
 
@@ -151,7 +154,7 @@ use crate::antenna::{Antenna, HornPattern};
 use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
-use crate::multipath::{self, Face, FaceLaw, MirrorHit, Pair, Side};
+use crate::multipath::{self, Face, FaceLaw, MirrorHit, Node, Pair, Side};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
 use crate::receiver::ReceiverSpec;
@@ -1178,10 +1181,92 @@ impl EchoModel {
                     }
                 }
             }
+            self.object_pairs(&occ, tx, rx, &mut out);
         }
         self.wall_faces(&occ, tx, rx, &mut out);
         self.through_walls(&mut out);
         out
+    }
+
+    /// The object-object paths `Tx → q₁ → q₂ → Rx` of points and metal spheres (ka ≥
+    /// [`SPHERE_RAY_MIN_KA`] across the band), both orders ([`crate::multipath`]).
+    fn object_pairs(
+        &self,
+        occ: &Occluders,
+        tx: &Antenna,
+        rx: &Antenna,
+        out: &mut Vec<Contribution>,
+    ) {
+        let ka_min = |a: f64| sphere_ka(a, self.waveform.start_frequency_hz);
+        let nodes: Vec<(Node, Reflection)> = self
+            .scene
+            .objects
+            .iter()
+            .filter_map(|o| match o {
+                Scatterer::Point { p_W, rcs_m2, .. } => Some((
+                    Node::Point {
+                        p: *p_W,
+                        sqrt_rcs: rcs_m2.sqrt(),
+                    },
+                    Reflection::Constant(1.0),
+                )),
+                Scatterer::Sphere {
+                    center_W, radius_m, ..
+                } if ka_min(*radius_m) >= SPHERE_RAY_MIN_KA => Some((
+                    Node::Sphere {
+                        c: *center_W,
+                        a: *radius_m,
+                    },
+                    Reflection::SphereSpecular { a: *radius_m },
+                )),
+                _ => None,
+            })
+            .collect();
+        let (T, R) = (tx.p_WA, rx.p_WA);
+        let lambda = self.waveform.center_wavelength_m();
+        let lambda_max = SPEED_OF_LIGHT_MPS / self.waveform.start_frequency_hz;
+        for (i, (first, r1)) in nodes.iter().enumerate() {
+            for (j, (second, r2)) in nodes.iter().enumerate() {
+                if i == j {
+                    continue;
+                }
+                let Some(path) = first.path_to(second, &T, &R) else {
+                    continue;
+                };
+                let (p1, p2) = (path.p1, path.p2);
+                // Rays between the objects need room: a leg shorter than the longest
+                // wavelength (two spheres nearly touching) is the objects' near field.
+                if (p2 - p1).norm() < lambda_max {
+                    continue;
+                }
+                if !(occ.line_of_sight(&T, &p1)
+                    && occ.line_of_sight(&p1, &p2)
+                    && occ.line_of_sight(&p2, &R))
+                {
+                    continue;
+                }
+                let (dt, _) = tx.look(&p1);
+                let (dr, _) = rx.look(&p2);
+                let g = self.two_way_gain(tx, rx, &dt, &dr, self.waveform.center_frequency_hz());
+                let pol = rx.e_W().dot(&(path.mirror * tx.e_W()));
+                if g == 0.0 || pol == 0.0 {
+                    continue;
+                }
+                out.push(Contribution {
+                    path_m: path.length_m,
+                    amp_c: g * lambda * path.amp / (4.0 * PI) * pol,
+                    freq_exponent: -1.0,
+                    reflection: *r1,
+                    bounce: Some(*r2),
+                    ends: Ends {
+                        look_tx: p1,
+                        look_rx: p2,
+                        legs: [Some((T, p1)), Some((p1, p2)), Some((R, p2))],
+                    },
+                    transits: Vec::new(),
+                });
+            }
+        }
     }
 
     /// Each object's axis-aligned bounding box (lowest and highest corner, m).

@@ -31,6 +31,28 @@
 //!   for a right-angled corner both orders have the same image, whose field is continuous
 //!   across the switch, as the exact solution (three images, no diffraction) is.
 //!
+//! # Object-object paths
+//!
+//! `Tx → q₁ → q₂ → Rx` with q₁, q₂ points or metal spheres (specular rays; spheres with
+//! ka ≥ 2 across the band), in both orders. The specular points are found by alternating
+//! the bisector rule on each sphere (the direction in and out symmetric about the normal)
+//! until they move less than 1e-12 m. The field follows the ray tube of geometrical optics
+//! ([`Tube`]): from the Tx a spherical wave, `A = 1/s`; at a sphere the wavefront's 2×2
+//! curvature matrix `Q` (in a basis transverse to the ray, `x₁` in the plane of
+//! incidence) is reflected as `Q_r = P Q_i P + (2/a) diag(1/cos θ, cos θ)`, `P = diag(−1,
+//! 1)` (Deschamps 1972; Coddington's focal lengths for a point source, so that one bounce
+//! is the first-order sphere's exact spreading); along a leg of length `s`,
+//! `A ← A / sqrt(det(I + s Q))` and `Q ← Q (I + s Q)⁻¹`; a point re-radiates
+//! `A ← A sqrt(σ / 4π)` as a new spherical wave. The received amplitude is
+//! `√G_t √G_r λ A / (4π)` with the E-field mirrored at each sphere (`e_r · M₂ M₁ e_t`, M
+//! the mirror in the tangent plane; a point keeps it), and each sphere's `−(1 + j/(2ka))`.
+//! The legs must be in sight, and the leg between the objects at least the band's longest
+//! wavelength long (rays need room: two spheres nearly touching, as the suitcase's sphere1
+//! and sphere2 with their 5 mm gap, couple in each other's near field, which a full-wave
+//! treatment such as a multi-sphere T-matrix would take; such pairs are left out).
+//! Creeping waves and links take no part in these paths (a link's elements are physical
+//! optics, not rays).
+//!
 //! The image antenna's frame is the mirror image of the antenna's with its `z_A` axis (and
 //! E-field component) flipped, a proper rotation again: both horn patterns are even in
 //! `z_A` with `e_A` flipped alike, so its gain toward `q` is the real antenna's toward `h`,
@@ -40,7 +62,7 @@ use crate::media::Dielectric;
 use crate::raycast::Occluders;
 use crate::scene::BoxMaterial;
 use crate::{Antenna, Vec3};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+use nalgebra::{Matrix2, Matrix3, Rotation3, UnitQuaternion};
 
 /// Below this taper (field factor) a mirror hit is dropped.
 pub(crate) const MIN_TAPER: f64 = 1e-4;
@@ -383,6 +405,171 @@ impl<'a> Pair<'a> {
     }
 }
 
+/// A geometrical-optics ray tube: the field's amplitude relative to a unit source at 1 m,
+/// and the wavefront's curvature matrix `q` (1/m) in the basis `b` transverse to the ray
+/// `dir` (module docs).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Tube {
+    pub amp: f64,
+    q: Matrix2<f64>,
+    b: [Vec3; 2],
+    dir: Vec3,
+}
+
+/// Any unit vector normal to the unit vector `d`.
+fn normal_to(d: &Vec3) -> Vec3 {
+    let trial = if d.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    d.cross(&trial).normalize()
+}
+
+impl Tube {
+    /// A spherical wave from a point, `s` (m) along the unit direction `dir`: `A = 1/s`.
+    pub(crate) fn spherical(dir: Vec3, s: f64) -> Self {
+        let b0 = normal_to(&dir);
+        Self {
+            amp: 1.0 / s,
+            q: Matrix2::identity() / s,
+            b: [b0, dir.cross(&b0)],
+            dir,
+        }
+    }
+
+    /// The tube `s` (m) further along its ray; `None` past a caustic.
+    pub(crate) fn propagate(self, s: f64) -> Option<Self> {
+        let m = Matrix2::identity() + self.q * s;
+        let det = m.determinant();
+        let inv = m.try_inverse()?;
+        (det > 0.0).then(|| Self {
+            amp: self.amp / det.sqrt(),
+            q: self.q * inv,
+            ..self
+        })
+    }
+
+    /// Reflected at a sphere of radius `a` (m) with outward unit normal `n`, leaving along
+    /// the unit direction `out`.
+    pub(crate) fn reflect_sphere(self, n: &Vec3, a: f64, out: Vec3) -> Self {
+        let cos_t = -self.dir.dot(n);
+        let x2 = self
+            .dir
+            .cross(n)
+            .try_normalize(1e-12)
+            .unwrap_or_else(|| normal_to(&self.dir));
+        let x1_in = x2.cross(&self.dir);
+        let x1_out = x2.cross(&out);
+        // The incident curvature in (x1, x2), the in-plane axis mirrored.
+        let r = Matrix2::new(
+            self.b[0].dot(&x1_in),
+            self.b[0].dot(&x2),
+            self.b[1].dot(&x1_in),
+            self.b[1].dot(&x2),
+        );
+        let mut q = r.transpose() * self.q * r;
+        q[(0, 1)] = -q[(0, 1)];
+        q[(1, 0)] = -q[(1, 0)];
+        q += Matrix2::new(2.0 / (a * cos_t), 0.0, 0.0, 2.0 * cos_t / a);
+        Self {
+            amp: self.amp,
+            q,
+            b: [x1_out, x2],
+            dir: out,
+        }
+    }
+}
+
+/// An object on an object-object path: an isotropic point (`sqrt_rcs`, m) or a metal
+/// sphere's specular ray.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Node {
+    Point { p: Vec3, sqrt_rcs: f64 },
+    Sphere { c: Vec3, a: f64 },
+}
+
+/// One object-object path: the two scatter points, its length, and its amplitude `A` at
+/// the Rx (module docs) with the E-field's mirror matrix.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PairPath {
+    pub p1: Vec3,
+    pub p2: Vec3,
+    pub length_m: f64,
+    pub amp: f64,
+    pub mirror: Matrix3<f64>,
+}
+
+impl Node {
+    fn center(&self) -> Vec3 {
+        match self {
+            Node::Point { p, .. } => *p,
+            Node::Sphere { c, .. } => *c,
+        }
+    }
+
+    /// The scatter point for a wave from `from` on its way to `to`.
+    fn specular(&self, from: &Vec3, to: &Vec3) -> Vec3 {
+        match self {
+            Node::Point { p, .. } => *p,
+            Node::Sphere { c, a } => crate::echo::sphere_specular_point(c, *a, from, to),
+        }
+    }
+
+    /// The tube after this node at `p`, leaving toward `to` (`s` m away), and the E-field's
+    /// mirror here; `None` where the reflection is not on the lit side.
+    fn scatter(&self, tube: Tube, p: &Vec3, to: &Vec3) -> Option<(Tube, Matrix3<f64>)> {
+        let s = (to - p).norm();
+        let out = (to - p) / s;
+        match self {
+            Node::Point { sqrt_rcs, .. } => {
+                let mut t = Tube::spherical(out, s);
+                t.amp *= tube.amp * sqrt_rcs / (4.0 * std::f64::consts::PI).sqrt();
+                Some((t, Matrix3::identity()))
+            }
+            Node::Sphere { c, a } => {
+                let n = (p - c) / *a;
+                if !(out.dot(&n) > 1e-9 && -tube.dir.dot(&n) > 1e-9) {
+                    return None;
+                }
+                let t = tube.reflect_sphere(&n, *a, out).propagate(s)?;
+                Some((t, Matrix3::identity() - n * n.transpose() * 2.0))
+            }
+        }
+    }
+
+    /// The path `t → self → second → r` (m), or `None` where it does not converge or a
+    /// reflection falls on a shadowed side.
+    pub(crate) fn path_to(&self, second: &Node, t: &Vec3, r: &Vec3) -> Option<PairPath> {
+        let (mut p1, mut p2) = (self.center(), second.center());
+        let mut converged = false;
+        for _ in 0..64 {
+            let q1 = self.specular(t, &p2);
+            let q2 = second.specular(&q1, r);
+            let moved = (q1 - p1).norm() + (q2 - p2).norm();
+            (p1, p2) = (q1, q2);
+            if moved < 1e-12 {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            return None;
+        }
+        let d_t = (p1 - t).norm();
+        let tube = Tube::spherical((p1 - t) / d_t, d_t);
+        let (tube, m1) = self.scatter(tube, &p1, &p2)?;
+        let (tube, m2) = second.scatter(tube, &p2, r)?;
+        Some(PairPath {
+            p1,
+            p2,
+            length_m: d_t + (p2 - p1).norm() + (r - p2).norm(),
+            amp: tube.amp,
+            mirror: m2 * m1,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -446,6 +633,35 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// One bounce of the ray tube off a sphere is the first-order model's exact spreading
+    /// (Coddington's focal lengths, `echo` module docs), at several incidence angles.
+    #[test]
+    fn one_bounce_of_the_tube_is_coddingtons() {
+        let (c, a) = (Vec3::new(0.8, 0.02, -0.03), 0.03);
+        for (t, r) in [
+            (Vec3::new(0.0, -0.04, 0.0), Vec3::new(0.0, 0.04, 0.0)),
+            (Vec3::new(0.1, -0.5, 0.2), Vec3::new(0.3, 0.4, -0.1)),
+            (Vec3::new(0.5, -0.3, 0.0), Vec3::new(0.6, 0.35, 0.1)),
+        ] {
+            let p = crate::echo::sphere_specular_point(&c, a, &t, &r);
+            let (dt, dr) = ((p - t).norm(), (r - p).norm());
+            let n = (p - c) / a;
+            let cos_i = n.dot(&(t - p)) / dt;
+            let tube = Tube::spherical((p - t) / dt, dt)
+                .reflect_sphere(&n, a, (r - p) / dr)
+                .propagate(dr)
+                .unwrap();
+            let s = dt + dr;
+            let coddington =
+                1.0 / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
+            assert!(
+                (tube.amp / coddington - 1.0).abs() < 1e-12,
+                "{} vs {coddington}",
+                tube.amp
+            );
         }
     }
 

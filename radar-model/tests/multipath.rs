@@ -432,3 +432,182 @@ fn a_dielectric_mirror_reflects_each_polarisation_by_its_fresnel_coefficient() {
         );
     }
 }
+
+/// Any unit vector normal to the unit vector `d`.
+fn normal_to(d: &Vec3) -> Vec3 {
+    let trial = if d.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    d.cross(&trial).normalize()
+}
+
+/// The nearer hit of the ray `o + t d` (unit `d`) on the sphere (`c`, `a`) and the
+/// reflected direction.
+fn reflect_off(o: &Vec3, d: &Vec3, c: &Vec3, a: f64) -> (Vec3, Vec3) {
+    let oc = o - c;
+    let b = oc.dot(d);
+    let t = -b - (b * b - (oc.norm_squared() - a * a)).sqrt();
+    let hit = o + d * t;
+    let n = (hit - c) / a;
+    (hit, d - n * (2.0 * d.dot(&n)))
+}
+
+/// Where the ray from `t` along `d`, reflected off `spheres` in turn, crosses the plane
+/// through `r` normal to `normal`.
+fn trace(t: &Vec3, d: &Vec3, spheres: &[(Vec3, f64)], r: &Vec3, normal: &Vec3) -> Vec3 {
+    let (mut o, mut dir) = (*t, *d);
+    for (c, a) in spheres {
+        (o, dir) = reflect_off(&o, &dir, c, *a);
+    }
+    o + dir * ((r - o).dot(normal) / dir.dot(normal))
+}
+
+/// The geometrical-optics field at `r` of a unit point source at `t` (1/m: 1/s in free
+/// space) after the spheres, from energy conservation in a ray tube: a fan of rays about the
+/// central direction `d0` (central differences, ±1e-6 rad), `A = sqrt(dΩ / dA)`.
+fn fan_amplitude(t: &Vec3, d0: &Vec3, spheres: &[(Vec3, f64)], r: &Vec3, last: &Vec3) -> f64 {
+    let normal = (r - last).normalize();
+    let (e1, eps) = (normal_to(d0), 1e-6);
+    let e2 = d0.cross(&e1);
+    let at = |e: &Vec3, s: f64| trace(t, &(d0 + e * (s * eps)).normalize(), spheres, r, &normal);
+    let u = (at(&e1, 1.0) - at(&e1, -1.0)) / 2.0;
+    let v = (at(&e2, 1.0) - at(&e2, -1.0)) / 2.0;
+    (eps * eps / u.cross(&v).norm()).sqrt()
+}
+
+/// The bisector rule on each sphere in turn until the points stop moving: the specular
+/// points of `t → sphere 1 → sphere 2 → r`.
+fn specular_pair(t: &Vec3, s1: &(Vec3, f64), s2: &(Vec3, f64), r: &Vec3) -> (Vec3, Vec3) {
+    let on = |(c, a): &(Vec3, f64), from: &Vec3, to: &Vec3, guess: Vec3| {
+        let mut p = guess;
+        for _ in 0..200 {
+            let n = ((from - p).normalize() + (to - p).normalize()).normalize();
+            p = c + n * *a;
+        }
+        p
+    };
+    let (mut p1, mut p2) = (s1.0, s2.0);
+    for _ in 0..200 {
+        p1 = on(s1, t, &p2, p1);
+        p2 = on(s2, &p1, r, p2);
+    }
+    (p1, p2)
+}
+
+/// Two metal spheres 12 cm apart, out of the plane of the antennas: each order of the
+/// double bounce (Tx → one → the other → Rx) has the field that a fan of rays traced
+/// through both specular reflections gives (energy in the ray tube, independent of the
+/// model's curvature matrices), the E-field mirrored at each tangent plane and each
+/// sphere's specular factor −(1 + j/(2ka)) (the Mie series' specular part to first order).
+/// Spheres closer than a wavelength get no such path. Two isotropic points give the
+/// second-order Born term `√G_t √G_r λ √(σ₁σ₂) / ((4π)² d_t
+/// d₁₂ d_r)` per order.
+#[test]
+fn object_object_paths_follow_the_ray_tube() {
+    let w = Waveform::new(8e9, 4e9, 64).unwrap();
+    let at = Vec3::new(0.8, 0.0, 0.0);
+    let spheres = [
+        (Vec3::new(0.8, -0.06, -0.03), 0.04),
+        (Vec3::new(0.82, 0.05, 0.05), 0.035),
+    ];
+    let objects: Vec<Scatterer> = spheres
+        .iter()
+        .map(|(c, a)| Scatterer::Sphere {
+            name: "s".into(),
+            center_W: *c,
+            radius_m: *a,
+        })
+        .collect();
+    let p = pattern();
+    let pi = std::f64::consts::PI;
+    for e_A in [Vec3::z(), Vec3::y()] {
+        let tx = antenna(Vec3::new(0.3, -0.04, 0.0), at, e_A);
+        let rx = antenna(Vec3::new(0.3, 0.04, 0.0), at, e_A);
+        let (got, scale) = second_order(&objects, &tx, &rx);
+        let mut expected = vec![Complex64::new(0.0, 0.0); w.samples];
+        for (s1, s2) in [(spheres[0], spheres[1]), (spheres[1], spheres[0])] {
+            let (p1, p2) = specular_pair(&tx.p_WA, &s1, &s2, &rx.p_WA);
+            let amp = fan_amplitude(
+                &tx.p_WA,
+                &(p1 - tx.p_WA).normalize(),
+                &[s1, s2],
+                &rx.p_WA,
+                &p2,
+            );
+            let len = (p1 - tx.p_WA).norm() + (p2 - p1).norm() + (rx.p_WA - p2).norm();
+            let m = mirror(&((p2 - s2.0) / s2.1)) * mirror(&((p1 - s1.0) / s1.1));
+            let pol = rx.e_W().dot(&(m * tx.e_W()));
+            let g = p.field_at(&tx.look(&p1).0, &tx.e_A, 8e9)
+                * p.field_at(&rx.look(&p2).0, &rx.e_A, 8e9);
+            for (k, e) in expected.iter_mut().enumerate() {
+                let f = w.frequency_hz(k);
+                let gamma = |a: f64| {
+                    let ka = std::f64::consts::TAU * f * a / SPEED_OF_LIGHT_MPS;
+                    -Complex64::new(1.0, 0.5 / ka)
+                };
+                let lambda = SPEED_OF_LIGHT_MPS / f;
+                *e += Complex64::from_polar(
+                    g * lambda * amp / (4.0 * pi) * pol,
+                    -std::f64::consts::TAU * f * len / SPEED_OF_LIGHT_MPS,
+                ) * gamma(s1.1)
+                    * gamma(s2.1);
+            }
+        }
+        let err = max_diff(&got, &expected) / scale;
+        assert!(err < TOLERANCE, "E along {e_A:?}: {err:.2e}");
+        assert!(
+            max_abs(&expected) > 0.01 * scale,
+            "the paths are no rounding noise"
+        );
+    }
+    // Nearly touching (a 5 mm gap, under the band's longest wavelength, 5 cm): their
+    // coupling is near field, which no ray carries; left out.
+    let touching: Vec<Scatterer> = [
+        (Vec3::new(0.8, -0.03, 0.0), 0.025),
+        (Vec3::new(0.8, 0.0225, 0.0), 0.0225),
+    ]
+    .iter()
+    .map(|(c, a)| Scatterer::Sphere {
+        name: "s".into(),
+        center_W: *c,
+        radius_m: *a,
+    })
+    .collect();
+    let tx = antenna(Vec3::new(0.3, -0.04, 0.0), at, Vec3::z());
+    let rx = antenna(Vec3::new(0.3, 0.04, 0.0), at, Vec3::z());
+    let (got, _) = second_order(&touching, &tx, &rx);
+    assert!(
+        got.iter().all(|z| z.norm() == 0.0),
+        "touching spheres: {:.2e}",
+        max_abs(&got)
+    );
+    // Two points.
+    let (q1, q2) = (Vec3::new(0.8, -0.05, 0.0), Vec3::new(0.85, 0.05, 0.03));
+    let tx = antenna(Vec3::new(0.3, -0.04, 0.0), at, Vec3::z());
+    let rx = antenna(Vec3::new(0.3, 0.04, 0.0), at, Vec3::z());
+    let points = vec![point(q1), point(q2)];
+    let (got, scale) = second_order(&points, &tx, &rx);
+    let mut expected = vec![Complex64::new(0.0, 0.0); w.samples];
+    for (a, b) in [(q1, q2), (q2, q1)] {
+        let (dt, d12, dr) = ((a - tx.p_WA).norm(), (b - a).norm(), (rx.p_WA - b).norm());
+        let g = p.field_at(&tx.look(&a).0, &tx.e_A, 8e9) * p.field_at(&rx.look(&b).0, &rx.e_A, 8e9);
+        let pol = rx.e_W().dot(&tx.e_W());
+        for (k, e) in expected.iter_mut().enumerate() {
+            let f = w.frequency_hz(k);
+            let lambda = SPEED_OF_LIGHT_MPS / f;
+            let amp = g * lambda * 0.01 / ((4.0 * pi).powi(2) * dt * d12 * dr) * pol;
+            *e += Complex64::from_polar(
+                amp,
+                -std::f64::consts::TAU * f * (dt + d12 + dr) / SPEED_OF_LIGHT_MPS,
+            );
+        }
+    }
+    let err = max_diff(&got, &expected) / scale;
+    assert!(err < TOLERANCE, "two points: {err:.2e}");
+    assert!(
+        max_abs(&expected) > 0.01 * scale,
+        "the points' paths are no rounding noise"
+    );
+}
