@@ -3,13 +3,15 @@
 //! its schedule is within 5 % of TOPP-RA's (the `toppra` package, Pham & Pham 2018) on the
 //! same joint path under the same limits there, on a small scene, on a spotlight line (the
 //! head turning: IK with the turning boresight) and on generated scenes
-//! (target size, standoff, band), it keeps every pulse spacing at or below Nyquist
+//! (target size, standoff, band), and with torque-limited drives against TOPP-RA with
+//! Pinocchio's inverse dynamics; it keeps every pulse spacing at or below Nyquist
 //! on the aperture, `profile = "trapezoid"` keeps the paper's plan, and `twin plan --compare`
 //! lists every mode and profile checked on the arm.
 //!
-//! The TOPP-RA comparison needs the `toppra` Python package, which `common::peers`
-//! provisions; without it the test fails, unless `TWIN_SKIP_PEERS` names `toppra` (or is 1).
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! The TOPP-RA comparisons need the `toppra` (and `pin`) Python packages, which
+//! `common::peers` provisions; without them the tests fail, unless `TWIN_SKIP_PEERS` names
+//! them (or is 1).
+#![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
 
 mod common;
 
@@ -54,14 +56,12 @@ traj = inst.compute_trajectory(0, 0)
 print(json.dumps({"duration": float(traj.duration)}))
 "#;
 
-/// The plan's duration and TOPP-RA's over the same joint path and limits (s).
-fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
-    let (plan, robot) = sim_core::plan_scene_with_robot(scene).unwrap();
-    let rp = robot.unwrap();
+/// The plan's joint path on its own grid (arc length s, m; q, rad), by IK seeded by
+/// continuity as the planner does.
+fn joint_path(plan: &planner::Plan, rp: &sim_core::RobotPlan) -> (Vec<f64>, Vec<Vec<f64>>) {
     let Motion::Timed(timed) = &plan.motion else {
         panic!("not a time-optimal plan: {}", plan.profile)
     };
-    // The joint path on the plan's own grid, by IK seeded by continuity as the planner does.
     let ik = InverseKinematics::new(&rp.robot);
     let mut prev = vec![0.0; rp.robot.dof()];
     let mut q = Vec::new();
@@ -73,19 +73,31 @@ fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
             .unwrap();
         q.push(prev.clone());
     }
+    (timed.law.s_m.clone(), q)
+}
+
+/// The joints' speed and acceleration limits the time law uses (rad/s, rad/s²).
+fn joint_limits(rp: &sim_core::RobotPlan) -> (Vec<f64>, Vec<f64>) {
     let n = rp.robot.dof();
     let v: Vec<f64> = (0..n)
         .map(|i| LIMIT_MARGIN * rp.robot.limits(i).unwrap().velocity)
         .collect();
     // The feasibility check's default: velocity limit reached in DEFAULT_ACCEL_RAMP_S.
-    let a: Vec<f64> = (0..n)
-        .map(|i| {
-            LIMIT_MARGIN * rp.robot.limits(i).unwrap().velocity
-                / planner::feasibility::DEFAULT_ACCEL_RAMP_S
-        })
+    let a: Vec<f64> = v
+        .iter()
+        .map(|v| v / planner::feasibility::DEFAULT_ACCEL_RAMP_S)
         .collect();
+    (v, a)
+}
+
+/// The plan's duration and TOPP-RA's over the same joint path and limits (s).
+fn against_toppra(scene: &sim_core::Scene, py: &std::path::Path) -> (f64, f64) {
+    let (plan, robot) = sim_core::plan_scene_with_robot(scene).unwrap();
+    let rp = robot.unwrap();
+    let (s, q) = joint_path(&plan, &rp);
+    let (v, a) = joint_limits(&rp);
     let input = serde_json::json!({
-        "s": timed.law.s_m, "q": q, "v": v, "a": a, "v_cap": plan.speed_mps,
+        "s": s, "q": q, "v": v, "a": a, "v_cap": plan.speed_mps,
     });
     let out = common::peers::run_python(py, PY_TOPPRA, &input);
     let r: serde_json::Value = serde_json::from_slice(&out).unwrap();
@@ -320,4 +332,114 @@ fn generated_scenes_are_within_5_percent_of_toppra_or_refused_with_a_reason() {
         }
     }
     assert!(flown >= 3, "only {flown} generated scenes were reachable");
+}
+
+/// TOPP-RA with the joints' torques too: Pinocchio's RNEA on the same URDF, gravity in the
+/// base frame, the limits as the time law applies them to flat drives (no pull-out fall,
+/// friction or rotor: `τ − (1 − μ) g ∈ ±μ f T`, the margin μ on the motion's share).
+const PY_TOPPRA_TORQUE: &str = r#"
+import sys, json
+import numpy as np
+import pinocchio as pin
+import toppra as ta
+import toppra.constraint as constraint
+import toppra.algorithm as algo
+ta.setup_logging("WARNING")
+d = json.load(sys.stdin)
+model = pin.buildModelFromUrdf(d["urdf"])
+model.gravity.linear = np.array(d["g_B"])
+data = model.createData()
+n = model.nv
+mu = d["margin"]
+ss = np.array(d["s"]); qs = np.array(d["q"])
+qs = np.hstack([qs, ss[:, None]])
+v = np.array(d["v"] + [d["v_cap"]]); a = np.array(d["a"] + [1e6])
+def inv_dyn(q, qd, qdd):
+    tau = pin.rnea(model, data, q[:n], qd[:n], qdd[:n]).copy()
+    g = pin.rnea(model, data, q[:n], np.zeros(n), np.zeros(n)).copy()
+    return np.append(tau - (1.0 - mu) * g, 0.0)
+lim = np.array([mu * t for t in d["torque"]] + [1e9])
+path = ta.SplineInterpolator(ss, qs)
+col = constraint.DiscretizationType.Collocation
+pc_v = constraint.JointVelocityConstraint(np.stack([-v, v], axis=1))
+pc_a = constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1), discretization_scheme=col)
+pc_t = constraint.JointTorqueConstraint(inv_dyn, np.stack([-lim, lim], axis=1), np.zeros(n + 1), discretization_scheme=col)
+inst = algo.TOPPRA([pc_v, pc_a, pc_t], path, gridpoints=ss, parametrizer="ParametrizeConstAccel")
+traj = inst.compute_trajectory(0, 0)
+names = [model.names[i] for i in range(1, model.njoints)]
+print(json.dumps({"duration": float(traj.duration), "names": names}))
+"#;
+
+/// With drives that can barely move the arm (flat pull-out torques T_j = (1.05 × the
+/// joint's largest holding torque along the path + δ) / f, no friction or rotor, so that
+/// TOPP-RA's constant limits can say the same), the torque rows slow the plan (δ = 0.5 and
+/// 0.2 N·m: the waist's motion has δ to itself), and the schedule stays within 5 % of
+/// TOPP-RA's with Pinocchio's inverse dynamics of the same URDF over the same joint path.
+#[test]
+fn torque_limited_schedules_are_within_5_percent_of_toppra() {
+    let Some(peers) = common::peers::python(&["toppra", "pin"]) else {
+        return;
+    };
+    let scene = small();
+    let (free, robot) = sim_core::plan_scene_with_robot(&scene).unwrap();
+    let rp = robot.unwrap();
+    let id = planner::InverseDynamics::new(&rp.robot);
+    let g_B = rp.config.X_WB.rotation.inverse() * rp.config.gravity_W;
+    let n = rp.robot.dof();
+    let zero = vec![0.0; n];
+    let mut hold = vec![0.0f64; n];
+    for s in &rp.trajectory.samples {
+        let g = id.torques(&s.q, &zero, &zero, &g_B).unwrap();
+        for (h, g) in hold.iter_mut().zip(&g) {
+            *h = h.max(g.abs());
+        }
+    }
+    let f = rp.config.torque_fraction_limit;
+    let (v, a) = joint_limits(&rp);
+    let urdf = repo().join("robots/r17/r17.urdf");
+    for spare in [0.5, 0.2] {
+        let mut cfg = rp.config.clone();
+        let drives: Vec<planner::DriveLimit> = hold
+            .iter()
+            .map(|h| planner::DriveLimit {
+                stall_torque_nm: (1.05 * h + spare) / f,
+                corner_speed_radps: 1e12,
+                armature_kgm2: 0.0,
+                viscous_nms: 0.0,
+                coulomb_nm: 0.0,
+            })
+            .collect();
+        cfg.drives = Some(drives.clone());
+        let plan = planner::TimeOptimalPlanner::new(&rp.robot, &cfg)
+            .unwrap()
+            .plan(&sim_core::stripmap_request(&scene))
+            .unwrap();
+        let (s, q) = joint_path(&plan, &rp);
+        let input = serde_json::json!({
+            "urdf": urdf, "g_B": [g_B.x, g_B.y, g_B.z], "margin": LIMIT_MARGIN,
+            "torque": drives.iter().map(|d| f * d.stall_torque_nm).collect::<Vec<_>>(),
+            "s": s, "q": q, "v": v, "a": a, "v_cap": plan.speed_mps,
+        });
+        let out = common::peers::run_python(&peers.python, PY_TOPPRA_TORQUE, &input);
+        let r: serde_json::Value = serde_json::from_slice(&out).unwrap();
+        let names: Vec<String> = rp.robot.actuated_joints().map(|j| j.name.clone()).collect();
+        assert_eq!(r["names"].as_array().unwrap().len(), n);
+        for (ours, theirs) in names.iter().zip(r["names"].as_array().unwrap()) {
+            assert_eq!(ours, theirs.as_str().unwrap(), "Pinocchio's joint order");
+        }
+        let (ours, toppra) = (plan.observation_time_s, r["duration"].as_f64().unwrap());
+        eprintln!(
+            "spare {spare} N·m: ours {ours:.3} s, TOPP-RA {toppra:.3} s (free drives {:.3} s)",
+            free.observation_time_s
+        );
+        assert!(
+            ours > 1.2 * free.observation_time_s,
+            "the torque binds: {ours} s against {} s",
+            free.observation_time_s
+        );
+        assert!(
+            (ours / toppra - 1.0).abs() < 0.05,
+            "spare {spare}: {ours} s vs TOPP-RA {toppra} s"
+        );
+    }
 }
