@@ -46,8 +46,27 @@
 //! ones, the E-plane in the vertical plane (the Tx horn's E-field is `z_A`): for small
 //! angles `b ≈ 0.886 λ_c / Θ_v`, `a ≈ 1.189 λ_c / Θ_h`. A horn turned for the other
 //! polarisation (its `e_A = y_A`: the cross-polar Rx) turns its planes with it, so its
-//! horizontal beamwidth is then Θ_v (the Gaussian beam keeps Θ_h, Θ_v whatever `e_A`). Cross-polar radiation is not
-//! modelled (an in-phase aperture of Huygens sources radiates none in its principal planes).
+//! horizontal beamwidth is then Θ_v (the Gaussian beam keeps Θ_h, Θ_v whatever `e_A`).
+//!
+//! # Cross-polar radiation
+//! An aperture of Huygens sources (E and H in the free-space ratio) radiates no cross-polar
+//! field in Ludwig's third definition (Ludwig, IEEE Trans. AP-21, 1973); a real horn's
+//! aperture field departs from it (its wave impedance is not η, the flare's phase, the
+//! edges), and an aperture with `H = E / Z` radiates, with θ off boresight and φ from the
+//! E-field (Balanis §12.5):
+//!
+//! ```text
+//! E_cross / E_co = (1 − η/Z)/(1 + η/Z) · sin φ cos φ (1 − cos θ) / (cos² φ + sin² φ cos θ)
+//! ```
+//!
+//! (the pure E-field aperture, Z → ∞, at its full strength): four lobes in the diagonal
+//! planes, none in the principal planes or on boresight. [`HornPattern::with_cross_polar`]
+//! keeps this shape for either pattern and scales it to a level (a horn's data-sheet
+//! figure: the cross-polar field in the diagonal plane at half the half-power beamwidth),
+//! and [`HornPattern::polarisation_A`] adds it to the radiated polarisation along Ludwig's
+//! cross-polar unit vector `ĉ = sin φ θ̂ + cos φ φ̂`. A pair of such horns in the two
+//! polarisations, monostatic, sees a sphere on the diagonal in the cross channel at twice
+//! the level (the two horns' cross-polar fields add).
 use crate::Vec3;
 use nalgebra::UnitQuaternion;
 
@@ -62,6 +81,54 @@ pub struct HornPattern {
     pub beamwidth_v_rad: f64,
     /// The aperture behind the pattern: `None` for the Gaussian beam.
     pub aperture: Option<Aperture>,
+    /// The cross-polar radiation, if modelled ([`HornPattern::with_cross_polar`]).
+    pub cross_polar: Option<CrossPolar>,
+}
+
+/// A horn's cross-polar radiation (Ludwig's third definition), scaled to a level (see the
+/// module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrossPolar {
+    /// The cross- over co-polar field ratio in the diagonal plane at `reference_rad` off
+    /// boresight (linear, > 0).
+    pub level: f64,
+    /// The angle off boresight at which `level` holds (rad): half the mean half-power
+    /// beamwidth.
+    pub reference_rad: f64,
+}
+
+impl CrossPolar {
+    /// The cross- over co-polar field ratio toward `d_A` (unit, antenna frame) for the
+    /// E-field `e_A`: `κ u_E u_H (1 − d_x) / (u_E² + u_H² d_x)` with `u_E = d·e_A`, `u_H =
+    /// d·(x_A × e_A)`, κ such that the diagonal plane (`u_E = u_H`) has `level` at
+    /// `reference_rad`; 0 in the principal planes, on boresight and behind the aperture.
+    pub fn ratio(&self, d_A: &Vec3, e_A: &Vec3) -> f64 {
+        if d_A.x <= 0.0 {
+            return 0.0;
+        }
+        let (u_e, u_h) = (d_A.dot(e_A), d_A.dot(&Vec3::x().cross(e_A)));
+        let den = u_e * u_e + u_h * u_h * d_A.x;
+        if den <= 1e-300 {
+            return 0.0;
+        }
+        let c = self.reference_rad.cos();
+        let kappa = self.level * (1.0 + c) / (1.0 - c);
+        kappa * u_e * u_h * (1.0 - d_A.x) / den
+    }
+
+    /// Ludwig's third definition's cross-polar unit vector toward `d_A` for the E-field
+    /// `e_A` (antenna frame): `sin φ θ̂ + cos φ φ̂` with θ off `x_A` and φ from `e_A` toward
+    /// `x_A × e_A`; `x_A × e_A` on boresight.
+    pub fn unit(d_A: &Vec3, e_A: &Vec3) -> Vec3 {
+        let h = Vec3::x().cross(e_A);
+        let (u_e, u_h, c) = (d_A.dot(e_A), d_A.dot(&h), d_A.x);
+        let s2 = u_e * u_e + u_h * u_h;
+        if s2 <= 1e-300 {
+            return h;
+        }
+        e_A * ((c - 1.0) * u_e * u_h / s2) + h * ((c * u_h * u_h + u_e * u_e) / s2)
+            - Vec3::x() * u_h
+    }
 }
 
 /// A pyramidal horn's in-phase aperture (see the module docs).
@@ -107,6 +174,31 @@ impl HornPattern {
             beamwidth_h_rad,
             beamwidth_v_rad,
             aperture: None,
+            cross_polar: None,
+        }
+    }
+
+    /// This pattern with cross-polar radiation of `level_db` (dB, < 0): the cross- over
+    /// co-polar field in the diagonal plane at half the mean half-power beamwidth off
+    /// boresight, `20 log10 χ` there.
+    pub fn with_cross_polar(self, level_db: f64) -> Self {
+        Self {
+            cross_polar: Some(CrossPolar {
+                level: 10f64.powf(level_db / 20.0),
+                reference_rad: 0.25 * (self.beamwidth_h_rad + self.beamwidth_v_rad),
+            }),
+            ..self
+        }
+    }
+
+    /// The polarisation radiated toward `d_A` (unit, antenna frame) by the E-field `e_A`:
+    /// `e_A` plus, where modelled, the cross-polar part `χ(d) ĉ(d)` ([`CrossPolar`]; the
+    /// co-polar magnitude is [`Self::field_at`]'s). Exactly `e_A` without cross-polar
+    /// radiation.
+    pub fn polarisation_A(&self, d_A: &Vec3, e_A: &Vec3) -> Vec3 {
+        match &self.cross_polar {
+            None => *e_A,
+            Some(x) => e_A + CrossPolar::unit(d_A, e_A) * x.ratio(d_A, e_A),
         }
     }
 
@@ -161,6 +253,7 @@ impl HornPattern {
                 e_plane_m: b,
                 design_frequency_hz,
             }),
+            cross_polar: None,
         })
     }
 

@@ -154,7 +154,7 @@ use crate::antenna::{Antenna, HornPattern};
 use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
-use crate::multipath::{self, Face, FaceLaw, MirrorHit, Node, Pair, Side};
+use crate::multipath::{self, Face, FaceLaw, MirrorHit, Node, Pair, Side, radiated};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
 use crate::receiver::ReceiverSpec;
@@ -777,7 +777,8 @@ impl Transit {
 /// `w_tm = −(ê_t·p_i)(ê_r·p_r)`. A perfect mirror (`R_TE = −1`, `R_TM = 1`) gives
 /// `−(w_te + w_tm)`, the image dipole's field. At normal incidence no plane is defined;
 /// the two share `ê_r·ê_t` equally (then `R_TM = −R_TE`: `ê_r·ê_t R_TE` either way).
-fn face_weights(tx: &Antenna, rx: &Antenna, p: &Vec3, nrm: &Vec3) -> (f64, f64, f64) {
+fn face_weights(pair: &Pair, p: &Vec3, nrm: &Vec3) -> (f64, f64, f64) {
+    let (tx, rx) = (&pair.tx, &pair.rx);
     let k_i = (p - tx.p_WA).normalize();
     let k_r = (rx.p_WA - p).normalize();
     let cos_i = k_i.dot(nrm).abs().min(1.0);
@@ -785,7 +786,7 @@ fn face_weights(tx: &Antenna, rx: &Antenna, p: &Vec3, nrm: &Vec3) -> (f64, f64, 
         let t = e - k * e.dot(k);
         if t.norm() > 1e-12 { t.normalize() } else { t }
     };
-    let (e_t, e_r) = (transverse(tx.e_W(), &k_i), transverse(rx.e_W(), &k_r));
+    let (e_t, e_r) = (transverse(pair.pol_tx(p), &k_i), transverse(pair.pol_rx(p), &k_r));
     let s = nrm.cross(&k_i);
     if s.norm() < 1e-9 {
         let co = e_r.dot(&e_t);
@@ -1160,7 +1161,8 @@ impl EchoModel {
 
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
         let occ = Occluders::new(&self.scene);
-        let mut out = self.object_contributions(&occ, &Pair::direct(tx, rx));
+        let patterns = [&self.tx_pattern, &self.rx_pattern];
+        let mut out = self.object_contributions(&occ, &Pair::direct(tx, rx, patterns));
         if self.scene.bounces == Bounces::Two {
             // Second order: every first-order path once more to the image of the Rx, and
             // of the Tx, in each face (crate::multipath).
@@ -1176,7 +1178,7 @@ impl EchoModel {
                     continue;
                 }
                 for side in [Side::Rx, Side::Tx] {
-                    if let Some(pair) = Pair::via(tx, rx, side, &face) {
+                    if let Some(pair) = Pair::via(tx, rx, patterns, side, &face) {
                         out.extend(self.object_contributions(&occ, &pair));
                     }
                 }
@@ -1248,7 +1250,8 @@ impl EchoModel {
                 let (dt, _) = tx.look(&p1);
                 let (dr, _) = rx.look(&p2);
                 let g = self.two_way_gain(tx, rx, &dt, &dr, self.waveform.center_frequency_hz());
-                let pol = rx.e_W().dot(&(path.mirror * tx.e_W()));
+                let pol = radiated(rx, &self.rx_pattern, &p2)
+                    .dot(&(path.mirror * radiated(tx, &self.tx_pattern, &p1)));
                 if g == 0.0 || pol == 0.0 {
                     continue;
                 }
@@ -1317,7 +1320,7 @@ impl EchoModel {
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
     fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
-        let pair = Pair::direct(tx, rx);
+        let pair = Pair::direct(tx, rx, [&self.tx_pattern, &self.rx_pattern]);
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let face = Face {
                 object: usize::MAX,
@@ -1331,7 +1334,7 @@ impl EchoModel {
                 },
             };
             if let Some(hit) = self.face(occ, &pair, &face) {
-                let (theta, w_te, w_tm) = face_weights(tx, rx, &hit.point, &face.normal);
+                let (theta, w_te, w_tm) = face_weights(&pair, &hit.point, &face.normal);
                 out.push(Contribution {
                     path_m: hit.path_m,
                     amp_c: hit.amp,
@@ -1390,13 +1393,12 @@ impl EchoModel {
         let lambda_min =
             SPEED_OF_LIGHT_MPS / (self.waveform.start_frequency_hz + self.waveform.bandwidth_hz);
         let (tx, rx) = (&pair.tx, &pair.rx);
-        let (et, er) = (tx.e_W(), rx.e_W());
-        let co = er.dot(&et);
         let (T, R) = (tx.p_WA, rx.p_WA);
         let path = |p: &Vec3| (p - T).norm() + (R - p).norm();
         for (index, o) in self.scene.objects.iter().enumerate() {
             match o {
                 Scatterer::Point { p_W, rcs_m2, .. } => {
+                    let co = pair.pol_rx(p_W).dot(&pair.pol_tx(p_W));
                     if let Some(lit) = self.point_like(occ, pair, p_W, rcs_m2.sqrt()) {
                         out.push(lit.contribution(path(p_W), co, Reflection::Constant(1.0), -1.0));
                     }
@@ -1428,6 +1430,7 @@ impl EchoModel {
                         let v = u.cross(&nrm);
                         let sqrt_rcs = (k_c * radius_m * cos_theta).sqrt() * ds;
                         if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
+                            let (et, er) = (pair.pol_tx(&p), pair.pol_rx(&p));
                             let cylinder = Reflection::Cylinder {
                                 a: *radius_m,
                                 w_tm: er.dot(&u) * et.dot(&u),
@@ -1462,7 +1465,7 @@ impl EchoModel {
         let Some(hit) = self.face(occ, pair, face) else {
             return;
         };
-        let (theta, w_te, w_tm) = face_weights(&pair.tx, &pair.rx, &hit.point, &face.normal);
+        let (theta, w_te, w_tm) = face_weights(pair, &hit.point, &face.normal);
         let (amp_c, reflection) = match face.law {
             // The mirror's polarisation (the image dipole): −(w_te + w_tm), the −1 in Γ.
             FaceLaw::Constant(g) => (hit.amp * (w_te + w_tm), Reflection::Constant(g)),
@@ -1494,7 +1497,6 @@ impl EchoModel {
     /// where ka is below it (see the module docs). None when an antenna is inside it.
     fn sphere(&self, occ: &Occluders, pair: &Pair, c: &Vec3, a: f64, out: &mut Vec<Contribution>) {
         let (T, R) = (pair.tx.p_WA, pair.rx.p_WA);
-        let (e_t, e_r) = (pair.tx.e_W(), pair.rx.e_W());
         let (rt, rr) = ((T - c).norm(), (R - c).norm());
         if !(rt > a && rr > a) {
             return;
@@ -1513,7 +1515,8 @@ impl EchoModel {
                 let sqrt_rcs = (4.0 * PI).sqrt() * dt * dr
                     / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
                 if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
-                    let pol = mirror_polarisation(&e_t, &e_r, &((p - c) / a));
+                    let pol =
+                        mirror_polarisation(&pair.pol_tx(&p), &pair.pol_rx(&p), &((p - c) / a));
                     out.push(lit.contribution(
                         dt + dr,
                         pol,
@@ -1526,6 +1529,7 @@ impl EchoModel {
         let Some(lit) = self.point_like(occ, pair, c, PI.sqrt() * a) else {
             return;
         };
+        let (e_t, e_r) = (pair.pol_tx(c), pair.pol_rx(c));
         // Polarisation of the rays through the centre: the mirror in the bisector plane,
         // split across (⊥) and along (∥) the plane of Tx, Rx and the centre.
         let (ut, ur) = ((T - c) / rt, (R - c) / rr);

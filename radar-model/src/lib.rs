@@ -32,7 +32,7 @@ mod rma;
 mod scene;
 mod waveform;
 
-pub use antenna::{Antenna, Aperture, ApertureError, HornPattern};
+pub use antenna::{Antenna, Aperture, ApertureError, CrossPolar, HornPattern};
 pub use backprojection::{
     BackprojectionPulse, RunningBackprojection, SIMD_CAP_VAR, Slab, backproject,
     backproject_reference, backproject_reference_voxels, backproject_reference_voxels_through,

@@ -61,7 +61,7 @@
 use crate::media::Dielectric;
 use crate::raycast::Occluders;
 use crate::scene::BoxMaterial;
-use crate::{Antenna, Vec3};
+use crate::{Antenna, HornPattern, Vec3};
 use nalgebra::{Matrix2, Matrix3, Rotation3, UnitQuaternion};
 
 /// Below this taper (field factor) a mirror hit is dropped.
@@ -290,15 +290,28 @@ pub(crate) struct Pair<'a> {
     pub rx: Antenna,
     pub real_tx: &'a Antenna,
     pub real_rx: &'a Antenna,
+    /// The Tx's and the Rx's patterns.
+    pub patterns: [&'a HornPattern; 2],
     /// The mirror on one leg, if any.
     pub via: Option<(Side, &'a Face)>,
 }
 
+/// The polarisation (W) antenna `a` with pattern `pattern` radiates toward `p` (m):
+/// [`HornPattern::polarisation_A`] turned into the world, exactly `e_W` without cross-polar
+/// radiation.
+pub(crate) fn radiated(a: &Antenna, pattern: &HornPattern, p: &Vec3) -> Vec3 {
+    match pattern.cross_polar {
+        None => a.e_W(),
+        Some(_) => a.R_WA * pattern.polarisation_A(&a.look(p).0, &a.e_A),
+    }
+}
+
 impl<'a> Pair<'a> {
-    pub(crate) fn direct(tx: &'a Antenna, rx: &'a Antenna) -> Self {
+    pub(crate) fn direct(tx: &'a Antenna, rx: &'a Antenna, patterns: [&'a HornPattern; 2]) -> Self {
         Self {
             tx: *tx,
             rx: *rx,
+            patterns,
             real_tx: tx,
             real_rx: rx,
             via: None,
@@ -310,6 +323,7 @@ impl<'a> Pair<'a> {
     pub(crate) fn via(
         tx: &'a Antenna,
         rx: &'a Antenna,
+        patterns: [&'a HornPattern; 2],
         side: Side,
         face: &'a Face,
     ) -> Option<Self> {
@@ -320,13 +334,23 @@ impl<'a> Pair<'a> {
         if face.height(&real.p_WA) <= 0.0 {
             return None;
         }
-        let mut pair = Self::direct(tx, rx);
+        let mut pair = Self::direct(tx, rx, patterns);
         match side {
             Side::Tx => pair.tx = face.image(tx),
             Side::Rx => pair.rx = face.image(rx),
         }
         pair.via = Some((side, face));
         Some(pair)
+    }
+
+    /// The polarisation the Tx (as the path sees it) radiates toward `p`, in W.
+    pub(crate) fn pol_tx(&self, p: &Vec3) -> Vec3 {
+        radiated(&self.tx, self.patterns[0], p)
+    }
+
+    /// The polarisation the Rx (as the path sees it) receives from `p`, in W.
+    pub(crate) fn pol_rx(&self, p: &Vec3) -> Vec3 {
+        radiated(&self.rx, self.patterns[1], p)
     }
 
     /// True if `face`'s own first-order return belongs to this pair's paths: all faces for
@@ -357,9 +381,9 @@ impl<'a> Pair<'a> {
         first: Option<&Face>,
         lambda_c: f64,
     ) -> Option<Option<MirrorHit>> {
-        let (image, real) = match side {
-            Side::Tx => (&self.tx, self.real_tx),
-            Side::Rx => (&self.rx, self.real_rx),
+        let (image, real, pattern) = match side {
+            Side::Tx => (&self.tx, self.real_tx, self.patterns[0]),
+            Side::Rx => (&self.rx, self.real_rx, self.patterns[1]),
         };
         let Some(face) = self.mirror_on(side) else {
             let clear = match side {
@@ -384,7 +408,7 @@ impl<'a> Pair<'a> {
         }
         let k = (real.p_WA - h) / d2;
         let cos_i = k.dot(&face.normal).clamp(-1.0, 1.0);
-        let e = real.e_W();
+        let e = radiated(real, pattern, &h);
         let e = e - k * e.dot(&k);
         let s = face.normal.cross(&k);
         let (w_te, w_tm) = match (s.try_normalize(1e-9), e.try_normalize(1e-12)) {
