@@ -63,10 +63,13 @@
 //! planes, none in the principal planes or on boresight. [`HornPattern::with_cross_polar`]
 //! keeps this shape for either pattern and scales it to a level (a horn's data-sheet
 //! figure: the cross-polar field in the diagonal plane at half the half-power beamwidth),
-//! and [`HornPattern::polarisation_A`] adds it to the radiated polarisation along Ludwig's
-//! cross-polar unit vector `ĉ = sin φ θ̂ + cos φ φ̂`. A pair of such horns in the two
-//! polarisations, monostatic, sees a sphere on the diagonal in the cross channel at twice
-//! the level (the two horns' cross-polar fields add).
+//! and [`HornPattern::polarisation_A`] radiates Ludwig's co-polar field `ĉ_co = cos φ θ̂ −
+//! sin φ φ̂` (a Huygens source's, transverse to the ray) plus `χ` times the cross-polar unit
+//! vector `ĉ = sin φ θ̂ + cos φ φ̂`. (Without the option the horns radiate `e_A` itself in
+//! every direction: the echo model's small-angle convention, which differs from Ludwig's
+//! co-polar field by O(θ²).) A pair of such horns in the two polarisations, monostatic,
+//! sees a sphere on the diagonal in the cross channel at twice the level (the two horns'
+//! cross-polar fields add), and nothing in the principal planes.
 use crate::Vec3;
 use nalgebra::UnitQuaternion;
 
@@ -114,6 +117,20 @@ impl CrossPolar {
         let c = self.reference_rad.cos();
         let kappa = self.level * (1.0 + c) / (1.0 - c);
         kappa * u_e * u_h * (1.0 - d_A.x) / den
+    }
+
+    /// Ludwig's third definition's co-polar unit vector toward `d_A` for the E-field `e_A`
+    /// (antenna frame): `cos φ θ̂ − sin φ φ̂` (θ, φ as for [`Self::unit`]), the field of a
+    /// Huygens source; `e_A` on boresight.
+    pub fn co_unit(d_A: &Vec3, e_A: &Vec3) -> Vec3 {
+        let h = Vec3::x().cross(e_A);
+        let (u_e, u_h, c) = (d_A.dot(e_A), d_A.dot(&h), d_A.x);
+        let s2 = u_e * u_e + u_h * u_h;
+        if s2 <= 1e-300 {
+            return *e_A;
+        }
+        e_A * ((c * u_e * u_e + u_h * u_h) / s2) + h * ((c - 1.0) * u_e * u_h / s2)
+            - Vec3::x() * u_e
     }
 
     /// Ludwig's third definition's cross-polar unit vector toward `d_A` for the E-field
@@ -191,14 +208,17 @@ impl HornPattern {
         }
     }
 
-    /// The polarisation radiated toward `d_A` (unit, antenna frame) by the E-field `e_A`:
-    /// `e_A` plus, where modelled, the cross-polar part `χ(d) ĉ(d)` ([`CrossPolar`]; the
-    /// co-polar magnitude is [`Self::field_at`]'s). Exactly `e_A` without cross-polar
-    /// radiation.
+    /// The polarisation radiated toward `d_A` (unit, antenna frame) by the E-field `e_A`
+    /// (the co-polar magnitude is [`Self::field_at`]'s): without cross-polar radiation
+    /// `e_A` itself, the small-angle convention of the echo model; with it, Ludwig's
+    /// third definition, `ĉ_co(d) + χ(d) ĉ(d)` ([`CrossPolar`]: a Huygens source's field
+    /// plus the scaled cross-polar lobes, transverse to the ray).
     pub fn polarisation_A(&self, d_A: &Vec3, e_A: &Vec3) -> Vec3 {
         match &self.cross_polar {
             None => *e_A,
-            Some(x) => e_A + CrossPolar::unit(d_A, e_A) * x.ratio(d_A, e_A),
+            Some(x) => {
+                CrossPolar::co_unit(d_A, e_A) + CrossPolar::unit(d_A, e_A) * x.ratio(d_A, e_A)
+            }
         }
     }
 

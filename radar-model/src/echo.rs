@@ -786,7 +786,10 @@ fn face_weights(pair: &Pair, p: &Vec3, nrm: &Vec3) -> (f64, f64, f64) {
         let t = e - k * e.dot(k);
         if t.norm() > 1e-12 { t.normalize() } else { t }
     };
-    let (e_t, e_r) = (transverse(pair.pol_tx(p), &k_i), transverse(pair.pol_rx(p), &k_r));
+    let (e_t, e_r) = (
+        transverse(pair.pol_tx(p), &k_i),
+        transverse(pair.pol_rx(p), &k_r),
+    );
     let s = nrm.cross(&k_i);
     if s.norm() < 1e-9 {
         let co = e_r.dot(&e_t);

@@ -227,3 +227,125 @@ fn a_point_target_off_boresight_follows_the_pattern_at_every_frequency() {
     // as its beam narrows (the check above is not vacuous); the Gaussian's does not.
     assert!(swings[0] > 3.0 && swings[1] < 1e-9, "{swings:?} dB");
 }
+
+/// Ludwig's third definition written with θ (off x_A) and φ (from e_A toward x_A × e_A)
+/// in spherical coordinates: `(ĉ_co, ĉ_cross) = (cos φ θ̂ − sin φ φ̂, sin φ θ̂ + cos φ φ̂)` in
+/// the basis (e_A, x_A × e_A, x_A).
+fn ludwig3(theta: f64, phi: f64) -> (Vec3, Vec3) {
+    let t_hat = Vec3::new(
+        theta.cos() * phi.cos(),
+        theta.cos() * phi.sin(),
+        -theta.sin(),
+    );
+    let p_hat = Vec3::new(-phi.sin(), phi.cos(), 0.0);
+    (
+        t_hat * phi.cos() - p_hat * phi.sin(),
+        t_hat * phi.sin() + p_hat * phi.cos(),
+    )
+}
+
+/// The cross-polar model against Ludwig's definition and the E-field aperture's ratio
+/// `sin φ cos φ (1 − cos θ) / (cos² φ + sin² φ cos θ)` (Balanis §12.5), written here in
+/// angles: the unit vectors, the lobes' shape (scaled to the level at half the half-power
+/// beamwidth in the diagonal plane), nothing in the principal planes, for both E-fields.
+#[test]
+fn the_cross_polar_lobes_are_ludwigs_third_definition() {
+    let level_db = -25.0;
+    let horn =
+        HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians()).with_cross_polar(level_db);
+    let x = horn.cross_polar.unwrap();
+    let shape = |t: f64, p: f64| {
+        p.sin() * p.cos() * (1.0 - t.cos()) / (p.cos().powi(2) + p.sin().powi(2) * t.cos())
+    };
+    let t_ref = 10f64.to_radians();
+    let kappa = 10f64.powf(level_db / 20.0) / shape(t_ref, std::f64::consts::FRAC_PI_4);
+    for e_A in [Vec3::z(), Vec3::y()] {
+        let h = Vec3::x().cross(&e_A);
+        for theta_deg in [0.5, 5.0, 10.0, 25.0, 60.0] {
+            for phi_deg in [0.0, 20.0, 45.0, 90.0, 135.0, 200.0, 315.0] {
+                let (t, p) = (f64::to_radians(theta_deg), f64::to_radians(phi_deg));
+                let d = e_A * (t.sin() * p.cos()) + h * (t.sin() * p.sin()) + Vec3::x() * t.cos();
+                let (co, cross) = ludwig3(t, p);
+                let to_frame = |v: Vec3| e_A * v.x + h * v.y + Vec3::x() * v.z;
+                let (co, cross) = (to_frame(co), to_frame(cross));
+                assert!((radar_model::CrossPolar::co_unit(&d, &e_A) - co).norm() < 1e-12);
+                assert!((radar_model::CrossPolar::unit(&d, &e_A) - cross).norm() < 1e-12);
+                let want = kappa * shape(t, p);
+                let got = x.ratio(&d, &e_A);
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "θ {theta_deg}° φ {phi_deg}°: {got} vs {want}"
+                );
+                let pol = horn.polarisation_A(&d, &e_A);
+                assert!((pol - (co + cross * want)).norm() < 1e-12);
+                assert!(pol.dot(&d).abs() < 1e-12, "transverse to the ray");
+            }
+        }
+    }
+    let diag = |t: f64| {
+        let s = t.sin() / 2f64.sqrt();
+        Vec3::new(t.cos(), s, s)
+    };
+    let at_ref = x.ratio(&diag(t_ref), &Vec3::z()).abs();
+    assert!((20.0 * at_ref.log10() - level_db).abs() < 1e-9, "{at_ref}");
+}
+
+/// A metal sphere on the horns' diagonal at the reference angle, seen by a co-located pair
+/// (VV, and HV: the Rx turned 90°) with −25 dB horns: the cross channel is the sum of the
+/// two horns' cross-polar fields, twice the level (−19.0 dB); in a principal plane the
+/// cross channel is empty (Ludwig's co-polar fields of the two horns are orthogonal).
+#[test]
+fn a_sphere_shows_in_the_cross_channel_at_twice_the_horns_level() {
+    let w = Waveform::new(8e9, 4e9, 32).unwrap();
+    let level_db = -25.0;
+    let horn =
+        HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians()).with_cross_polar(level_db);
+    let echo_energy = |pattern: HornPattern, at: Vec3, e_r: Vec3| {
+        let m = EchoModel {
+            waveform: w,
+            tx_pattern: pattern,
+            rx_pattern: pattern,
+            scene: RadarScene {
+                objects: vec![Scatterer::Sphere {
+                    name: "s".into(),
+                    center_W: at,
+                    radius_m: 0.03,
+                }],
+                ..Default::default()
+            },
+            noise: None,
+            receiver: Default::default(),
+        };
+        let a = |e_A: Vec3| Antenna {
+            p_WA: Vec3::zeros(),
+            R_WA: UnitQuaternion::identity(),
+            e_A,
+        };
+        let s = m
+            .echo(&a(Vec3::z()), &a(e_r), &mut ChaCha20Rng::seed_from_u64(0))
+            .unwrap();
+        s.iter().map(|z| f64::from(z.norm_sqr())).sum::<f64>()
+    };
+    let t = 10f64.to_radians();
+    let r = 2.0;
+    let diagonal = Vec3::new(t.cos(), t.sin() / 2f64.sqrt(), t.sin() / 2f64.sqrt()) * r;
+    let ratio_db = |pattern, at| {
+        10.0 * (echo_energy(pattern, at, Vec3::y()) / echo_energy(pattern, at, Vec3::z())).log10()
+    };
+    let want = level_db + 20.0 * 2f64.log10();
+    let got = ratio_db(horn, diagonal);
+    assert!(
+        (got - want).abs() < 0.1,
+        "HV/VV on the diagonal: {got:.3} dB vs {want:.3} dB"
+    );
+    let principal = Vec3::new(t.cos(), t.sin(), 0.0) * r;
+    eprintln!(
+        "HV/VV: diagonal {got:.4} dB (want {want:.4}), principal {:.1} dB",
+        ratio_db(horn, principal)
+    );
+    assert!(
+        ratio_db(horn, principal) < -100.0,
+        "{}",
+        ratio_db(horn, principal)
+    );
+}

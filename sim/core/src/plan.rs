@@ -72,11 +72,17 @@ pub fn world_beamwidths_rad(scene: &Scene) -> [f64; 2] {
 pub fn horn(scene: &Scene) -> Result<HornPattern, SceneError> {
     let r = &scene.spec.radar;
     let [h, v] = r.beamwidth_deg.map(f64::to_radians);
-    match r.horn.unwrap_or_default() {
-        crate::scene::HornModel::Gaussian => Ok(HornPattern::gaussian(h, v)),
-        crate::scene::HornModel::Pyramidal => HornPattern::pyramidal(h, v, r.center_frequency_hz)
-            .map_err(|e| scene.error(crate::scene::aperture_key(&e), e.to_string())),
-    }
+    let pattern = match r.horn.unwrap_or_default() {
+        crate::scene::HornModel::Gaussian => HornPattern::gaussian(h, v),
+        crate::scene::HornModel::Pyramidal => {
+            HornPattern::pyramidal(h, v, r.center_frequency_hz)
+                .map_err(|e| scene.error(crate::scene::aperture_key(&e), e.to_string()))?
+        }
+    };
+    Ok(match r.cross_polar_db {
+        Some(db) => pattern.with_cross_polar(db),
+        None => pattern,
+    })
 }
 
 /// The 8 corners of an axis-aligned box (m).

@@ -161,6 +161,14 @@ pub struct RadarSection {
     /// face-object and face-face: a sphere's ghost in the metal plate it stands on, a
     /// dihedral's double bounce; radar_model's echo docs).
     pub bounces: Option<u32>,
+    /// The horns' cross-polar level (dB, < 0; default: none): the cross- over co-polar field
+    /// in the diagonal plane at half the half-power beamwidth off boresight, `20 log10`
+    /// (radar_model::antenna: the E-field aperture's four lobes, Ludwig's third
+    /// definition); a co-located pair sees a sphere there in the cross channel 6 dB above.
+    /// `-inf`: Ludwig's co-polar field alone (ideal Huygens horns, no cross-polar field;
+    /// without the key the horns radiate their E-field vector itself, the small-angle
+    /// convention).
+    pub cross_polar_db: Option<f64>,
 }
 
 /// The offset of `[radar] phase_noise_dbc_hz` when the scene does not give one (Hz).
@@ -1224,6 +1232,12 @@ impl Scene {
                 })?;
             }
             (None, None) => {}
+        }
+        if let Some(x) = r.cross_polar_db.filter(|x| !(*x < 0.0)) {
+            return Err(self.error(
+                "radar.cross_polar_db",
+                format!("{x}: must be < 0 (-inf: Ludwig's ideal horns, no cross-polar field)"),
+            ));
         }
         if let Some(b) = r.bounces.filter(|b| !(1..=2).contains(b)) {
             return Err(self.error("radar.bounces", format!("{b}: must be 1 or 2")));

@@ -676,3 +676,33 @@ fn the_scattering_order_is_checked_and_sizes_the_echo() {
          within the {limit:.3e} s the samples cover"
     );
 }
+
+#[test]
+fn the_horns_cross_polar_level_is_checked() {
+    // `[radar] cross_polar_db`: finite and below the co-polar field; it reaches the horns.
+    let radar = |extra: &str| GOOD.replacen("[radar]\n", &format!("[radar]\n{extra}\n"), 1);
+    for bad in ["0.0", "3.0", "nan", "inf"] {
+        expect_err(
+            &radar(&format!("cross_polar_db = {bad}")),
+            Some("radar.cross_polar_db"),
+            None,
+            "must be < 0",
+        );
+    }
+    // -inf: Ludwig's co-polar field with no cross-polar part.
+    let ideal = parse(&radar("cross_polar_db = -inf")).unwrap();
+    assert_eq!(
+        sim_core::horn(&ideal).unwrap().cross_polar.unwrap().level,
+        0.0
+    );
+    let s = parse(&radar("cross_polar_db = -25.0")).unwrap();
+    let x = sim_core::horn(&s).unwrap().cross_polar.unwrap();
+    assert!((20.0 * x.level.log10() + 25.0).abs() < 1e-12);
+    assert!((x.reference_rad - 10f64.to_radians()).abs() < 1e-12);
+    assert!(
+        sim_core::horn(&parse(GOOD).unwrap())
+            .unwrap()
+            .cross_polar
+            .is_none()
+    );
+}
