@@ -1233,7 +1233,7 @@ impl Scene {
             }
             (None, None) => {}
         }
-        if let Some(x) = r.cross_polar_db.filter(|x| !(*x < 0.0)) {
+        if let Some(x) = r.cross_polar_db.filter(|x| x.is_nan() || *x >= 0.0) {
             return Err(self.error(
                 "radar.cross_polar_db",
                 format!("{x}: must be < 0 (-inf: Ludwig's ideal horns, no cross-polar field)"),
