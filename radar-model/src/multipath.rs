@@ -621,8 +621,9 @@ mod tests {
     }
 
     /// The image antenna's gain toward any point is the real antenna's toward the point's
-    /// mirror image (both patterns, several directions), its E-field the mirror image of
-    /// the real one, and its phase centre the mirrored one: identities, to rounding.
+    /// mirror image (both patterns, several directions), its E-field and its radiated
+    /// polarisation (Ludwig's, cross-polar lobes included) the mirror images of the real
+    /// one's, and its phase centre the mirrored one: identities, to rounding.
     #[test]
     fn the_image_antenna_is_the_mirror_image_of_the_antenna() {
         let a = antenna();
@@ -647,6 +648,15 @@ mod tests {
                 let (d_real, r_real) = a.look(&mirror_point(&q));
                 assert!((r_img - r_real).abs() < 1e-14);
                 for p in &patterns {
+                    // The radiated polarisation mirrors too (Ludwig's fields, cross-polar
+                    // lobes included).
+                    let x = p.with_cross_polar(-20.0);
+                    let (pol_img, pol_real) =
+                        (radiated(&img, &x, &q), radiated(&a, &x, &mirror_point(&q)));
+                    assert!(
+                        (pol_img - m * pol_real).norm() < 1e-12,
+                        "{pol_img} vs {pol_real}"
+                    );
                     let (g_img, g_real) = (
                         p.field_at(&d_img, &img.e_A, 9e9),
                         p.field_at(&d_real, &a.e_A, 9e9),
