@@ -62,7 +62,11 @@
 //! (the pure E-field aperture, Z → ∞, at its full strength): four lobes in the diagonal
 //! planes, none in the principal planes or on boresight. [`HornPattern::with_cross_polar`]
 //! keeps this shape for either pattern and scales it to a level (a horn's data-sheet
-//! figure: the cross-polar field in the diagonal plane at half the half-power beamwidth),
+//! figure: the cross-polar field in the diagonal plane at half the half-power beamwidth;
+//! data-sheet levels such as −25 dB exceed what this mechanism alone gives near boresight,
+//! and real horns reach them through the flare's phase, higher modes and the edges, whose
+//! cross-polar fields have the same four-lobe symmetry; the ratio is capped at 1 toward
+//! grazing angles, where the shape grows without bound),
 //! and [`HornPattern::polarisation_A`] radiates Ludwig's co-polar field `ĉ_co = cos φ θ̂ −
 //! sin φ φ̂` (a Huygens source's, transverse to the ray) plus `χ` times the cross-polar unit
 //! vector `ĉ = sin φ θ̂ + cos φ φ̂`. (Without the option the horns radiate `e_A` itself in
@@ -93,7 +97,7 @@ pub struct HornPattern {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CrossPolar {
     /// The cross- over co-polar field ratio in the diagonal plane at `reference_rad` off
-    /// boresight (linear, > 0).
+    /// boresight (linear, ≥ 0; 0: Ludwig's co-polar field alone).
     pub level: f64,
     /// The angle off boresight at which `level` holds (rad): half the mean half-power
     /// beamwidth.
@@ -104,7 +108,9 @@ impl CrossPolar {
     /// The cross- over co-polar field ratio toward `d_A` (unit, antenna frame) for the
     /// E-field `e_A`: `κ u_E u_H (1 − d_x) / (u_E² + u_H² d_x)` with `u_E = d·e_A`, `u_H =
     /// d·(x_A × e_A)`, κ such that the diagonal plane (`u_E = u_H`) has `level` at
-    /// `reference_rad`; 0 in the principal planes, on boresight and behind the aperture.
+    /// `reference_rad`; 0 in the principal planes, on boresight and behind the aperture;
+    /// at most 1 in size (the shape grows without bound toward grazing angles: the cross-
+    /// polar field is capped at the co-polar one).
     pub fn ratio(&self, d_A: &Vec3, e_A: &Vec3) -> f64 {
         if d_A.x <= 0.0 {
             return 0.0;
@@ -116,7 +122,7 @@ impl CrossPolar {
         }
         let c = self.reference_rad.cos();
         let kappa = self.level * (1.0 + c) / (1.0 - c);
-        kappa * u_e * u_h * (1.0 - d_A.x) / den
+        (kappa * u_e * u_h * (1.0 - d_A.x) / den).clamp(-1.0, 1.0)
     }
 
     /// Ludwig's third definition's co-polar unit vector toward `d_A` for the E-field `e_A`
@@ -195,17 +201,27 @@ impl HornPattern {
         }
     }
 
-    /// This pattern with cross-polar radiation of `level_db` (dB, < 0): the cross- over
-    /// co-polar field in the diagonal plane at half the mean half-power beamwidth off
-    /// boresight, `20 log10 χ` there.
-    pub fn with_cross_polar(self, level_db: f64) -> Self {
-        Self {
+    /// This pattern with cross-polar radiation of `level_db` (dB, < 0; −∞: Ludwig's
+    /// co-polar field alone): the cross- over co-polar field in the diagonal plane at half
+    /// the mean half-power beamwidth off boresight, `20 log10 χ` there. An error for a
+    /// level that is not below 0 dB or a beamwidth that is not finite and > 0.
+    pub fn with_cross_polar(self, level_db: f64) -> Result<Self, crate::RadarError> {
+        if level_db.is_nan() || level_db >= 0.0 {
+            return Err(crate::RadarError::OutOfRange {
+                name: "cross_polar_db",
+                value: level_db,
+                reason: "must be < 0 dB",
+            });
+        }
+        crate::RadarError::require_positive("beamwidth_h_rad", self.beamwidth_h_rad)?;
+        crate::RadarError::require_positive("beamwidth_v_rad", self.beamwidth_v_rad)?;
+        Ok(Self {
             cross_polar: Some(CrossPolar {
                 level: 10f64.powf(level_db / 20.0),
                 reference_rad: 0.25 * (self.beamwidth_h_rad + self.beamwidth_v_rad),
             }),
             ..self
-        }
+        })
     }
 
     /// The polarisation radiated toward `d_A` (unit, antenna frame) by the E-field `e_A`

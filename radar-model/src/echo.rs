@@ -154,7 +154,9 @@ use crate::antenna::{Antenna, HornPattern};
 use crate::cylinder::{cylinder_ka, pec_cylinder_factors};
 use crate::media::{Dielectric, PlanePolarisation, SlabPath, fresnel, slab};
 use crate::mie::{pec_sphere_backscatter_normalised, pec_sphere_bistatic_normalised};
-use crate::multipath::{self, Face, FaceLaw, MirrorHit, Node, Pair, Side, radiated};
+use crate::multipath::{
+    self, Face, FaceLaw, MirrorHit, Node, Pair, Side, erf, radiated, sphere_specular_point,
+};
 use crate::noise::complex_gaussian;
 use crate::raycast::Occluders;
 use crate::receiver::ReceiverSpec;
@@ -851,17 +853,6 @@ fn fresnel_zone_lit(
     lit_from(t).min(lit_from(r))
 }
 
-/// Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7).
-pub(crate) fn erf(x: f64) -> f64 {
-    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
-    let y = 1.0
-        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
-            + 0.254_829_592)
-            * t
-            * (-x * x).exp();
-    if x >= 0.0 { y } else { -y }
-}
-
 /// One sweep's phase-noise chain with its generator, behind one object (the echo's core
 /// takes no generator type).
 trait PhaseWalk {
@@ -1165,7 +1156,9 @@ impl EchoModel {
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
         let occ = Occluders::new(&self.scene);
         let patterns = [&self.tx_pattern, &self.rx_pattern];
-        let mut out = self.object_contributions(&occ, &Pair::direct(tx, rx, patterns));
+        // The opaque boxes that may shadow faces, once per pulse.
+        let blockers = self.blockers();
+        let mut out = self.object_contributions(&occ, &blockers, &Pair::direct(tx, rx, patterns));
         if self.scene.bounces == Bounces::Two {
             // Second order: every first-order path once more to the image of the Rx, and
             // of the Tx, in each face (crate::multipath).
@@ -1182,13 +1175,13 @@ impl EchoModel {
                 }
                 for side in [Side::Rx, Side::Tx] {
                     if let Some(pair) = Pair::via(tx, rx, patterns, side, &face) {
-                        out.extend(self.object_contributions(&occ, &pair));
+                        out.extend(self.object_contributions(&occ, &blockers, &pair));
                     }
                 }
             }
             self.object_pairs(&occ, tx, rx, &mut out);
         }
-        self.wall_faces(&occ, tx, rx, &mut out);
+        self.wall_faces(&occ, &blockers, tx, rx, &mut out);
         self.through_walls(&mut out);
         out
     }
@@ -1322,7 +1315,14 @@ impl EchoModel {
     }
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
-    fn wall_faces(&self, occ: &Occluders, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
+    fn wall_faces(
+        &self,
+        occ: &Occluders,
+        blockers: &[(Vec3, Vec3)],
+        tx: &Antenna,
+        rx: &Antenna,
+        out: &mut Vec<Contribution>,
+    ) {
         let pair = Pair::direct(tx, rx, [&self.tx_pattern, &self.rx_pattern]);
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let face = Face {
@@ -1336,7 +1336,7 @@ impl EchoModel {
                     d: Some(w.thickness_m),
                 },
             };
-            if let Some(hit) = self.face(occ, &pair, &face) {
+            if let Some(hit) = self.face(occ, blockers, &pair, &face) {
                 let (theta, w_te, w_tm) = face_weights(&pair, &hit.point, &face.normal);
                 out.push(Contribution {
                     path_m: hit.path_m,
@@ -1390,7 +1390,12 @@ impl EchoModel {
 
     /// The first-order contributions of every object for `pair` (a second-order path's
     /// pair leaves out what [`Pair::builds_face`] excludes).
-    fn object_contributions(&self, occ: &Occluders, pair: &Pair) -> Vec<Contribution> {
+    fn object_contributions(
+        &self,
+        occ: &Occluders,
+        blockers: &[(Vec3, Vec3)],
+        pair: &Pair,
+    ) -> Vec<Contribution> {
         let mut out = Vec::new();
         let lambda_c = self.waveform.center_wavelength_m();
         let lambda_min =
@@ -1451,7 +1456,7 @@ impl EchoModel {
                 } => {
                     for face in multipath::box_faces(index, center_W, size_m, *material) {
                         if pair.builds_face(&face) {
-                            self.box_face(occ, pair, &face, &mut out);
+                            self.box_face(occ, blockers, pair, &face, &mut out);
                         }
                     }
                 }
@@ -1464,8 +1469,15 @@ impl EchoModel {
     /// inner face of one of its walls (seen from outside through the wall in front: the
     /// back wall's inside reflects again; their legs cross the front wall like any point
     /// inside, see [`Self::through_walls`]).
-    fn box_face(&self, occ: &Occluders, pair: &Pair, face: &Face, out: &mut Vec<Contribution>) {
-        let Some(hit) = self.face(occ, pair, face) else {
+    fn box_face(
+        &self,
+        occ: &Occluders,
+        blockers: &[(Vec3, Vec3)],
+        pair: &Pair,
+        face: &Face,
+        out: &mut Vec<Contribution>,
+    ) {
+        let Some(hit) = self.face(occ, blockers, pair, face) else {
             return;
         };
         let (theta, w_te, w_tm) = face_weights(pair, &hit.point, &face.normal);
@@ -1587,7 +1599,13 @@ impl EchoModel {
     /// Mirror return of `face` for `pair` (the image method: the Tx mirrored in the face's
     /// plane), or `None` where the specular point is off the face, shadowed, or out of the
     /// beams; on a second-order path, also where its other leg misses `pair`'s mirror.
-    fn face(&self, occ: &Occluders, pair: &Pair, face: &Face) -> Option<FaceHit> {
+    fn face(
+        &self,
+        occ: &Occluders,
+        blockers: &[(Vec3, Vec3)],
+        pair: &Pair,
+        face: &Face,
+    ) -> Option<FaceHit> {
         let lambda_c = self.waveform.center_wavelength_m();
         let (tx, rx) = (&pair.tx, &pair.rx);
         let (T, R) = (tx.p_WA, rx.p_WA);
@@ -1604,7 +1622,12 @@ impl EchoModel {
         let rt = (p - T).norm();
         let rr = (R - p).norm();
         let fresnel = (lambda_c * rt * rr / (rt + rr)).sqrt();
-        let mirror = pair.via.map(|(_, m)| m);
+        let mirror = pair.via.map(|(_, m)| {
+            (
+                m,
+                face.fold_order(m, &pair.real_tx.p_WA, &pair.real_rx.p_WA),
+            )
+        });
         let mut taper = face.taper(&p, fresnel, mirror, None);
         // The other leg's bounce off the pair's mirror; the shadows on this face are cast
         // from where its rays come: the antennas, or that bounce.
@@ -1620,7 +1643,7 @@ impl EchoModel {
         if let Some((_, h)) = hit {
             taper *= h.taper;
         }
-        taper *= fresnel_zone_lit(&self.blockers(), &from_t, &from_r, &p, face.axis, fresnel);
+        taper *= fresnel_zone_lit(blockers, &from_t, &from_r, &p, face.axis, fresnel);
         if taper < 1e-4 {
             return None;
         }
@@ -1680,18 +1703,6 @@ impl Lit {
             transits: Vec::new(),
         }
     }
-}
-
-/// The bistatic specular point of a sphere (centre `c`, radius `a`) for Tx at `t` and Rx at
-/// `r`: the surface point whose normal bisects the directions to both, by fixed-point
-/// iteration (contraction factor about a/R; 12 steps reach rounding for a/R < 0.3).
-pub(crate) fn sphere_specular_point(c: &Vec3, a: f64, t: &Vec3, r: &Vec3) -> Vec3 {
-    let mut n = ((t - c).normalize() + (r - c).normalize()).normalize();
-    for _ in 0..12 {
-        let p = c + n * a;
-        n = ((t - p).normalize() + (r - p).normalize()).normalize();
-    }
-    c + n * a
 }
 
 /// The model's far-field monostatic backscatter amplitude `s` (m, `σ = |s|²`, phase

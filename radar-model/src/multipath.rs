@@ -118,6 +118,7 @@ pub(crate) struct Face {
     pub axis: usize,
     /// Edge lengths of its box layer (m); the `axis` component is not used.
     pub size: Vec3,
+    /// How it reflects.
     pub law: FaceLaw,
 }
 
@@ -208,7 +209,8 @@ impl Face {
     }
 
     /// True when this face's edge on the side of `q` along in-plane axis `k` reaches the
-    /// plane of `other` (within [`FOLD_TOLERANCE_M`], or beyond it): the two meet in a fold.
+    /// plane of `other` (within [`FOLD_TOLERANCE_M`], or beyond it), and `other`'s edge
+    /// toward this face's plane reaches it too: the two meet in a fold.
     fn folds_into(&self, other: &Face, k: usize, q: &Vec3) -> bool {
         if other.axis != k || other.axis == self.axis {
             return false;
@@ -216,21 +218,31 @@ impl Face {
         let side = if q[k] >= self.center[k] { 1.0 } else { -1.0 };
         let mut edge = self.center;
         edge[k] += side * 0.5 * self.size[k];
-        other.height(&edge) <= FOLD_TOLERANCE_M
+        other.height(&edge) <= FOLD_TOLERANCE_M && other.edge_reaches(self)
+    }
+
+    /// True when this face's edge nearer the plane of `other` (along `other`'s normal, an
+    /// in-plane axis here) reaches that plane.
+    fn edge_reaches(&self, other: &Face) -> bool {
+        let k = other.axis;
+        let (mut lo, mut hi) = (self.center, self.center);
+        lo[k] -= 0.5 * self.size[k];
+        hi[k] += 0.5 * self.size[k];
+        other.height(&lo).min(other.height(&hi)) <= FOLD_TOLERANCE_M
     }
 
     /// The field taper of a reflection at `q` on this face with Fresnel radius `fresnel`
     /// (m): `Π_k (1 + erf(e_k / F)) / 2` over the two in-plane axes, `e_k` the distance
     /// inside the nearer edge. An edge that folds into `mirror` (the path's next face, this
-    /// face its first) is not tapered: the path exists (factor 1) when `q` is on the
-    /// mirror's lit side, on its plane if this face comes first in scene order, else not
-    /// (0). An edge that folds into `first` (the path's first face, this face its mirror)
-    /// is not tapered.
+    /// face its first; with the path's [`Face::fold_order`]) is not tapered: the path
+    /// exists (factor 1) when the order is positive, or zero and this face comes first in
+    /// scene order, else not (0). An edge that folds into `first` (the path's first face,
+    /// this face its mirror) is not tapered.
     pub(crate) fn taper(
         &self,
         q: &Vec3,
         fresnel: f64,
-        mirror: Option<&Face>,
+        mirror: Option<(&Face, f64)>,
         first: Option<&Face>,
     ) -> f64 {
         let mut taper = 1.0;
@@ -238,17 +250,24 @@ impl Face {
             if first.is_some_and(|o| self.folds_into(o, k, q)) {
                 continue;
             }
-            if let Some(o) = mirror.filter(|o| self.folds_into(o, k, q)) {
-                let h = o.height(q);
-                if h > 0.0 || (h == 0.0 && self.precedes(o)) {
+            if let Some((o, order)) = mirror.filter(|(o, _)| self.folds_into(o, k, q)) {
+                if order > 0.0 || (order == 0.0 && self.precedes(o)) {
                     continue;
                 }
                 return 0.0;
             }
             let inside = 0.5 * self.size[k] - (q[k] - self.center[k]).abs();
-            taper *= 0.5 * (1.0 + crate::echo::erf(inside / fresnel));
+            taper *= 0.5 * (1.0 + erf(inside / fresnel));
         }
         taper
+    }
+
+    /// Which way a path from `t` to `r` (m, the real antennas) folds through this face and
+    /// `mirror` at a right-angled fold: positive when it bounces off this face first, the
+    /// signed height above `mirror` of the hit on this face scaled by a positive factor,
+    /// `h_M(t) h_F(r) − h_F(t) h_M(r)`; exactly antisymmetric between the two orders.
+    pub(crate) fn fold_order(&self, mirror: &Face, t: &Vec3, r: &Vec3) -> f64 {
+        mirror.height(t) * self.height(r) - self.height(t) * mirror.height(r)
     }
 
     /// Scene order of faces: by box, then by the normal's axis.
@@ -269,6 +288,7 @@ pub(crate) enum Side {
 pub(crate) struct MirrorHit {
     /// The hit point `h` on the face (m).
     pub at: Vec3,
+    /// How the face reflects.
     pub law: FaceLaw,
     /// Incidence angle at `h` (rad).
     pub theta: f64,
@@ -354,8 +374,9 @@ impl<'a> Pair<'a> {
     }
 
     /// True if `face`'s own first-order return belongs to this pair's paths: all faces for
-    /// the real antennas; for the Rx's image every face but its mirror (the face-face
-    /// paths); none for the Tx's image (the same face-face paths, counted once).
+    /// the real antennas; for the Rx's image every face but its mirror that can see the
+    /// mirror ([`Face::sees`]: the face-face paths); none for the Tx's image (the same
+    /// face-face paths, counted once).
     pub(crate) fn builds_face(&self, face: &Face) -> bool {
         match self.via {
             None => true,
@@ -434,6 +455,7 @@ impl<'a> Pair<'a> {
 /// `dir` (module docs).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Tube {
+    /// Field relative to a unit source at 1 m (1/m).
     pub amp: f64,
     q: Matrix2<f64>,
     b: [Vec3; 2],
@@ -509,7 +531,9 @@ impl Tube {
 /// sphere's specular ray.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Node {
+    /// At `p` (m), with `sqrt_rcs` = √σ (m).
     Point { p: Vec3, sqrt_rcs: f64 },
+    /// Centre `c` (m), radius `a` (m).
     Sphere { c: Vec3, a: f64 },
 }
 
@@ -517,10 +541,15 @@ pub(crate) enum Node {
 /// the Rx (module docs) with the E-field's mirror matrix.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PairPath {
+    /// The first scatter point (m).
     pub p1: Vec3,
+    /// The second scatter point (m).
     pub p2: Vec3,
+    /// Tx → p1 → p2 → Rx (m).
     pub length_m: f64,
+    /// The field at the Rx relative to a unit source at 1 m (1/m).
     pub amp: f64,
+    /// The E-field's reflections, second times first (dimensionless).
     pub mirror: Matrix3<f64>,
 }
 
@@ -536,7 +565,7 @@ impl Node {
     fn specular(&self, from: &Vec3, to: &Vec3) -> Vec3 {
         match self {
             Node::Point { p, .. } => *p,
-            Node::Sphere { c, a } => crate::echo::sphere_specular_point(c, *a, from, to),
+            Node::Sphere { c, a } => sphere_specular_point(c, *a, from, to),
         }
     }
 
@@ -577,7 +606,17 @@ impl Node {
                 break;
             }
         }
-        if !converged {
+        // Each sphere's point must be specular for its own neighbours (the bisector rule
+        // holds), not merely a fixed point of the alternation.
+        let specular = |n: &Node, p: &Vec3, from: &Vec3, to: &Vec3| match n {
+            Node::Point { .. } => true,
+            Node::Sphere { c, a } => {
+                let bis = (from - p).normalize() + (to - p).normalize();
+                bis.try_normalize(1e-12)
+                    .is_some_and(|b| (b - (p - c) / *a).norm() < 1e-9)
+            }
+        };
+        if !(converged && specular(self, &p1, t, &p2) && specular(second, &p2, &p1, r)) {
             return None;
         }
         let d_t = (p1 - t).norm();
@@ -592,6 +631,29 @@ impl Node {
             mirror: m2 * m1,
         })
     }
+}
+
+/// Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7).
+pub(crate) fn erf(x: f64) -> f64 {
+    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+    let y = 1.0
+        - (((((1.061_405_429 * t - 1.453_152_027) * t) + 1.421_413_741) * t - 0.284_496_736) * t
+            + 0.254_829_592)
+            * t
+            * (-x * x).exp();
+    if x >= 0.0 { y } else { -y }
+}
+
+/// The bistatic specular point of a sphere (centre `c`, radius `a`) for Tx at `t` and Rx at
+/// `r`: the surface point whose normal bisects the directions to both, by fixed-point
+/// iteration (contraction factor about a/R; 12 steps reach rounding for a/R < 0.3).
+pub(crate) fn sphere_specular_point(c: &Vec3, a: f64, t: &Vec3, r: &Vec3) -> Vec3 {
+    let mut n = ((t - c).normalize() + (r - c).normalize()).normalize();
+    for _ in 0..12 {
+        let p = c + n * a;
+        n = ((t - p).normalize() + (r - p).normalize()).normalize();
+    }
+    c + n * a
 }
 
 #[cfg(test)]
@@ -650,7 +712,7 @@ mod tests {
                 for p in &patterns {
                     // The radiated polarisation mirrors too (Ludwig's fields, cross-polar
                     // lobes included).
-                    let x = p.with_cross_polar(-20.0);
+                    let x = p.with_cross_polar(-20.0).unwrap();
                     let (pol_img, pol_real) =
                         (radiated(&img, &x, &q), radiated(&a, &x, &mirror_point(&q)));
                     assert!(
@@ -680,7 +742,7 @@ mod tests {
             (Vec3::new(0.1, -0.5, 0.2), Vec3::new(0.3, 0.4, -0.1)),
             (Vec3::new(0.5, -0.3, 0.0), Vec3::new(0.6, 0.35, 0.1)),
         ] {
-            let p = crate::echo::sphere_specular_point(&c, a, &t, &r);
+            let p = sphere_specular_point(&c, a, &t, &r);
             let (dt, dr) = ((p - t).norm(), (r - p).norm());
             let n = (p - c) / a;
             let cos_i = n.dot(&(t - p)) / dt;
@@ -772,15 +834,24 @@ mod tests {
         };
         let f = 0.1;
         let q = Vec3::new(0.0, 0.1, 0.0);
-        let one_in = 0.5 * (1.0 + crate::echo::erf(1.0));
+        let one_in = 0.5 * (1.0 + erf(1.0));
         assert!((a.taper(&q, f, None, None) - one_in).abs() < 1e-12);
-        assert_eq!(a.taper(&q, f, Some(&b), None), 1.0);
+        assert_eq!(a.taper(&q, f, Some((&b, 1.0)), None), 1.0);
         assert_eq!(a.taper(&q, f, None, Some(&b)), 1.0);
-        // Beyond the fold (behind B's plane) the A-then-B path does not exist; on it, the
-        // face first in scene order (A) takes it.
-        assert_eq!(a.taper(&Vec3::new(0.0, -0.01, 0.0), f, Some(&b), None), 0.0);
-        assert_eq!(a.taper(&Vec3::zeros(), f, Some(&b), None), 1.0);
-        assert_eq!(b.taper(&Vec3::zeros(), f, Some(&a), None), 0.0);
+        // The order decides: A then B exists for a positive order; a tie goes to the face
+        // first in scene order (A).
+        assert_eq!(a.taper(&q, f, Some((&b, -1.0)), None), 0.0);
+        assert_eq!(a.taper(&Vec3::zeros(), f, Some((&b, 0.0)), None), 1.0);
+        assert_eq!(b.taper(&Vec3::zeros(), f, Some((&a, 0.0)), None), 0.0);
+        // The order is exactly antisymmetric between the two faces.
+        for (t, r) in [
+            ([0.3, 0.6, 0.1], [0.6, 0.3, -0.2]),
+            ([0.4, 0.4, 0.04], [0.4, 0.4, -0.04]),
+        ] {
+            let (t, r) = (Vec3::from(t), Vec3::from(r));
+            assert_eq!(a.fold_order(&b, &t, &r), -b.fold_order(&a, &t, &r));
+        }
+        assert!(a.fold_order(&b, &Vec3::new(0.3, 0.6, 0.0), &Vec3::new(0.6, 0.3, 0.0)) > 0.0);
         let on_edge = Vec3::new(0.0, 0.0, 0.0);
         assert!((a.taper(&on_edge, f, None, None) - 0.5).abs() < 1e-7);
         // The far edge (y = 1) is no fold: cut as usual.

@@ -230,9 +230,10 @@ pub enum Bounces {
     /// Each object's own echo: `Tx → object → Rx`.
     #[default]
     One,
-    /// Also the second-order paths off box faces by the image method, `Tx → object →
-    /// face → Rx`, `Tx → face → object → Rx` and `Tx → face → face → Rx` (the echo model's
-    /// docs).
+    /// Also the second-order paths: off box faces by the image method, `Tx → object →
+    /// face → Rx`, `Tx → face → object → Rx` and `Tx → face → face → Rx`, and between
+    /// points and metal spheres by geometrical optics, `Tx → object → object → Rx` (the
+    /// echo model's docs).
     Two,
 }
 

@@ -251,8 +251,9 @@ fn ludwig3(theta: f64, phi: f64) -> (Vec3, Vec3) {
 #[test]
 fn the_cross_polar_lobes_are_ludwigs_third_definition() {
     let level_db = -25.0;
-    let horn =
-        HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians()).with_cross_polar(level_db);
+    let horn = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians())
+        .with_cross_polar(level_db)
+        .unwrap();
     let x = horn.cross_polar.unwrap();
     let shape = |t: f64, p: f64| {
         p.sin() * p.cos() * (1.0 - t.cos()) / (p.cos().powi(2) + p.sin().powi(2) * t.cos())
@@ -270,7 +271,7 @@ fn the_cross_polar_lobes_are_ludwigs_third_definition() {
                 let (co, cross) = (to_frame(co), to_frame(cross));
                 assert!((radar_model::CrossPolar::co_unit(&d, &e_A) - co).norm() < 1e-12);
                 assert!((radar_model::CrossPolar::unit(&d, &e_A) - cross).norm() < 1e-12);
-                let want = kappa * shape(t, p);
+                let want = (kappa * shape(t, p)).clamp(-1.0, 1.0);
                 let got = x.ratio(&d, &e_A);
                 assert!(
                     (got - want).abs() < 1e-12,
@@ -288,6 +289,24 @@ fn the_cross_polar_lobes_are_ludwigs_third_definition() {
     };
     let at_ref = x.ratio(&diag(t_ref), &Vec3::z()).abs();
     assert!((20.0 * at_ref.log10() - level_db).abs() < 1e-9, "{at_ref}");
+    // Toward grazing angles the shape grows without bound: capped at the co-polar field.
+    assert_eq!(x.ratio(&diag(85f64.to_radians()), &Vec3::z()).abs(), 1.0);
+    // Levels must be below the co-polar field; beamwidths finite and > 0.
+    let g = HornPattern::gaussian(0.3, 0.3);
+    assert!(g.with_cross_polar(0.0).is_err() && g.with_cross_polar(f64::NAN).is_err());
+    assert!(
+        HornPattern::gaussian(0.0, 0.3)
+            .with_cross_polar(-20.0)
+            .is_err()
+    );
+    assert_eq!(
+        g.with_cross_polar(f64::NEG_INFINITY)
+            .unwrap()
+            .cross_polar
+            .unwrap()
+            .level,
+        0.0
+    );
 }
 
 /// A metal sphere on the horns' diagonal at the reference angle, seen by a co-located pair
@@ -298,8 +317,9 @@ fn the_cross_polar_lobes_are_ludwigs_third_definition() {
 fn a_sphere_shows_in_the_cross_channel_at_twice_the_horns_level() {
     let w = Waveform::new(8e9, 4e9, 32).unwrap();
     let level_db = -25.0;
-    let horn =
-        HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians()).with_cross_polar(level_db);
+    let horn = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians())
+        .with_cross_polar(level_db)
+        .unwrap();
     let echo_energy = |pattern: HornPattern, at: Vec3, e_r: Vec3| {
         let m = EchoModel {
             waveform: w,

@@ -79,10 +79,12 @@ pub fn horn(scene: &Scene) -> Result<HornPattern, SceneError> {
                 .map_err(|e| scene.error(crate::scene::aperture_key(&e), e.to_string()))?
         }
     };
-    Ok(match r.cross_polar_db {
-        Some(db) => pattern.with_cross_polar(db),
-        None => pattern,
-    })
+    match r.cross_polar_db {
+        Some(db) => pattern
+            .with_cross_polar(db)
+            .map_err(|e| scene.error("radar.cross_polar_db", e.to_string())),
+        None => Ok(pattern),
+    }
 }
 
 /// The 8 corners of an axis-aligned box (m).

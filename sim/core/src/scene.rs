@@ -159,7 +159,8 @@ pub struct RadarSection {
     /// The scattering order of the echo model (default 1): `1`, each object's own echo, or
     /// `2`, also the second-order paths off box faces by the image method (object-face,
     /// face-object and face-face: a sphere's ghost in the metal plate it stands on, a
-    /// dihedral's double bounce; radar_model's echo docs).
+    /// dihedral's double bounce) and between points and metal spheres at least a
+    /// wavelength apart (object-object, by geometrical optics; radar_model's echo docs).
     pub bounces: Option<u32>,
     /// The horns' cross-polar level (dB, < 0; default: none): the cross- over co-polar field
     /// in the diagonal plane at half the half-power beamwidth off boresight, `20 log10`
