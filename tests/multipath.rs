@@ -73,10 +73,11 @@ fn a_sphere_beside_a_metal_wall_has_its_ghost_on_the_wall() {
     let (s2, p_s2) = peak_near(&two, &sphere, 0.01);
     let (g1, _) = peak_near(&one, &ghost, 0.01);
     let (g2, p_g2) = peak_near(&two, &ghost, 0.015);
-    // On the wall's plane, to within the 5 mm of two voxels (the resolution across y is
-    // about 1 cm with these beams).
+    eprintln!("sphere {s2:.3} at {p_s2:?}; ghost {g2:.3} at {p_g2:?}; single bounce there {g1:.3}");
+    // On the wall's plane, to within half the ghost's resolution across y: its aperture is
+    // the part in front of the wall, about 0.45 m, so λR/(2L) = 2.1 cm at 8 GHz and 0.5 m.
     assert!(
-        (p_g2.y - ghost.y).abs() <= 0.005 && (p_g2.z - ghost.z).abs() <= 0.005,
+        (p_g2.y - ghost.y).abs() <= 0.0105 && (p_g2.z - ghost.z).abs() <= 0.0105,
         "the ghost images at {p_g2:?}, image theory puts it at {ghost:?}"
     );
     assert!((p_s2 - sphere).norm() <= 0.005, "the sphere at {p_s2:?}");

@@ -52,7 +52,10 @@ material = "metal""#,
 // one) TE/TM = −23.6, −19.3, −15.9 dB at 6, 8, 10 GHz for a = 1 mm. So HH/VV must be
 // about +16 dB or more for the horizontal wire and as much below 0 for the vertical one;
 // 12 dB leaves room for the neighbours' sidelobes at each peak. A sphere is the same seen
-// in any co-polar channel (rotation about the line of sight): |HH/VV| within 0.3 dB.
+// in any co-polar channel (rotation about the line of sight) but for the pair's bistatic
+// angle, which the head's roll turns with it (γ = 0.16 rad: O(γ²), 2.5 % in power,
+// 0.11 dB): alone, |HH/VV| within 0.15 dB; beside the wires, whose sidelobes at its place
+// differ by their ±16-20 dB between the channels, within 1 dB.
 #[test]
 fn channels_show_the_wires_orientation_and_not_the_spheres() {
     let tmp = tempfile::tempdir().unwrap();
@@ -115,7 +118,23 @@ fn channels_show_the_wires_orientation_and_not_the_spheres() {
     );
     assert!(ratio("horizontal") >= 12.0, "{}", ratio("horizontal"));
     assert!(ratio("vertical") <= -12.0, "{}", ratio("vertical"));
-    assert!(ratio("sphere").abs() < 0.3, "{}", ratio("sphere"));
+    assert!(ratio("sphere").abs() < 1.0, "{}", ratio("sphere"));
+    let alone = wires_scene()
+        .split("[[objects]]")
+        .enumerate()
+        .filter(|(i, part)| *i == 0 || part.contains("kind = \"sphere\""))
+        .map(|(_, part)| part)
+        .collect::<Vec<_>>()
+        .join("[[objects]]");
+    let scene = write(tmp.path(), "sphere.toml", &alone);
+    let out_alone = tmp.path().join("alone");
+    ok(&twin_run(&scene, &out_alone, &["--rig", "ideal"]));
+    let pol_alone = json(&out_alone.join("polarimetry.json"));
+    let objects = pol_alone["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 1);
+    let sphere_alone = objects[0]["hh_over_vv_db"].as_f64().unwrap();
+    eprintln!("HH/VV: the sphere alone {sphere_alone:+.3} dB");
+    assert!(sphere_alone.abs() < 0.15, "{sphere_alone}");
 
     // The Pauli planes on the passes' grid: (3, image shape), and their span is the
     // channels' (|HH|² + |VV|² + 2|HV|² per voxel, Lee & Pottier 2009 eq. 3.63) within f32

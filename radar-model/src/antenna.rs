@@ -68,10 +68,9 @@
 //! cross-polar fields have the same four-lobe symmetry; the ratio is capped at 1 toward
 //! grazing angles, where the shape grows without bound),
 //! and [`HornPattern::polarisation_A`] radiates Ludwig's co-polar field `ĉ_co = cos φ θ̂ −
-//! sin φ φ̂` (a Huygens source's, transverse to the ray) plus `χ` times the cross-polar unit
-//! vector `ĉ = sin φ θ̂ + cos φ φ̂`. (Without the option the horns radiate `e_A` itself in
-//! every direction: the echo model's small-angle convention, which differs from Ludwig's
-//! co-polar field by O(θ²).) A pair of such horns in the two polarisations, monostatic,
+//! sin φ φ̂` (a Huygens source's, transverse to the ray; every horn radiates it, with or
+//! without cross-polar lobes) plus `χ` times the cross-polar unit vector `ĉ = sin φ θ̂ +
+//! cos φ φ̂`. A pair of such horns in the two polarisations, monostatic,
 //! sees a sphere on the diagonal in the cross channel at twice the level (the two horns'
 //! cross-polar fields add), and nothing in the principal planes.
 use crate::Vec3;
@@ -225,16 +224,14 @@ impl HornPattern {
     }
 
     /// The polarisation radiated toward `d_A` (unit, antenna frame) by the E-field `e_A`
-    /// (the co-polar magnitude is [`Self::field_at`]'s): without cross-polar radiation
-    /// `e_A` itself, the small-angle convention of the echo model; with it, Ludwig's
-    /// third definition, `ĉ_co(d) + χ(d) ĉ(d)` ([`CrossPolar`]: a Huygens source's field
-    /// plus the scaled cross-polar lobes, transverse to the ray).
+    /// (the co-polar magnitude is [`Self::field_at`]'s), in Ludwig's third definition:
+    /// the co-polar unit vector `ĉ_co(d)` (a Huygens source's field, transverse to the ray)
+    /// plus, where modelled, the scaled cross-polar lobes `χ(d) ĉ(d)` ([`CrossPolar`]).
     pub fn polarisation_A(&self, d_A: &Vec3, e_A: &Vec3) -> Vec3 {
+        let co = CrossPolar::co_unit(d_A, e_A);
         match &self.cross_polar {
-            None => *e_A,
-            Some(x) => {
-                CrossPolar::co_unit(d_A, e_A) + CrossPolar::unit(d_A, e_A) * x.ratio(d_A, e_A)
-            }
+            None => co,
+            Some(x) => co + CrossPolar::unit(d_A, e_A) * x.ratio(d_A, e_A),
         }
     }
 

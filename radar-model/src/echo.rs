@@ -17,7 +17,9 @@
 //! ```
 //!
 //! with the gains taken toward `p_c` from each antenna (two-way, common-offset geometry:
-//! Tx and Rx apart, each with its own direction and distance).
+//! Tx and Rx apart, each with its own direction and distance), and `e_t`, `e_r` below the
+//! polarisations the horns radiate toward it ([`HornPattern::polarisation_A`]: Ludwig's
+//! co-polar field, transverse to the ray, plus any cross-polar lobes).
 //!
 //! * **Point**: σ given, isotropic, no depolarisation (`P = e_r · e_t`).
 //! * **Sphere** (metal, radius a): two rays, each phase-exact per frequency

@@ -317,13 +317,9 @@ pub(crate) struct Pair<'a> {
 }
 
 /// The polarisation (W) antenna `a` with pattern `pattern` radiates toward `p` (m):
-/// [`HornPattern::polarisation_A`] turned into the world, exactly `e_W` without cross-polar
-/// radiation.
+/// [`HornPattern::polarisation_A`] turned into the world (Ludwig's fields).
 pub(crate) fn radiated(a: &Antenna, pattern: &HornPattern, p: &Vec3) -> Vec3 {
-    match pattern.cross_polar {
-        None => a.e_W(),
-        Some(_) => a.R_WA * pattern.polarisation_A(&a.look(p).0, &a.e_A),
-    }
+    a.R_WA * pattern.polarisation_A(&a.look(p).0, &a.e_A)
 }
 
 impl<'a> Pair<'a> {

@@ -69,6 +69,12 @@ fn transverse(e: &Vec3, k: &Vec3) -> Vec3 {
     (e - k * e.dot(k)).normalize()
 }
 
+/// The polarisation `a` radiates toward `p`: Ludwig's co-polar unit vector (pinned against
+/// its definition in tests/horn.rs), in W.
+fn ludwig(a: &Antenna, p: &Vec3) -> Vec3 {
+    a.R_WA * radar_model::CrossPolar::co_unit(&a.look(p).0, &a.e_A)
+}
+
 /// The field of a ray that leaves `tx` toward `first`, bounces off perfect conductors at the
 /// points `hits` (normals `normals`; the unfolded length is `unfolded_m`) and arrives at `rx`
 /// from `last`, per frequency of `w`: the image source's spherical wave, `√G_t √G_r λ /
@@ -86,11 +92,12 @@ fn image_ray(
     let last = hits[hits.len() - 1];
     let k_t = (first - tx.p_WA).normalize();
     let k_r = (rx.p_WA - last).normalize();
-    let mut e = transverse(&tx.e_W(), &k_t);
+    let mut e = ludwig(tx, &first);
     for n in normals {
         e = -(mirror(n) * e);
     }
-    let pol = transverse(&rx.e_W(), &k_r).dot(&e);
+    let pol = ludwig(rx, &last).dot(&e);
+    let _ = (k_t, k_r, transverse);
     let p = pattern();
     let d_len = (hits[0] - tx.p_WA).norm()
         + hits.windows(2).map(|h| (h[1] - h[0]).norm()).sum::<f64>()
@@ -289,7 +296,7 @@ fn point_over_plane(
     let p = pattern();
     let g = p.field_at(&tx.look(&look_t).0, &tx.e_A, 8e9)
         * p.field_at(&rx.look(&look_r).0, &rx.e_A, 8e9);
-    let pol = gamma * rx.e_W().dot(&(-(m * tx.e_W()))) * -1.0;
+    let pol = gamma * ludwig(rx, &look_r).dot(&(-(m * ludwig(tx, &look_t)))) * -1.0;
     let pi = std::f64::consts::PI;
     (0..w.samples)
         .map(|k| {
@@ -415,7 +422,7 @@ fn a_dielectric_mirror_reflects_each_polarisation_by_its_fresnel_coefficient() {
             let theta = k.z.acos();
             let (r_te, r_tm) = fresnel(n, theta);
             let s_dir = Vec3::z().cross(&k).normalize();
-            let c_s2 = transverse(&real.e_W(), &k).dot(&s_dir).powi(2);
+            let c_s2 = ludwig(real, &h).dot(&s_dir).powi(2);
             let gamma = r_te * c_s2 - r_tm * (1.0 - c_s2);
             for (e, p) in expected
                 .iter_mut()
@@ -538,7 +545,7 @@ fn object_object_paths_follow_the_ray_tube() {
             );
             let len = (p1 - tx.p_WA).norm() + (p2 - p1).norm() + (rx.p_WA - p2).norm();
             let m = mirror(&((p2 - s2.0) / s2.1)) * mirror(&((p1 - s1.0) / s1.1));
-            let pol = rx.e_W().dot(&(m * tx.e_W()));
+            let pol = ludwig(&rx, &p2).dot(&(m * ludwig(&tx, &p1)));
             let g = p.field_at(&tx.look(&p1).0, &tx.e_A, 8e9)
                 * p.field_at(&rx.look(&p2).0, &rx.e_A, 8e9);
             for (k, e) in expected.iter_mut().enumerate() {
@@ -593,7 +600,7 @@ fn object_object_paths_follow_the_ray_tube() {
     for (a, b) in [(q1, q2), (q2, q1)] {
         let (dt, d12, dr) = ((a - tx.p_WA).norm(), (b - a).norm(), (rx.p_WA - b).norm());
         let g = p.field_at(&tx.look(&a).0, &tx.e_A, 8e9) * p.field_at(&rx.look(&b).0, &rx.e_A, 8e9);
-        let pol = rx.e_W().dot(&tx.e_W());
+        let pol = ludwig(&rx, &b).dot(&ludwig(&tx, &a));
         for (k, e) in expected.iter_mut().enumerate() {
             let f = w.frequency_hz(k);
             let lambda = SPEED_OF_LIGHT_MPS / f;

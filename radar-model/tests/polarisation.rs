@@ -75,7 +75,10 @@ fn samples(m: &EchoModel, et: Vec3, er: Vec3) -> Vec<Complex64> {
 
 #[test]
 fn a_rod_scatters_by_the_exact_cylinder_series() {
-    // Vertical rod (along z), radius 5 mm, 0.6 m away at broadside, 6-10 GHz (ka 0.63-1.05).
+    // Vertical rod (along z), radius 5 mm, 2 m away at broadside, 6-10 GHz (ka 0.63-1.05):
+    // far enough that the horns' fields, transverse to each element's ray (Ludwig's
+    // co-polar field), tilt by at most 1.4° along the rod (at 0.6 m, 4.8°: VV falls by
+    // cos² of the tilt, HH/VV rises by about θ² averaged over the lit elements, 2e-3).
     // The 2x2 scattering matrix of every element is diag(F_TM, F_TE) in the rod's (u, v)
     // basis, so sample by sample HH / VV = F_TE / F_TM = -S_TE / S_TM (the exact series,
     // radar_model::cylinder, checked against scipy's Bessel functions in
@@ -86,8 +89,8 @@ fn a_rod_scatters_by_the_exact_cylinder_series() {
     let rod = |u: Vec3| {
         model(Scatterer::Link {
             name: "rod".into(),
-            from_W: Vec3::new(0.6, 0.0, 0.0) - u * (l / 2.0),
-            to_W: Vec3::new(0.6, 0.0, 0.0) + u * (l / 2.0),
+            from_W: Vec3::new(2.0, 0.0, 0.0) - u * (l / 2.0),
+            to_W: Vec3::new(2.0, 0.0, 0.0) + u * (l / 2.0),
             radius_m: a,
         })
     };

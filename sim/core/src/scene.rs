@@ -166,9 +166,7 @@ pub struct RadarSection {
     /// in the diagonal plane at half the half-power beamwidth off boresight, `20 log10`
     /// (radar_model::antenna: the E-field aperture's four lobes, Ludwig's third
     /// definition); a co-located pair sees a sphere there in the cross channel 6 dB above.
-    /// `-inf`: Ludwig's co-polar field alone (ideal Huygens horns, no cross-polar field;
-    /// without the key the horns radiate their E-field vector itself, the small-angle
-    /// convention).
+    /// `-inf` is the same as no key: Ludwig's co-polar field alone (ideal Huygens horns).
     pub cross_polar_db: Option<f64>,
 }
 
@@ -1237,7 +1235,7 @@ impl Scene {
         if let Some(x) = r.cross_polar_db.filter(|x| x.is_nan() || *x >= 0.0) {
             return Err(self.error(
                 "radar.cross_polar_db",
-                format!("{x}: must be < 0 (-inf: Ludwig's ideal horns, no cross-polar field)"),
+                format!("{x}: must be < 0 (-inf: no cross-polar field)"),
             ));
         }
         if let Some(b) = r.bounces.filter(|b| !(1..=2).contains(b)) {
