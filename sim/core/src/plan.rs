@@ -523,18 +523,25 @@ fn robot_name(origin: &str) -> String {
 pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
     let r = &scene.spec.radar;
     let objects: Vec<Scatterer> = scene.scatterers().into_iter().map(|(_, o)| o).collect();
-    let mut far: Vec<Vec3> = Vec::new();
+    // The objects' extreme points, each with how far its surface reaches beyond it (m): a
+    // sphere's centre and radius, a link's ends and radius, a box's corners.
+    let mut far: Vec<(Vec3, f64)> = Vec::new();
     for o in &objects {
         match o {
-            Scatterer::Point { p_W, .. } => far.push(*p_W),
+            Scatterer::Point { p_W, .. } => far.push((*p_W, 0.0)),
             Scatterer::Sphere {
                 center_W, radius_m, ..
-            } => far.push(center_W + Vec3::repeat(*radius_m)),
-            Scatterer::Link { from_W, to_W, .. } => far.extend([*from_W, *to_W]),
+            } => far.push((*center_W, *radius_m)),
+            Scatterer::Link {
+                from_W,
+                to_W,
+                radius_m,
+                ..
+            } => far.extend([(*from_W, *radius_m), (*to_W, *radius_m)]),
             Scatterer::Box {
                 center_W, size_m, ..
             } => {
-                far.extend(box_corners(center_W, size_m));
+                far.extend(box_corners(center_W, size_m).map(|c| (c, 0.0)));
             }
         }
     }
@@ -545,7 +552,7 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
         .collect();
     let d_max = far
         .iter()
-        .flat_map(|q| ends.iter().map(move |e| (q - e).norm()))
+        .flat_map(|(q, r)| ends.iter().map(move |e| (q - e).norm() + r))
         .fold(0.0, f64::max);
     // A wall adds (n − 1) d of optical path each way for what lies behind it.
     let wall_extra: f64 = scene
@@ -560,9 +567,10 @@ pub fn echo_model(scene: &Scene, plan: &Plan) -> Result<EchoModel, SceneError> {
         radar_model::Bounces::Two => {
             let mut longest = 0.0f64;
             for e in &ends {
-                for q1 in &far {
-                    for q2 in &far {
-                        longest = longest.max((q1 - e).norm() + (q2 - q1).norm() + (e - q2).norm());
+                for (q1, r1) in &far {
+                    for (q2, r2) in &far {
+                        let legs = (q1 - e).norm() + (q2 - q1).norm() + (e - q2).norm();
+                        longest = longest.max(legs + 2.0 * (r1 + r2));
                     }
                 }
             }
