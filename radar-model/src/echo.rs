@@ -1121,8 +1121,8 @@ impl EchoModel {
     /// Amplitude factor of a point-like contribution at `p` (m) with sqrt(σ) = `sqrt_rcs`
     /// at the centre frequency, seen by `pair` (its image antenna's leg bouncing off its
     /// mirror, [`crate::multipath`]); `None` if hidden or if that leg misses the mirror.
-    fn point_like(&self, occ: &Occluders, pair: &Pair, p: &Vec3, sqrt_rcs: f64) -> Option<Lit> {
-        let lambda = self.waveform.center_wavelength_m();
+    fn point_like(&self, sight: &Sight, pair: &Pair, p: &Vec3, sqrt_rcs: f64) -> Option<Lit> {
+        let (occ, lambda) = (&sight.occ, self.waveform.center_wavelength_m());
         // The mirror's leg first: most points miss it, before any ray is traced.
         let hit = match pair.via {
             Some((side, _)) => {
@@ -1156,16 +1156,18 @@ impl EchoModel {
     }
 
     fn contributions(&self, tx: &Antenna, rx: &Antenna) -> Vec<Contribution> {
-        let occ = Occluders::new(&self.scene);
+        let sight = Sight {
+            occ: Occluders::new(&self.scene),
+            blockers: self.blockers(),
+            faces: self.faces(),
+        };
         let patterns = [&self.tx_pattern, &self.rx_pattern];
-        // The opaque boxes that may shadow faces, once per pulse.
-        let blockers = self.blockers();
-        let mut out = self.object_contributions(&occ, &blockers, &Pair::direct(tx, rx, patterns));
+        let mut out = self.object_contributions(&sight, &Pair::direct(tx, rx, patterns));
         if self.scene.bounces == Bounces::Two {
             // Second order: every first-order path once more to the image of the Rx, and
             // of the Tx, in each face (crate::multipath).
             let boxes = self.bounding_boxes();
-            for face in self.faces() {
+            for face in &sight.faces {
                 // Only a face with something in front of it can be a mirror.
                 let in_front = boxes.iter().any(|(lo, hi)| {
                     let far =
@@ -1176,27 +1178,21 @@ impl EchoModel {
                     continue;
                 }
                 for side in [Side::Rx, Side::Tx] {
-                    if let Some(pair) = Pair::via(tx, rx, patterns, side, &face) {
-                        out.extend(self.object_contributions(&occ, &blockers, &pair));
+                    if let Some(pair) = Pair::via(tx, rx, patterns, side, face) {
+                        out.extend(self.object_contributions(&sight, &pair));
                     }
                 }
             }
-            self.object_pairs(&occ, tx, rx, &mut out);
+            self.object_pairs(&sight, tx, rx, &mut out);
         }
-        self.wall_faces(&occ, &blockers, tx, rx, &mut out);
+        self.wall_faces(&sight, tx, rx, &mut out);
         self.through_walls(&mut out);
         out
     }
 
     /// The object-object paths `Tx → q₁ → q₂ → Rx` of points and metal spheres (ka ≥
     /// [`SPHERE_RAY_MIN_KA`] across the band), both orders ([`crate::multipath`]).
-    fn object_pairs(
-        &self,
-        occ: &Occluders,
-        tx: &Antenna,
-        rx: &Antenna,
-        out: &mut Vec<Contribution>,
-    ) {
+    fn object_pairs(&self, sight: &Sight, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
         let ka_min = |a: f64| sphere_ka(a, self.waveform.start_frequency_hz);
         let nodes: Vec<(Node, Reflection)> = self
             .scene
@@ -1239,9 +1235,9 @@ impl EchoModel {
                 if (p2 - p1).norm() < lambda_max {
                     continue;
                 }
-                if !(occ.line_of_sight(&T, &p1)
-                    && occ.line_of_sight(&p1, &p2)
-                    && occ.line_of_sight(&p2, &R))
+                if !(sight.occ.line_of_sight(&T, &p1)
+                    && sight.occ.line_of_sight(&p1, &p2)
+                    && sight.occ.line_of_sight(&p2, &R))
                 {
                     continue;
                 }
@@ -1317,14 +1313,7 @@ impl EchoModel {
     }
 
     /// Front-face reflections of the walls: mirrors with the slab's reflection coefficient.
-    fn wall_faces(
-        &self,
-        occ: &Occluders,
-        blockers: &[(Vec3, Vec3)],
-        tx: &Antenna,
-        rx: &Antenna,
-        out: &mut Vec<Contribution>,
-    ) {
+    fn wall_faces(&self, sight: &Sight, tx: &Antenna, rx: &Antenna, out: &mut Vec<Contribution>) {
         let pair = Pair::direct(tx, rx, [&self.tx_pattern, &self.rx_pattern]);
         for w in self.scene.walls.iter().filter(|w| w.reflects) {
             let face = Face {
@@ -1338,7 +1327,7 @@ impl EchoModel {
                     d: Some(w.thickness_m),
                 },
             };
-            if let Some(hit) = self.face(occ, blockers, &pair, &face) {
+            if let Some(hit) = self.face(sight, &pair, &face) {
                 let (theta, w_te, w_tm) = face_weights(&pair, &hit.point, &face.normal);
                 out.push(Contribution {
                     path_m: hit.path_m,
@@ -1392,12 +1381,7 @@ impl EchoModel {
 
     /// The first-order contributions of every object for `pair` (a second-order path's
     /// pair leaves out what [`Pair::builds_face`] excludes).
-    fn object_contributions(
-        &self,
-        occ: &Occluders,
-        blockers: &[(Vec3, Vec3)],
-        pair: &Pair,
-    ) -> Vec<Contribution> {
+    fn object_contributions(&self, sight: &Sight, pair: &Pair) -> Vec<Contribution> {
         let mut out = Vec::new();
         let lambda_c = self.waveform.center_wavelength_m();
         let lambda_min =
@@ -1409,13 +1393,13 @@ impl EchoModel {
             match o {
                 Scatterer::Point { p_W, rcs_m2, .. } => {
                     let co = pair.pol_rx(p_W).dot(&pair.pol_tx(p_W));
-                    if let Some(lit) = self.point_like(occ, pair, p_W, rcs_m2.sqrt()) {
+                    if let Some(lit) = self.point_like(sight, pair, p_W, rcs_m2.sqrt()) {
                         out.push(lit.contribution(path(p_W), co, Reflection::Constant(1.0), -1.0));
                     }
                 }
                 Scatterer::Sphere {
                     center_W, radius_m, ..
-                } => self.sphere(occ, pair, center_W, *radius_m, &mut out),
+                } => self.sphere(sight, pair, center_W, *radius_m, &mut out),
                 Scatterer::Link {
                     from_W,
                     to_W,
@@ -1439,7 +1423,7 @@ impl EchoModel {
                         let p = c + nrm * *radius_m;
                         let v = u.cross(&nrm);
                         let sqrt_rcs = (k_c * radius_m * cos_theta).sqrt() * ds;
-                        if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
+                        if let Some(lit) = self.point_like(sight, pair, &p, sqrt_rcs) {
                             let (et, er) = (pair.pol_tx(&p), pair.pol_rx(&p));
                             let cylinder = Reflection::Cylinder {
                                 a: *radius_m,
@@ -1450,15 +1434,10 @@ impl EchoModel {
                         }
                     }
                 }
-                Scatterer::Box {
-                    center_W,
-                    size_m,
-                    material,
-                    ..
-                } => {
-                    for face in multipath::box_faces(index, center_W, size_m, *material) {
-                        if pair.builds_face(&face) {
-                            self.box_face(occ, blockers, pair, &face, &mut out);
+                Scatterer::Box { .. } => {
+                    for face in sight.faces.iter().filter(|f| f.object == index) {
+                        if pair.builds_face(face) {
+                            self.box_face(sight, pair, face, &mut out);
                         }
                     }
                 }
@@ -1471,15 +1450,8 @@ impl EchoModel {
     /// inner face of one of its walls (seen from outside through the wall in front: the
     /// back wall's inside reflects again; their legs cross the front wall like any point
     /// inside, see [`Self::through_walls`]).
-    fn box_face(
-        &self,
-        occ: &Occluders,
-        blockers: &[(Vec3, Vec3)],
-        pair: &Pair,
-        face: &Face,
-        out: &mut Vec<Contribution>,
-    ) {
-        let Some(hit) = self.face(occ, blockers, pair, face) else {
+    fn box_face(&self, sight: &Sight, pair: &Pair, face: &Face, out: &mut Vec<Contribution>) {
+        let Some(hit) = self.face(sight, pair, face) else {
             return;
         };
         let (theta, w_te, w_tm) = face_weights(pair, &hit.point, &face.normal);
@@ -1512,7 +1484,7 @@ impl EchoModel {
     /// The contributions of a metal sphere (centre `c`, radius `a`, m): specular and
     /// creeping rays where ka ≥ [`SPHERE_RAY_MIN_KA`] somewhere in the band, the Mie point
     /// where ka is below it (see the module docs). None when an antenna is inside it.
-    fn sphere(&self, occ: &Occluders, pair: &Pair, c: &Vec3, a: f64, out: &mut Vec<Contribution>) {
+    fn sphere(&self, sight: &Sight, pair: &Pair, c: &Vec3, a: f64, out: &mut Vec<Contribution>) {
         let (T, R) = (pair.tx.p_WA, pair.rx.p_WA);
         let (rt, rr) = ((T - c).norm(), (R - c).norm());
         if !(rt > a && rr > a) {
@@ -1531,7 +1503,7 @@ impl EchoModel {
                 let s = dt + dr;
                 let sqrt_rcs = (4.0 * PI).sqrt() * dt * dr
                     / ((s + 2.0 * dt * dr / (a * cos_i)) * (s + 2.0 * dt * dr * cos_i / a)).sqrt();
-                if let Some(lit) = self.point_like(occ, pair, &p, sqrt_rcs) {
+                if let Some(lit) = self.point_like(sight, pair, &p, sqrt_rcs) {
                     let pol =
                         mirror_polarisation(&pair.pol_tx(&p), &pair.pol_rx(&p), &((p - c) / a));
                     out.push(lit.contribution(
@@ -1543,7 +1515,7 @@ impl EchoModel {
                 }
             }
         }
-        let Some(lit) = self.point_like(occ, pair, c, PI.sqrt() * a) else {
+        let Some(lit) = self.point_like(sight, pair, c, PI.sqrt() * a) else {
             return;
         };
         let (e_t, e_r) = (pair.pol_tx(c), pair.pol_rx(c));
@@ -1601,13 +1573,7 @@ impl EchoModel {
     /// Mirror return of `face` for `pair` (the image method: the Tx mirrored in the face's
     /// plane), or `None` where the specular point is off the face, shadowed, or out of the
     /// beams; on a second-order path, also where its other leg misses `pair`'s mirror.
-    fn face(
-        &self,
-        occ: &Occluders,
-        blockers: &[(Vec3, Vec3)],
-        pair: &Pair,
-        face: &Face,
-    ) -> Option<FaceHit> {
+    fn face(&self, sight: &Sight, pair: &Pair, face: &Face) -> Option<FaceHit> {
         let lambda_c = self.waveform.center_wavelength_m();
         let (tx, rx) = (&pair.tx, &pair.rx);
         let (T, R) = (tx.p_WA, rx.p_WA);
@@ -1635,7 +1601,7 @@ impl EchoModel {
         // from where its rays come: the antennas, or that bounce.
         let hit = match pair.via {
             None => None,
-            Some((side, _)) => Some((side, pair.leg(occ, side, &p, Some(face), lambda_c)??)),
+            Some((side, _)) => Some((side, pair.leg(&sight.occ, side, &p, Some(face), lambda_c)??)),
         };
         let (from_t, from_r) = match hit {
             Some((Side::Tx, h)) => (h.at, R),
@@ -1645,7 +1611,7 @@ impl EchoModel {
         if let Some((_, h)) = hit {
             taper *= h.taper;
         }
-        taper *= fresnel_zone_lit(blockers, &from_t, &from_r, &p, face.axis, fresnel);
+        taper *= fresnel_zone_lit(&sight.blockers, &from_t, &from_r, &p, face.axis, fresnel);
         if taper < 1e-4 {
             return None;
         }
@@ -1663,6 +1629,15 @@ impl EchoModel {
             mirror: hit,
         })
     }
+}
+
+/// What one pulse's contributions share: the shadow rays' hierarchy, the opaque boxes that
+/// shadow faces, and every box face (mirrors and first-order reflectors alike).
+struct Sight {
+    occ: Occluders,
+    /// Centre and edge lengths of each opaque box (m).
+    blockers: Vec<(Vec3, Vec3)>,
+    faces: Vec<Face>,
 }
 
 /// A face's mirror return ([`EchoModel::face`]).
