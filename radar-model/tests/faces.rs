@@ -4,6 +4,10 @@
 //! polarisations alike (the image dipole), against which the dielectric's echo is measured.
 #![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
 
+mod common;
+
+use common::fresnel;
+
 use nalgebra::UnitQuaternion;
 use radar_model::{
     Antenna, BoxMaterial, Complex64, EchoModel, HornPattern, RadarScene, Scatterer, Vec3, Waveform,
@@ -48,17 +52,6 @@ fn echo(material: BoxMaterial, theta: f64, e_A: Vec3) -> Vec<Complex64> {
         .iter()
         .map(|z| Complex64::new(f64::from(z.re), f64::from(z.im)))
         .collect()
-}
-
-/// Born & Wolf (1.5.20)-(1.5.21) from air into index n (complex, n = sqrt(ε_r (1 − j tan δ))
-/// for e^{+jωt}): (r_TE, r_TM) with r_TM = (n cos θ − cos θ_t)/(n cos θ + cos θ_t).
-fn fresnel(n: Complex64, theta: f64) -> (Complex64, Complex64) {
-    let ci = Complex64::new(theta.cos(), 0.0);
-    let mut ct = (Complex64::new(1.0, 0.0) - (theta.sin() / n).powi(2)).sqrt();
-    if (n * ct).im > 0.0 {
-        ct = -ct;
-    }
-    ((ci - n * ct) / (ci + n * ct), (n * ci - ct) / (n * ci + ct))
 }
 
 #[test]

@@ -5,6 +5,10 @@
 //! reflection and removed when an obstacle blocks them.
 #![allow(clippy::unwrap_used, clippy::expect_used, non_snake_case)]
 
+mod common;
+
+use common::fresnel;
+
 use nalgebra::{Matrix3, UnitQuaternion};
 use radar_model::{
     Antenna, Bounces, BoxMaterial, Complex64, EchoModel, HornPattern, RadarScene,
@@ -380,17 +384,6 @@ fn a_point_over_a_plate_gains_the_paths_through_its_images() {
     }
 }
 
-/// Born & Wolf (1.5.20)-(1.5.21) from air into index `n` (e^{+jωt}, `n = sqrt(ε_r (1 − j tan
-/// δ))`) at incidence `theta`: `(r_TE, r_TM)`, `r_TM = (n cos θ − cos θ_t)/(n cos θ + cos θ_t)`.
-fn fresnel(n: Complex64, theta: f64) -> (Complex64, Complex64) {
-    let ci = Complex64::new(theta.cos(), 0.0);
-    let mut ct = (Complex64::new(1.0, 0.0) - (theta.sin() / n).powi(2)).sqrt();
-    if (n * ct).im > 0.0 {
-        ct = -ct;
-    }
-    ((ci - n * ct) / (ci + n * ct), (n * ci - ct) / (n * ci + ct))
-}
-
 /// Over a lossy dielectric half-space (ε_r = 4, tan δ = 0.02) the mirror reflects by the
 /// Fresnel coefficients at each path's own incidence angle, TE and TM weighted by the
 /// antenna's E-field across and in the plane of incidence (`c_s² R_TE − c_p² R_TM`, which
@@ -438,6 +431,18 @@ fn a_dielectric_mirror_reflects_each_polarisation_by_its_fresnel_coefficient() {
             "the paths are no rounding noise"
         );
     }
+}
+
+/// Metal spheres (centre, radius, m).
+fn metal_spheres(spheres: &[(Vec3, f64)]) -> Vec<Scatterer> {
+    spheres
+        .iter()
+        .map(|(c, a)| Scatterer::Sphere {
+            name: "s".into(),
+            center_W: *c,
+            radius_m: *a,
+        })
+        .collect()
 }
 
 /// Any unit vector normal to the unit vector `d`.
@@ -519,14 +524,7 @@ fn object_object_paths_follow_the_ray_tube() {
         (Vec3::new(0.8, -0.06, -0.03), 0.04),
         (Vec3::new(0.82, 0.05, 0.05), 0.035),
     ];
-    let objects: Vec<Scatterer> = spheres
-        .iter()
-        .map(|(c, a)| Scatterer::Sphere {
-            name: "s".into(),
-            center_W: *c,
-            radius_m: *a,
-        })
-        .collect();
+    let objects = metal_spheres(&spheres);
     let p = pattern();
     let pi = std::f64::consts::PI;
     for e_A in [Vec3::z(), Vec3::y()] {
@@ -571,17 +569,10 @@ fn object_object_paths_follow_the_ray_tube() {
     }
     // Nearly touching (a 5 mm gap, under the band's longest wavelength, 5 cm): their
     // coupling is near field, which no ray carries; left out.
-    let touching: Vec<Scatterer> = [
+    let touching = metal_spheres(&[
         (Vec3::new(0.8, -0.03, 0.0), 0.025),
         (Vec3::new(0.8, 0.0225, 0.0), 0.0225),
-    ]
-    .iter()
-    .map(|(c, a)| Scatterer::Sphere {
-        name: "s".into(),
-        center_W: *c,
-        radius_m: *a,
-    })
-    .collect();
+    ]);
     let tx = antenna(Vec3::new(0.3, -0.04, 0.0), at, Vec3::z());
     let rx = antenna(Vec3::new(0.3, 0.04, 0.0), at, Vec3::z());
     let (got, _) = second_order(&touching, &tx, &rx);
