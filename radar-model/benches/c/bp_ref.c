@@ -22,17 +22,22 @@
 
 #define BLOCK 512
 
+/* Tx -> voxel -> Rx path length (m). */
+static inline float two_way_m(float x, float y, float z, const float *restrict tx,
+                              const float *restrict rx) {
+  float ax = x - tx[0], ay = y - tx[1], az = z - tx[2];
+  float bx = x - rx[0], by = y - rx[1], bz = z - rx[2];
+  return sqrtf(ax * ax + ay * ay + az * az) + sqrtf(bx * bx + by * by + bz * bz);
+}
+
 /* One pulse over one block of n voxels: accumulate into (are, aim). */
 static void pulse(int n, const float *restrict vx, const float *restrict vy,
                   const float *restrict vz, const float *restrict tx, const float *restrict rx,
                   const float *restrict pr, const float *restrict pi, int bins,
                   float inv_c_dtau, float w0, float *restrict are, float *restrict aim) {
-  const float tx0 = tx[0], tx1 = tx[1], tx2 = tx[2], rx0 = rx[0], rx1 = rx[1], rx2 = rx[2];
 #pragma omp simd
   for (int j = 0; j < n; j++) {
-    float ax = vx[j] - tx0, ay = vy[j] - tx1, az = vz[j] - tx2;
-    float bx = vx[j] - rx0, by = vy[j] - rx1, bz = vz[j] - rx2;
-    float d = sqrtf(ax * ax + ay * ay + az * az) + sqrtf(bx * bx + by * by + bz * bz);
+    float d = two_way_m(vx[j], vy[j], vz[j], tx, rx);
     float x = d * inv_c_dtau;
     int i = (int)x;
     float u = x - (float)i;
@@ -56,12 +61,9 @@ static void pulse_tuned(int n, const float *restrict vx, const float *restrict v
                         const float *restrict rx, const float *restrict md, int bins,
                         float inv_c_dtau, float phi, float *restrict are,
                         float *restrict aim) {
-  const float tx0 = tx[0], tx1 = tx[1], tx2 = tx[2], rx0 = rx[0], rx1 = rx[1], rx2 = rx[2];
 #pragma omp simd
   for (int j = 0; j < n; j++) {
-    float ax = vx[j] - tx0, ay = vy[j] - tx1, az = vz[j] - tx2;
-    float bx = vx[j] - rx0, by = vy[j] - rx1, bz = vz[j] - rx2;
-    float d = sqrtf(ax * ax + ay * ay + az * az) + sqrtf(bx * bx + by * by + bz * bz);
+    float d = two_way_m(vx[j], vy[j], vz[j], tx, rx);
     float x = d * inv_c_dtau;
     int i = (int)x;
     float u = x - (float)i - 0.5f;
