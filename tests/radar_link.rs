@@ -1,7 +1,8 @@
 //! Pins `twin radar rcs --link-radius-m A --link-length-m L` end to end against the exact
 //! 2-D series of a conducting cylinder computed with scipy's Bessel functions (a required
 //! peer, provisioned by `common::peers`): the broadside RCS with E along (TM) and across (TE)
-//! the rod, and their phase difference, over the band; the table; bad arguments exit 2.
+//! the rod, and their phase difference, over the band; the link's and a box's tables; bad
+//! arguments (a box's edges, an aspect) exit 2.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -136,6 +137,19 @@ fn table_and_bad_arguments() {
         "{text}"
     );
     assert_eq!(text.lines().count(), 2 + 5, "{text}");
+    let out = twin()
+        .args(["radar", "rcs", "--box-m", "0.001", "0.05", "0.05"])
+        .args(["--aspect-deg", "20", "--f-start-hz", "6e9"])
+        .args(["--f-stop-hz", "10e9", "--points", "5"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("20° off its normal") && text.contains("H/V (dB)"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 2 + 5, "{text}");
     for (args, needle) in [
         (
             &["--link-radius-m", "-0.006", "--link-length-m", "0.1"][..],
@@ -157,6 +171,41 @@ fn table_and_bad_arguments() {
                 "0.1",
             ][..],
             "--sphere-radius-m",
+        ),
+        // A box takes three edges, each > 0; an aspect is |θ| < 90° and not a sphere's.
+        (&["--box-m", "0.001", "0.05"][..], "--box-m"),
+        (&["--box-m", "0.001", "0", "0.05"][..], "--box-m"),
+        (
+            &["--box-m", "0.001", "0.05", "0.05", "--aspect-deg", "90"][..],
+            "--aspect-deg",
+        ),
+        (
+            &[
+                "--link-radius-m",
+                "0.006",
+                "--link-length-m",
+                "0.1",
+                "--aspect-deg",
+                "nan",
+            ][..],
+            "--aspect-deg",
+        ),
+        (
+            &["--sphere-radius-m", "0.02", "--aspect-deg", "5"][..],
+            "--aspect-deg",
+        ),
+        (
+            &[
+                "--box-m",
+                "0.001",
+                "0.05",
+                "0.05",
+                "--link-radius-m",
+                "0.006",
+                "--link-length-m",
+                "0.1",
+            ][..],
+            "--box-m",
         ),
     ] {
         let band = [

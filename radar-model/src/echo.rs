@@ -139,7 +139,14 @@
 //!   the contribution's power law; no phase, no ripple; a face narrower than its Fresnel
 //!   zone seen off its specular direction is then under-estimated, −37 dB at 7.6° for the
 //!   3 cm plate). PTD's fringe waves (the wedge's exact edge diffraction beyond physical
-//!   optics) and the links' end waves are not modelled.
+//!   optics) and the links' end waves are not modelled: against gprMax's full wave
+//!   (`tests/fullwave.rs`) a 5 cm plate 26.6° off its normal, where physical optics keeps
+//!   a sidelobe null at 6.5-7 GHz, is 18-19 dB above the model there in V and in H (on the
+//!   scale of its facing RCS the model is within 4.5 %). A face is left out when the bound
+//!   of its nine waves' sum at f_c is below 1e-4, a wave only when below 1e-6: along an
+//!   axis narrower than the zone the axis' waves nearly cancel, and leaving them out one
+//!   by one undid that (a plate's 1 mm side face made a 3 cm plate 10-16 % too bright at
+//!   10-13° off its normal).
 //!
 //!   The face is dimmed by the share of its zone (at each wave's point) which the opaque
 //!   boxes standing between it and either
@@ -519,7 +526,7 @@ const AIRY_ALPHA_1: f64 = 2.338_107_410_459_767;
 const AIRY_DAI_AT_ALPHA_1: f64 = 0.701_210_822_720_691;
 
 /// ka = 2π f a / c for radius `a` (m) at `f` (Hz).
-fn sphere_ka(a: f64, f: f64) -> f64 {
+pub(crate) fn sphere_ka(a: f64, f: f64) -> f64 {
     TAU * f * a / SPEED_OF_LIGHT_MPS
 }
 
@@ -698,15 +705,6 @@ struct EdgeWave {
 }
 
 impl EdgeWave {
-    /// The wave's factor at `f_ratio = f / f_c`.
-    fn at(&self, f_ratio: f64) -> Complex64 {
-        let s = f_ratio.sqrt();
-        self.u_c
-            .iter()
-            .filter(|u| !u.is_nan())
-            .fold(Complex64::new(self.sign, 0.0), |a, u| a * edge_wave(u * s))
-    }
-
     /// True when some axis' term is an edge's (the factor changes with frequency).
     fn has_edge(&self) -> bool {
         self.u_c.iter().any(|u| !u.is_nan())
@@ -1005,7 +1003,7 @@ fn fresnel_zone_lit(
 
 /// One sweep's phase-noise chain with its generator, behind one object (the echo's core
 /// takes no generator type).
-trait PhaseWalk {
+pub(crate) trait PhaseWalk {
     /// Every sample's phase error walked out to `delay_s` ([`crate::PhaseChain::advance`]).
     fn advance(&mut self, delay_s: f64) -> &[f64];
 }
@@ -1167,7 +1165,7 @@ impl EchoModel {
     /// The noiseless echo in f64, before rounding to the stored f32 samples; with `phase`,
     /// each contribution carries the oscillator's phase change over its delay, walked out
     /// along the chain in increasing delay.
-    fn noiseless_echo(
+    pub(crate) fn noiseless_echo(
         &self,
         tx: &Antenna,
         rx: &Antenna,
@@ -1718,16 +1716,29 @@ impl EchoModel {
                 ),
             ]
         });
+        // Each axis' terms by their size at f_c. Within an axis they may nearly cancel (an
+        // axis narrower than the zone), so the face is judged whole: it is left out when the
+        // bound of its nine waves' sum is below 1e-4, and a wave only when it is below
+        // 1e-6 (what leaving it out can do to the sum).
+        let size = terms.map(|t| {
+            t.map(|(_, u, sign, _)| {
+                (sign * if u.is_nan() { 1.0 } else { edge_wave(u).norm() }).abs()
+            })
+        });
+        let bound: f64 = size.iter().map(|s| s.iter().sum::<f64>()).product();
+        if bound.is_nan() || bound < 1e-4 {
+            return;
+        }
         let f_c = self.waveform.center_frequency_hz();
         let gain = |q: &Vec3| self.two_way_gain(tx, rx, &tx.look(q).0, &rx.look(q).0, f_c);
-        for (xa, ua, sa, oa) in terms[0] {
-            for (xb, ub, sb, ob) in terms[1] {
+        for (ia, (xa, ua, sa, oa)) in terms[0].into_iter().enumerate() {
+            for (ib, (xb, ub, sb, ob)) in terms[1].into_iter().enumerate() {
                 let wave = EdgeWave {
                     u_c: [ua, ub],
                     sign: sa * sb,
                 };
-                let size = wave.at(1.0).norm();
-                if size.is_nan() || size < 1e-4 {
+                let size = size[0][ia] * size[1][ib];
+                if size < 1e-6 {
                     continue;
                 }
                 let mut q = p;
@@ -1735,7 +1746,7 @@ impl EchoModel {
                 q[axes[1]] += xb;
                 let (lit, lit_slope) =
                     fresnel_zone_lit(&sight.blockers, &T, &R, &q, face.axis, fresnel);
-                if (lit * size).is_nan() || lit * size < 1e-4 {
+                if (lit * size).is_nan() || lit * size < 1e-6 {
                     continue;
                 }
                 // The horns' gain at the wave's point taken in per axis as far as that
@@ -2004,114 +2015,6 @@ impl Lit {
     }
 }
 
-/// The model's far-field monostatic backscatter amplitude `s` (m, `σ = |s|²`, phase
-/// referenced to the centre, `e^{+jωt}`) of a metal sphere of radius `radius_m` (m) at
-/// each frequency of `waveform`, computed by the scene code itself: an [`EchoModel`] with
-/// the sphere alone at range `R = max(10⁶ a, 1 m)` on the boresight of a monostatic pair,
-/// divided by the echo of a 1 m² point at the sphere's centre. The finite range biases σ
-/// by the near-field factor `(R / (R - a))² - 1 ≤ 2e-6`.
-pub fn sphere_backscatter_model(
-    radius_m: f64,
-    waveform: &Waveform,
-) -> Result<Vec<Complex64>, RadarError> {
-    RadarError::require_positive("radius_m", radius_m)?;
-    let c = Vec3::new((1e6 * radius_m).max(1.0), 0.0, 0.0);
-    let sphere = Scatterer::Sphere {
-        name: "sphere".into(),
-        center_W: c,
-        radius_m,
-    };
-    lone_backscatter(waveform, sphere, &c, Vec3::z(), "sphere backscatter")
-}
-
-/// The noiseless echo of `object` alone over that of a 1 m² point at `reference_W` (m), per
-/// frequency of `waveform`, for a monostatic pair at the origin looking along x (20° horns)
-/// with E along `e_A`: the object's complex `sqrt(σ)` (m) referred to that point. `what`
-/// names a non-finite result.
-fn lone_backscatter(
-    waveform: &Waveform,
-    object: Scatterer,
-    reference_W: &Vec3,
-    e_A: Vec3,
-    what: &'static str,
-) -> Result<Vec<Complex64>, RadarError> {
-    let pattern = HornPattern::gaussian(20f64.to_radians(), 20f64.to_radians());
-    let model = |o: Scatterer| EchoModel {
-        waveform: *waveform,
-        tx_pattern: pattern,
-        rx_pattern: pattern,
-        scene: RadarScene {
-            objects: vec![o],
-            ..Default::default()
-        },
-        noise: None,
-        receiver: Default::default(),
-    };
-    let antenna = Antenna {
-        p_WA: Vec3::zeros(),
-        R_WA: nalgebra::UnitQuaternion::identity(),
-        e_A,
-    };
-    let echo = model(object).noiseless_echo(&antenna, &antenna, None);
-    let point = model(Scatterer::Point {
-        name: "reference".into(),
-        p_W: *reference_W,
-        rcs_m2: 1.0,
-    })
-    .noiseless_echo(&antenna, &antenna, None);
-    echo.iter()
-        .zip(&point)
-        .map(|(s, p)| {
-            let r = s / p;
-            if r.re.is_finite() && r.im.is_finite() {
-                Ok(r)
-            } else {
-                Err(RadarError::NonFinite { what, pulse: 0 })
-            }
-        })
-        .collect()
-}
-
-/// The model's far-field broadside backscatter of a metal link (rod of radius `radius_m`,
-/// length `length_m`, m) at each frequency of `waveform`, as complex `sqrt(σ)` (m) with E
-/// along the rod (`[0]`, TM) and across it (`[1]`, TE): the echo of the rod alone, computed
-/// by the code that scenes use, over that of a 1 m² point at the rod's front surface (so the
-/// phase is the scattering's own). Far field: the rod is `200 L² / λ_min` away, where the
-/// quadratic phase over it is below 0.004 rad. In the far field `|s|² = σ_2D 2 L² / λ`.
-pub fn link_backscatter_model(
-    radius_m: f64,
-    length_m: f64,
-    waveform: &Waveform,
-) -> Result<[Vec<Complex64>; 2], RadarError> {
-    for (name, value) in [("radius_m", radius_m), ("length_m", length_m)] {
-        RadarError::require_positive(name, value)?;
-    }
-    let lambda_min =
-        SPEED_OF_LIGHT_MPS / (waveform.start_frequency_hz + waveform.bandwidth_hz.max(0.0));
-    let range = (200.0 * length_m * length_m / lambda_min).max(1e3 * radius_m);
-    let c = Vec3::new(range, 0.0, 0.0);
-    let rod = Scatterer::Link {
-        name: "link".into(),
-        from_W: c - Vec3::z() * (0.5 * length_m),
-        to_W: c + Vec3::z() * (0.5 * length_m),
-        radius_m,
-    };
-    let front = c - Vec3::x() * radius_m;
-    let along = lone_backscatter(waveform, rod.clone(), &front, Vec3::z(), "link backscatter")?;
-    let across = lone_backscatter(waveform, rod, &front, Vec3::y(), "link backscatter")?;
-    Ok([along, across])
-}
-
-/// The model's far-field monostatic RCS σ (m²) of a metal sphere of radius `radius_m` (m)
-/// at each frequency of `waveform`: `|s|²` of [`sphere_backscatter_model`], the same code
-/// path as scenes.
-pub fn sphere_rcs_m2(radius_m: f64, waveform: &Waveform) -> Result<Vec<f64>, RadarError> {
-    Ok(sphere_backscatter_model(radius_m, waveform)?
-        .iter()
-        .map(|s| s.norm_sqr())
-        .collect())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2310,26 +2213,6 @@ mod tests {
             bessel_j(2, Complex64::new(0.0, 0.0)),
             Complex64::new(0.0, 0.0)
         );
-    }
-
-    #[test]
-    fn sphere_echo_path_reproduces_the_far_field_formula() {
-        // The scene code (specular point, GO spreading, creeping path and J0 at γ = 0)
-        // far away gives back S(ka) of `sphere_model_normalised`, across both branches
-        // (a = 2 cm over 3-10 GHz: ka from 1.26 to 4.19).
-        let a = 0.02;
-        let w = Waveform::new(6.5e9, 7e9, 201).unwrap();
-        let s = sphere_backscatter_model(a, &w).unwrap();
-        for (n, s) in s.iter().enumerate() {
-            let ka = sphere_ka(a, w.frequency_hz(n));
-            let want = sphere_model_normalised(ka).unwrap() * (PI.sqrt() * a);
-            assert!(
-                (s - want).norm() < 1e-5 * want.norm(),
-                "ka {ka}: {s} vs {want}"
-            );
-        }
-        assert!(sphere_backscatter_model(0.0, &w).is_err());
-        assert!(sphere_backscatter_model(f64::NAN, &w).is_err());
     }
 
     #[test]

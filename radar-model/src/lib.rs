@@ -22,6 +22,7 @@ mod echo;
 mod error;
 pub mod fresnel_integrals;
 mod grid;
+mod lone;
 pub mod media;
 pub mod metrics;
 pub mod mie;
@@ -41,11 +42,14 @@ pub use backprojection::{
     poly_sin_cos,
 };
 pub use echo::{
-    EchoModel, NoiseSpec, SPHERE_RAY_MIN_KA, link_backscatter_model, sphere_backscatter_model,
-    sphere_creeping_factor, sphere_model_normalised, sphere_rcs_m2, sphere_specular_factor,
+    EchoModel, NoiseSpec, SPHERE_RAY_MIN_KA, sphere_creeping_factor, sphere_model_normalised,
+    sphere_specular_factor,
 };
 pub use error::RadarError;
 pub use grid::{Grid, GridAxis, Image, WorldAxis};
+pub use lone::{
+    box_backscatter_model, link_backscatter_model, sphere_backscatter_model, sphere_rcs_m2,
+};
 pub use noise::{complex_gaussian, standard_normal};
 pub use raycast::Occluders;
 pub use receiver::{Adc, PhaseChain, PhaseNoise, ReceiverSpec};

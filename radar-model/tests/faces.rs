@@ -209,8 +209,8 @@ fn plate_factor(
 ) -> Vec<Complex64> {
     let plate = |c: Vec3, s: [f64; 2]| Scatterer::Box {
         name: "plate".into(),
-        center_W: c + Vec3::new(0.001, 0.0, 0.0),
-        size_m: Vec3::new(0.002, s[0], s[1]),
+        center_W: c + Vec3::new(1e-5, 0.0, 0.0),
+        size_m: Vec3::new(2e-5, s[0], s[1]),
         material: BoxMaterial::Metal,
     };
     let echo = |o: Scatterer, faces: radar_model::FaceOptics| {

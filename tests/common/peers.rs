@@ -1,7 +1,7 @@
 //! The tests' peers: independent tools that read or check what twin writes.
 //!
 //! The Python peers (numpy, allantools, pyarrow, jsonschema, sarpy with sarkit and lxml, pin,
-//! and the `rerun` CLI of rerun-sdk) are provisioned by the tests themselves: on first use a virtual environment
+//! gprMax with h5py, and the `rerun` CLI of rerun-sdk) are provisioned by the tests themselves: on first use a virtual environment
 //! is made at `<target>/twin-peers/venv` and the pinned versions of
 //! `tests/peers/requirements.txt` are pip-installed into it (needs `python3` with `venv`
 //! and the package index, a few minutes once). A stamp in the venv holds the
@@ -12,7 +12,8 @@
 //! modules a check needs must import, or the check fails). A peer that cannot be had fails
 //! the test that needs it, with what is missing and how to get it. The only way to skip a
 //! peer check is to say so: `TWIN_SKIP_PEERS=1` (every peer) or a comma list of peer
-//! names (`numpy,scipy,allantools,pyarrow,jsonschema,sarpy,sarkit,lxml,rerun,toppra,pin,check_urdf`).
+//! names (`numpy,scipy,allantools,pyarrow,jsonschema,sarpy,sarkit,lxml,rerun,toppra,pin,h5py,
+//! gprMax,check_urdf`).
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

@@ -257,8 +257,10 @@ enum ExportCommand {
 
 #[derive(Subcommand)]
 enum RadarCommand {
-    /// The model's monostatic RCS of a metal sphere, or of a metal link at broadside (E along
-    /// and across it), over frequency, computed by the same scattering code that scenes use.
+    /// The model's monostatic RCS of a metal sphere, a metal link (E in and across the plane
+    /// of the rod and the line of sight) or a metal box or plate (V: E in the plane of
+    /// incidence, H: across it), far away, at broadside or an aspect angle, over frequency,
+    /// computed by the same scattering code that scenes use.
     #[command(group(clap::ArgGroup::new("object").required(true)))]
     Rcs {
         /// Sphere radius a (m).
@@ -275,6 +277,15 @@ enum RadarCommand {
         /// Link length L (m), with --link-radius-m.
         #[arg(long, allow_negative_numbers = true, requires = "link_radius_m")]
         link_length_m: Option<f64>,
+        /// Metal box edges DX DY DZ (m, a plate when one is thin), seen on its −x face.
+        #[arg(long, allow_negative_numbers = true, group = "object", num_args = 3,
+              value_names = ["DX", "DY", "DZ"])]
+        box_m: Option<Vec<f64>>,
+        /// Aspect angle θ (deg, |θ| < 90) of a link or box: the line of sight turned about
+        /// the world y axis, off the link's broadside (the link along z) or off the box
+        /// face's normal, in the x–z plane.
+        #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
+        aspect_deg: f64,
         /// First frequency F1 (Hz).
         #[arg(long, allow_negative_numbers = true)]
         f_start_hz: f64,
@@ -286,7 +297,8 @@ enum RadarCommand {
         points: usize,
         /// Print JSON instead of a table: `{"frequency_hz": [..], "rcs_m2": [..]}` for a
         /// sphere; `{"frequency_hz", "rcs_tm_m2", "rcs_te_m2", "phase_te_minus_tm_rad"}` for
-        /// a link.
+        /// a link; `{"frequency_hz", "rcs_v_m2", "rcs_h_m2", "phase_h_minus_v_rad"}` for a
+        /// box.
         #[arg(long)]
         json: bool,
     },
@@ -910,31 +922,55 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     sphere_radius_m,
                     link_radius_m,
                     link_length_m,
+                    box_m,
+                    aspect_deg,
                     f_start_hz,
                     f_stop_hz,
                     points,
                     json,
                 },
         } => {
-            match (sphere_radius_m, link_radius_m.zip(link_length_m)) {
-                (Some(a), _) => {
-                    let r = sim_core::sphere_rcs(a, f_start_hz, f_stop_hz, points)?;
+            let (f1, f2, n) = (f_start_hz, f_stop_hz, points);
+            match (sphere_radius_m, link_radius_m.zip(link_length_m), box_m) {
+                (Some(a), ..) => {
+                    if aspect_deg != 0.0 {
+                        return Err(BadArgs(
+                            "--aspect-deg: a sphere has no aspect (give it for a link or a box)"
+                                .into(),
+                        )
+                        .into());
+                    }
+                    let r = sim_core::sphere_rcs(a, f1, f2, n)?;
                     if json {
                         outln!("{}", sim_core::pretty(&r));
                     } else {
                         print_sphere_rcs(a, &r)?;
                     }
                 }
-                (None, Some((a, l))) => {
-                    let r = sim_core::link_rcs(a, l, f_start_hz, f_stop_hz, points)?;
+                (None, Some((a, l)), _) => {
+                    let r = sim_core::link_rcs(a, l, aspect_deg, f1, f2, n)?;
                     if json {
                         outln!("{}", sim_core::pretty(&r));
                     } else {
-                        print_link_rcs(a, l, &r)?;
+                        print_link_rcs(a, l, aspect_deg, &r)?;
                     }
                 }
-                // clap's group and `requires` make one of the two present.
-                (None, None) => anyhow::bail!("give --sphere-radius-m or --link-radius-m"),
+                (None, None, Some(size)) => {
+                    // clap's `num_args = 3` gives three values.
+                    let size: [f64; 3] = size
+                        .try_into()
+                        .map_err(|_| BadArgs("--box-m takes three edges DX DY DZ (m)".into()))?;
+                    let r = sim_core::box_rcs(size, aspect_deg, f1, f2, n)?;
+                    if json {
+                        outln!("{}", sim_core::pretty(&r));
+                    } else {
+                        print_box_rcs(size, aspect_deg, &r)?;
+                    }
+                }
+                // clap's group and `requires` make one of the three present.
+                (None, None, None) => {
+                    anyhow::bail!("give --sphere-radius-m, --link-radius-m or --box-m")
+                }
             }
             Ok(())
         }
@@ -1272,9 +1308,19 @@ fn print_slab(req: &sim_core::SlabRequest, r: &sim_core::SlabCoefficients) -> an
     Ok(())
 }
 
-fn print_link_rcs(radius_m: f64, length_m: f64, r: &sim_core::LinkRcs) -> anyhow::Result<()> {
+fn print_link_rcs(
+    radius_m: f64,
+    length_m: f64,
+    aspect_deg: f64,
+    r: &sim_core::LinkRcs,
+) -> anyhow::Result<()> {
+    let seen = if aspect_deg == 0.0 {
+        "broadside".to_string()
+    } else {
+        format!("{aspect_deg}° off broadside,")
+    };
     outln!(
-        "broadside monostatic RCS of a metal link, a = {:.2} mm, L = {:.1} mm, twin's scattering model",
+        "{seen} monostatic RCS of a metal link, a = {:.2} mm, L = {:.1} mm, twin's scattering model",
         radius_m * 1e3,
         length_m * 1e3
     );
@@ -1298,6 +1344,35 @@ fn print_link_rcs(radius_m: f64, length_m: f64, r: &sim_core::LinkRcs) -> anyhow
             te,
             10.0 * (te / tm).log10(),
             r.phase_te_minus_tm_rad[i].to_degrees()
+        );
+    }
+    Ok(())
+}
+
+fn print_box_rcs(size_m: [f64; 3], aspect_deg: f64, r: &sim_core::BoxRcs) -> anyhow::Result<()> {
+    outln!(
+        "monostatic RCS of a metal box {:.1} x {:.1} x {:.1} mm seen on its -x face {aspect_deg}° off its normal, twin's scattering model",
+        size_m[0] * 1e3,
+        size_m[1] * 1e3,
+        size_m[2] * 1e3
+    );
+    outln!(
+        "  {:>10}  {:>12}  {:>12}  {:>10}  {:>12}",
+        "f (GHz)",
+        "σ_V (m²)",
+        "σ_H (m²)",
+        "H/V (dB)",
+        "H−V (deg)"
+    );
+    for (i, f) in r.frequency_hz.iter().enumerate() {
+        let (v, h) = (r.rcs_v_m2[i], r.rcs_h_m2[i]);
+        outln!(
+            "  {:>10.4}  {:>12.4e}  {:>12.4e}  {:>10.3}  {:>12.1}",
+            f / 1e9,
+            v,
+            h,
+            10.0 * (h / v).log10(),
+            r.phase_h_minus_v_rad[i].to_degrees()
         );
     }
     Ok(())

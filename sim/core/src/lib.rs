@@ -55,8 +55,8 @@ pub use plan::{
 };
 pub use progress::{NoProgress, Progress};
 pub use rcs::{
-    LinkRcs, RCS_MAX_POINTS, RcsError, SlabCoefficients, SlabRequest, SphereRcs, link_rcs,
-    slab_coefficients, sphere_rcs,
+    BoxRcs, LinkRcs, RCS_MAX_POINTS, RcsError, SlabCoefficients, SlabRequest, SphereRcs, box_rcs,
+    link_rcs, slab_coefficients, sphere_rcs,
 };
 pub use recording::{Recording, RecordingError};
 pub use replay::{ReplayError, ReplayRig, read_recording};

@@ -1,16 +1,20 @@
 //! `twin radar ...`: figures of the radar model on its own, for checking it against other
 //! codes.
 //!
-//! `twin radar rcs` prints the model's monostatic RCS of a metal sphere or of a metal link
-//! (a rod at broadside, E along and across it), computed by the scattering code that scenes
-//! use ([`radar_model::sphere_rcs_m2`], [`radar_model::link_backscatter_model`]: an echo
-//! model with the object alone far away, over a 1 m² point), at `N` frequencies evenly
-//! spaced from F1 to F2, both ends included. `twin radar slab` prints the reflection and
+//! `twin radar rcs` prints the model's monostatic RCS of a metal sphere, a metal link (a
+//! rod, at broadside or an aspect angle off it, E in and across the plane of the rod and the
+//! line of sight) or a metal box (a plate when thin, seen on a face at an aspect angle off
+//! its normal), computed by the scattering code that scenes use
+//! ([`radar_model::sphere_rcs_m2`], [`radar_model::link_backscatter_model`],
+//! [`radar_model::box_backscatter_model`]: an echo model with the object alone far away,
+//! over a 1 m² point), at `N` frequencies evenly spaced from F1 to F2, both ends included. `twin radar slab` prints the reflection and
 //! transmission of a dielectric slab in air ([`radar_model::media::slab`], what walls and
 //! shells use) at an incidence angle, for both polarisations.
 
 use radar_model::media::{Dielectric, PlanePolarisation, slab};
-use radar_model::{RadarError, Waveform, link_backscatter_model, sphere_rcs_m2};
+use radar_model::{
+    RadarError, Vec3, Waveform, box_backscatter_model, link_backscatter_model, sphere_rcs_m2,
+};
 use serde::Serialize;
 
 /// Most frequency points `twin radar rcs` computes in one call.
@@ -50,14 +54,15 @@ pub struct SphereRcs {
     pub rcs_m2: Vec<f64>,
 }
 
-/// The model's broadside backscatter of a metal link over frequency.
+/// The model's backscatter of a metal link over frequency.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LinkRcs {
     /// Frequencies (Hz), evenly spaced, both ends included.
     pub frequency_hz: Vec<f64>,
-    /// Monostatic RCS with E along the rod (TM) at each frequency (m²).
+    /// Monostatic RCS with E in the plane of the rod and the line of sight (TM: along the
+    /// rod at broadside) at each frequency (m²).
     pub rcs_tm_m2: Vec<f64>,
-    /// Monostatic RCS with E across the rod (TE) at each frequency (m²).
+    /// Monostatic RCS with E across that plane (TE) at each frequency (m²).
     pub rcs_te_m2: Vec<f64>,
     /// Phase of the TE echo over the TM echo, `arg(s_TE / s_TM)` in (-π, π] (rad): the
     /// co-polar phase difference HH − VV of a vertical rod.
@@ -82,26 +87,81 @@ pub fn sphere_rcs(
     })
 }
 
-/// The model's far-field broadside backscatter of a metal link of radius `radius_m` and
-/// length `length_m` (m) at `points` frequencies from `f_start_hz` to `f_stop_hz` (Hz), E
-/// along and across the rod. Checks as [`sphere_rcs`] does, and 0 < L.
+/// The model's far-field backscatter of a metal link of radius `radius_m` and length
+/// `length_m` (m), seen `aspect_deg` (deg) off broadside, at `points` frequencies from
+/// `f_start_hz` to `f_stop_hz` (Hz), E in and across the plane of the rod and the line of
+/// sight. Checks as [`sphere_rcs`] does, 0 < L and |θ| < 90°.
 pub fn link_rcs(
     radius_m: f64,
     length_m: f64,
+    aspect_deg: f64,
     f_start_hz: f64,
     f_stop_hz: f64,
     points: usize,
 ) -> Result<LinkRcs, RcsError> {
     check_length("--link-radius-m", radius_m)?;
     check_length("--link-length-m", length_m)?;
+    let aspect_rad = check_aspect(aspect_deg)?;
     let waveform = band(f_start_hz, f_stop_hz, points)?;
-    let [tm, te] = link_backscatter_model(radius_m, length_m, &waveform)?;
+    let [tm, te] = link_backscatter_model(radius_m, length_m, aspect_rad, &waveform)?;
     Ok(LinkRcs {
         frequency_hz: waveform.frequencies_hz(),
         rcs_tm_m2: tm.iter().map(|s| s.norm_sqr()).collect(),
         rcs_te_m2: te.iter().map(|s| s.norm_sqr()).collect(),
         phase_te_minus_tm_rad: te.iter().zip(&tm).map(|(e, m)| (e / m).arg()).collect(),
     })
+}
+
+/// The model's backscatter of a metal box over frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoxRcs {
+    /// Frequencies (Hz), evenly spaced, both ends included.
+    pub frequency_hz: Vec<f64>,
+    /// Monostatic RCS with E in the plane of incidence (V: the world x–z plane, across the
+    /// face's edges along y) at each frequency (m²).
+    pub rcs_v_m2: Vec<f64>,
+    /// Monostatic RCS with E normal to it (H: along y) at each frequency (m²).
+    pub rcs_h_m2: Vec<f64>,
+    /// Phase of the H echo over the V echo, `arg(s_H / s_V)` in (-π, π] (rad).
+    pub phase_h_minus_v_rad: Vec<f64>,
+}
+
+/// The model's far-field backscatter of a metal box of edges `size_m` (m, along x, y, z)
+/// seen on its −x face `aspect_deg` (deg) off the face's normal, turned about y, at
+/// `points` frequencies from `f_start_hz` to `f_stop_hz` (Hz), V and H. Checks as
+/// [`sphere_rcs`] does, every edge > 0 and |θ| < 90°.
+pub fn box_rcs(
+    size_m: [f64; 3],
+    aspect_deg: f64,
+    f_start_hz: f64,
+    f_stop_hz: f64,
+    points: usize,
+) -> Result<BoxRcs, RcsError> {
+    for v in size_m {
+        check_length("--box-m", v)?;
+    }
+    let aspect_rad = check_aspect(aspect_deg)?;
+    let waveform = band(f_start_hz, f_stop_hz, points)?;
+    let [v, h] = box_backscatter_model(Vec3::from(size_m), aspect_rad, &waveform)?;
+    Ok(BoxRcs {
+        frequency_hz: waveform.frequencies_hz(),
+        rcs_v_m2: v.iter().map(|s| s.norm_sqr()).collect(),
+        rcs_h_m2: h.iter().map(|s| s.norm_sqr()).collect(),
+        phase_h_minus_v_rad: h.iter().zip(&v).map(|(e, m)| (e / m).arg()).collect(),
+    })
+}
+
+/// The aspect flag's value (deg) in radians: finite with |θ| < 90°.
+fn check_aspect(aspect_deg: f64) -> Result<f64, RcsError> {
+    if aspect_deg.is_finite() && aspect_deg.abs() < 90.0 {
+        Ok(aspect_deg.to_radians())
+    } else {
+        Err(bad(
+            "--aspect-deg",
+            aspect_deg.to_string(),
+            "must be finite with |θ| < 90 (deg)",
+        ))
+    }
 }
 
 /// Reflection and transmission of a slab in air over frequency, both polarisations, as
@@ -262,7 +322,22 @@ mod tests {
             let e = sphere_rcs(a, f1, f2, n).unwrap_err();
             assert!(e.is_bad_input(), "{e}");
         }
-        assert!(link_rcs(0.006, 0.1, 3e9, 10e9, 8).is_ok());
+        assert!(link_rcs(0.006, 0.1, 0.0, 3e9, 10e9, 8).is_ok());
+        assert!(box_rcs([0.001, 0.05, 0.05], 26.57, 3e9, 10e9, 8).is_ok());
+        for aspect in [90.0, -90.0, f64::NAN, 1e9] {
+            let e = link_rcs(0.006, 0.1, aspect, 3e9, 10e9, 8).unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+            let e = box_rcs([0.001, 0.05, 0.05], aspect, 3e9, 10e9, 8).unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+        }
+        for size in [
+            [0.0, 0.05, 0.05],
+            [0.001, -0.05, 0.05],
+            [0.001, 0.05, f64::NAN],
+        ] {
+            let e = box_rcs(size, 0.0, 3e9, 10e9, 8).unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+        }
         let good = SlabRequest {
             permittivity: 4.0,
             loss_tangent: 0.02,
@@ -292,7 +367,7 @@ mod tests {
             assert!(e.is_bad_input(), "{e}");
         }
         for (a, l) in [(0.0, 0.1), (0.006, -0.1), (0.006, f64::NAN)] {
-            let e = link_rcs(a, l, 3e9, 10e9, 8).unwrap_err();
+            let e = link_rcs(a, l, 0.0, 3e9, 10e9, 8).unwrap_err();
             assert!(e.is_bad_input(), "{e}");
         }
     }
