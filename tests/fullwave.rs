@@ -1,9 +1,9 @@
 //! Pins the radar model's far-field RCS (`twin radar rcs`, the scene code's own echo of one
 //! object far away) against full-wave FDTD by gprMax (a required peer,
 //! `tests/peers/gprmax_rcs.py`: a total-field/scattered-field plane wave and a
-//! near-to-far-field transform): the suitcase's 6 mm x 10 cm link at broadside with E along
-//! (TM) and across (TE) it, and a 5 x 5 cm plate at normal incidence and 26.6° off it, V and
-//! H, over 6-10 GHz.
+//! near-to-far-field transform): the suitcase's 6 mm x 10 cm link at broadside and 14° off
+//! it with E in (TM) and across (TE) the plane of the rod and the line of sight, and a
+//! 5 x 5 cm plate at normal incidence and 26.6° off it, V and H, over 6-10 GHz.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
@@ -110,6 +110,38 @@ fn the_suitcase_link_follows_full_wave_fdtd_in_both_polarisations() {
     assert!(w_tm < 1.15, "TM off full wave by {w_tm:.2} dB");
     assert!(w_te < 1.4, "TE off full wave by {w_te:.2} dB");
     assert!(w_ratio < 1.25, "TE/TM off full wave by {w_ratio:.2} dB");
+
+    // 14.04° off broadside (gprMax's exact direction (4, 0, 1), 1 mm cells), where no
+    // element of the rod is specular: the model's rod is its two ends' physical-optics
+    // waves, and the full wave's ends (their fringes, the end caps, the currents'
+    // reflections) are up to 13 dB stronger. On the scale of the rod's broadside echo,
+    // |σ_model − σ_gprMax| / σ_gprMax(broadside), measured ≤ 3.73 % (TM), 3.58 % (TE).
+    let Some([tm14, te14]) = gprmax(json!({
+        "object": "link", "radius_m": 0.006, "length_m": 0.1, "dl_m": 1e-3, "m": [4, 0, 1]
+    })) else {
+        return;
+    };
+    let j = model(
+        &["--link-radius-m", "0.006", "--link-length-m", "0.1"],
+        0.25f64.atan().to_degrees(),
+    );
+    let mut worst = [0.0f64; 2];
+    for (w, (pol, m, p, p0)) in worst.iter_mut().zip([
+        ("TM", list(&j, "rcs_tm_m2"), tm14, &tm),
+        ("TE", list(&j, "rcs_te_m2"), te14, &te),
+    ]) {
+        worst_db(&format!("link 14.04° {pol}"), &m, &p);
+        for i in 0..m.len() {
+            *w = w.max((m[i] - p[i]).abs() / p0[i]);
+        }
+    }
+    eprintln!(
+        "14.04° off broadside: worst TM {:.2} %, TE {:.2} % of the broadside σ",
+        100.0 * worst[0],
+        100.0 * worst[1]
+    );
+    assert!(worst[0] < 0.045, "TM 14° off by {:.2} %", 100.0 * worst[0]);
+    assert!(worst[1] < 0.043, "TE 14° off by {:.2} %", 100.0 * worst[1]);
 }
 
 #[test]

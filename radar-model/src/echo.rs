@@ -102,7 +102,10 @@
 //!   equivalence, exact to O(γ²): γ ≈ 0.16 rad in the suitcase). End caps and end
 //!   diffraction beyond physical optics are not modelled; the element sum's end points
 //!   are the rod's physical-optics end waves (off broadside, where no element is
-//!   specular, the rod images as its two ends, `tests/forward_model.rs`).
+//!   specular, the rod images as its two ends, `tests/forward_model.rs`). Against gprMax's
+//!   full wave (`tests/fullwave.rs`) the suitcase's rod is within 0.98 dB (TM) and 1.20 dB
+//!   (TE) at broadside over 6-10 GHz; 14° off it the full wave's ends are up to 13 dB
+//!   stronger than the model's (3.7 % of the broadside RCS).
 //! * **Box faces**: each face that both antennas see reflects as a mirror (image source);
 //!   its specular point p lies in the face's plane, and the face's physical optics over
 //!   its Fresnel zone `F = sqrt(λ_c R_t R_r / (R_t + R_r))` scales the image's field: per
