@@ -57,11 +57,7 @@ fn model(object: &[&str], aspect_deg: f64) -> Value {
         .arg("--json")
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::ok(&out);
     serde_json::from_slice(&out.stdout).unwrap()
 }
 

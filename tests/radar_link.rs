@@ -143,7 +143,7 @@ fn table_and_bad_arguments() {
         .args(["--f-stop-hz", "10e9", "--points", "5"])
         .output()
         .unwrap();
-    assert!(out.status.success());
+    common::ok(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(
         text.contains("20° off its normal") && text.contains("H/V (dB)"),

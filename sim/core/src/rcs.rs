@@ -13,7 +13,8 @@
 
 use radar_model::media::{Dielectric, PlanePolarisation, slab};
 use radar_model::{
-    RadarError, Vec3, Waveform, box_backscatter_model, link_backscatter_model, sphere_rcs_m2,
+    Complex64, RadarError, Vec3, Waveform, box_backscatter_model, link_backscatter_model,
+    sphere_rcs_m2,
 };
 use serde::Serialize;
 
@@ -104,11 +105,12 @@ pub fn link_rcs(
     let aspect_rad = check_aspect(aspect_deg)?;
     let waveform = band(f_start_hz, f_stop_hz, points)?;
     let [tm, te] = link_backscatter_model(radius_m, length_m, aspect_rad, &waveform)?;
+    let (rcs_tm_m2, rcs_te_m2, phase_te_minus_tm_rad) = rcs_pair(&tm, &te);
     Ok(LinkRcs {
         frequency_hz: waveform.frequencies_hz(),
-        rcs_tm_m2: tm.iter().map(|s| s.norm_sqr()).collect(),
-        rcs_te_m2: te.iter().map(|s| s.norm_sqr()).collect(),
-        phase_te_minus_tm_rad: te.iter().zip(&tm).map(|(e, m)| (e / m).arg()).collect(),
+        rcs_tm_m2,
+        rcs_te_m2,
+        phase_te_minus_tm_rad,
     })
 }
 
@@ -143,12 +145,23 @@ pub fn box_rcs(
     let aspect_rad = check_aspect(aspect_deg)?;
     let waveform = band(f_start_hz, f_stop_hz, points)?;
     let [v, h] = box_backscatter_model(Vec3::from(size_m), aspect_rad, &waveform)?;
+    let (rcs_v_m2, rcs_h_m2, phase_h_minus_v_rad) = rcs_pair(&v, &h);
     Ok(BoxRcs {
         frequency_hz: waveform.frequencies_hz(),
-        rcs_v_m2: v.iter().map(|s| s.norm_sqr()).collect(),
-        rcs_h_m2: h.iter().map(|s| s.norm_sqr()).collect(),
-        phase_h_minus_v_rad: h.iter().zip(&v).map(|(e, m)| (e / m).arg()).collect(),
+        rcs_v_m2,
+        rcs_h_m2,
+        phase_h_minus_v_rad,
     })
+}
+
+/// Two polarisations' complex `sqrt(σ)` (m) as their RCS `|a|²`, `|b|²` (m²) and the phase
+/// of `b` over `a`, `arg(b / a)` (rad).
+fn rcs_pair(a: &[Complex64], b: &[Complex64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    (
+        a.iter().map(|s| s.norm_sqr()).collect(),
+        b.iter().map(|s| s.norm_sqr()).collect(),
+        b.iter().zip(a).map(|(y, x)| (y / x).arg()).collect(),
+    )
 }
 
 /// The aspect flag's value (deg) in radians: finite with |θ| < 90°.
@@ -234,9 +247,9 @@ pub fn slab_coefficients(
         permittivity: p,
         loss_tangent: tan_d,
     };
-    let pair = |z: radar_model::Complex64| [z.re, z.im];
+    let pair = |z: Complex64| [z.re, z.im];
     let f = w.frequencies_hz();
-    let at = |pol| -> Vec<(radar_model::Complex64, radar_model::Complex64)> {
+    let at = |pol| -> Vec<(Complex64, Complex64)> {
         f.iter()
             .map(|&f| slab(&m, req.thickness_m, f, a.to_radians(), pol))
             .collect()
